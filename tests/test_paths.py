@@ -74,7 +74,7 @@ def test_lawn_mower_geometry_follows_the_lab():
     assert path.length() == pytest.approx(4 * 60 + 3 * math.pi * 13.25, rel=1e-6)
     np.testing.assert_allclose(path.position(1.0), (60, 0), atol=1e-12)
     np.testing.assert_allclose(path.position(2.0), (60, 26.5), atol=1e-12)
-    np.testing.assert_allclose(path.position(7.0), (60, 3 * 26.5), atol=1e-9)
+    np.testing.assert_allclose(path.position(7.0), (0, 3 * 26.5), atol=1e-9)  # 4th leg: west
     # C1 at every joint: the tangent direction is continuous
     for k in range(1, 7):
         a = path.first_derivative(k - 1e-9)

@@ -1,1 +1,1 @@
-"""Curves and paths: uniform cubic B-splines (eqs. 2-7, App. D), path primitives, formation (67-70)."""
+"""Curves and paths: cubic B-splines (eqs. 2-7, App. D), path primitives, formation (67-70)."""

@@ -105,7 +105,7 @@ def basis_matrix(gamma, n_control_points: int, der: int = 0) -> sp.csr_matrix:
 
 
 def stacked_basis_matrix(gamma, n_control_points: int, der: int = 0) -> sp.csr_matrix:
-    """The block-diagonal ``B(gamma)`` of eq. (7): ``C = B @ [P^x; P^y]`` with ``C = [C^x; C^y]``."""
+    """The block-diagonal ``B(gamma)`` of eq. (7): ``[C^x; C^y] = B @ [P^x; P^y]``."""
     b = basis_matrix(gamma, n_control_points, der)
     return sp.block_diag((b, b), format="csr")
 
