@@ -83,7 +83,7 @@ def test_regularisation_matrices_equal_quadrature(der, n):
 
 
 def test_rejects_too_few_or_non_finite_points():
-    with pytest.raises(ValueError, match=">= 4|at least 4"):
+    with pytest.raises(ValueError, match="at least 4"):
         UniformCubicBSpline(np.zeros((3, 2)))
     bad = np.zeros((5, 2))
     bad[2, 1] = np.nan
