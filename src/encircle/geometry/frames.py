@@ -1,0 +1,50 @@
+"""The one place that defines frames and converts between them.
+
+World frame {U}: ENU (x east, y north, z up), metres, radians, REP-103. Heading ``psi`` is
+measured from east, counter-clockwise positive. Body frame {B}: x forward, y left, z up.
+Quadrotor attitude is Z-Y-X (yaw, pitch, roll), ``R = Rz(psi) Ry(theta) Rx(phi)`` (eq. 11).
+
+The paper writes the quadrotor model with z pointing down (``p'' = g e3 - R T e3 / m + d``,
+eq. 10); in ENU the same physics reads ``p'' = -g e3 + R T e3 / m + d``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+GRAVITY = 9.81  # [m/s^2]
+
+
+def wrap_angle(angle: float) -> float:
+    """Angle wrapped to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def rot2(psi: float) -> np.ndarray:
+    """``{}^U_B R(psi)``: body (x forward, y left) to world, 2-D (eq. 8)."""
+    c, s = math.cos(psi), math.sin(psi)
+    return np.array([[c, -s], [s, c]])
+
+
+def rot_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
+    """``{}^U_B R = Rz(psi) Ry(theta) Rx(phi)`` (eq. 11)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return np.array(
+        [
+            [cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf],
+            [sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf],
+            [-st, ct * sf, ct * cf],
+        ]
+    )
+
+
+def euler_zyx(rotation: np.ndarray) -> tuple[float, float, float]:
+    """``(phi, theta, psi)`` of a rotation matrix, Z-Y-X convention (inverse of :func:`rot_zyx`)."""
+    theta = -math.asin(max(-1.0, min(1.0, float(rotation[2, 0]))))
+    phi = math.atan2(float(rotation[2, 1]), float(rotation[2, 2]))
+    psi = math.atan2(float(rotation[1, 0]), float(rotation[0, 0]))
+    return phi, theta, psi
