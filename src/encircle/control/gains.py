@@ -38,6 +38,12 @@ class CurrentObserverGains(BaseModel):
 
     k1: float = Field(2.0, gt=0, description="position innovation gain [1/s]")
     k2: float = Field(0.2, gt=0, description="current innovation gain [1/s^2]")
+    position_gain: float = Field(
+        0.3,
+        gt=0,
+        description="gain of the complementary filter that smooths the position fed to the law"
+        " [1/s] (not in the paper; see ComplementaryPositionFilter)",
+    )
 
 
 class ASVPathFollowingGains(BaseModel):

@@ -14,9 +14,7 @@ class CurrentObserver:
     """Complementary filter of eq. 19, world frame.
 
     ``p_hat' = k1 (p - p_hat) + R(psi) v + vc_hat``, ``vc_hat' = k2 (p - p_hat)``, where ``p`` is
-    the GNSS position and ``v`` the DVL velocity relative to the water (body frame). ``p_hat`` is
-    also the smoothed position the path-following law uses: raw GNSS noise fed to the law makes
-    the virtual target jitter (facts.md, prototype observations).
+    the GNSS position and ``v`` the DVL velocity relative to the water (body frame).
     """
 
     def __init__(self, gains: CurrentObserverGains, position, current=(0.0, 0.0)) -> None:
@@ -44,6 +42,37 @@ class CurrentObserver:
             return  # a bad fix is skipped, never integrated
         self.position += dt * self.gains.k1 * innovation
         self.current += dt * self.gains.k2 * innovation
+
+
+class ComplementaryPositionFilter:
+    """Smoothed position for the path-following law: ``p_hat' = k (p - p_hat) + v_ground``.
+
+    ``v_ground = R(psi) v + vc_hat`` comes from the DVL, the heading and the current estimate,
+    all far less noisy than a GNSS fix, so a low position gain ``k`` keeps the fix noise out of
+    the law. With eq. 19's ``k1 = 2`` the position estimate moves by ``k1 dt`` times the fix
+    noise every step; on a 60 m section the stiff virtual target (eq. 22) turns that into
+    metres per second of jitter in ``gamma'`` (facts.md, prototype observations).
+    """
+
+    def __init__(self, gain: float, position) -> None:
+        if not gain > 0:
+            raise ValueError(f"the position filter gain must be > 0, got {gain}")
+        self.gain = gain
+        self.position = np.array(position, dtype=float)
+        self._velocity = np.zeros(2)
+        self._pending_dt = 0.0
+
+    def update(self, measured_position, ground_velocity, dt: float) -> np.ndarray:
+        """Advance by ``dt`` [s] to the fix's time, then correct; returns the estimate."""
+        self.position += self._pending_dt * self._velocity
+        v = np.asarray(ground_velocity, dtype=float)
+        if np.all(np.isfinite(v)):
+            self._velocity = v
+        self._pending_dt = dt
+        innovation = np.asarray(measured_position, dtype=float) - self.position
+        if np.all(np.isfinite(innovation)):
+            self.position += min(1.0, dt * self.gain) * innovation
+        return self.position
 
 
 def projection(z: np.ndarray, d_hat: np.ndarray, gains: DisturbanceObserverGains) -> np.ndarray:

@@ -95,7 +95,7 @@ def _clip(value: float, lo: float, hi: float) -> float:
 
 
 class ASVKinematic:
-    """Kinematic ASV (eqs. 8-9): ``p' = R(psi) [u, 0] + v_c``, ``psi' = r``; u, r follow the refs."""
+    """Kinematic ASV (eqs. 8-9): ``p' = R(psi) [u, 0] + v_c``, ``psi' = r``; u, r track the refs."""
 
     kind = "asv"
     model_name = "kinematic"

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from encircle.geometry.frames import GRAVITY, euler_zyx, rot_zyx, wrap_angle
+from encircle.geometry.frames import GRAVITY, rot_zyx, wrap_angle
 
 
 class QuadrotorParams(BaseModel):
@@ -73,13 +73,14 @@ def attitude_setpoint(
         f[0] *= max_horizontal / horizontal
         f[1] *= max_horizontal / horizontal
     thrust = min(float(np.linalg.norm(f)), params.thrust_max_n)
+    # Z-Y-X: R = Rz(yaw) Ry(pitch) Rx(roll), so Rz(-yaw) b3 = [cos r sin p, -sin r, cos r cos p];
+    # solving for roll and pitch keeps the commanded yaw exact under any tilt.
     b3 = f / np.linalg.norm(f)
-    heading = np.array([math.cos(yaw_des), math.sin(yaw_des), 0.0])
-    b2 = np.cross(b3, heading)
-    b2 /= np.linalg.norm(b2)
-    b1 = np.cross(b2, b3)
-    roll, pitch, yaw = euler_zyx(np.column_stack((b1, b2, b3)))
-    return thrust, roll, pitch, yaw
+    c, s = math.cos(yaw_des), math.sin(yaw_des)
+    vx, vy, vz = c * b3[0] + s * b3[1], -s * b3[0] + c * b3[1], b3[2]
+    roll = math.asin(max(-1.0, min(1.0, -vy)))
+    pitch = math.atan2(vx, vz)
+    return thrust, roll, pitch, wrap_angle(yaw_des)
 
 
 class Quadrotor:

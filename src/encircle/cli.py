@@ -1,0 +1,158 @@
+"""The ``encircle`` command line: run missions, list and show scenarios, validate files."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import logging
+import sys
+from pathlib import Path as FsPath
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.table import Table
+
+from encircle.sim.builtins import BUILTINS
+from encircle.sim.loading import ScenarioError, load_scenario, scenario_to_yaml
+
+app = typer.Typer(
+    help="A quadrotor and a team of ASVs find the boundary of a chemical spill and encircle it.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+scenarios_app = typer.Typer(help="List the built-in scenarios, or show one as complete YAML.")
+app.add_typer(scenarios_app, name="scenarios")
+
+err_console = Console(stderr=True)
+out_console = Console()
+log = logging.getLogger("encircle")
+
+
+def _fail(message: str) -> None:
+    """Invalid input: one line on stderr, exit code 2, no traceback."""
+    err_console.print(f"error: {message}", style="red", highlight=False, soft_wrap=True)
+    raise typer.Exit(code=2)
+
+
+def _summary_table(metrics: dict) -> Table:
+    table = Table(title=f"{metrics['scenario']} (seed {metrics['seed']})")
+    for col in ("vehicle", "converged at [s]", "cross-track mean/p95/max [m]",
+                "along-track mean/p95/max [m]", "speed err p95 [m/s]"):  # fmt: skip
+        table.add_column(col)
+
+    def triple(s):
+        return "-" if s["mean"] is None else f"{s['mean']:.3f} / {s['p95']:.3f} / {s['max']:.3f}"
+
+    for name, v in metrics["vehicles"].items():
+        conv = v["convergence_time_s"]
+        table.add_row(
+            f"{name} ({v['kind']})",
+            "never" if conv is None else f"{conv:.1f}",
+            triple(v["cross_track_error_m"]),
+            triple(v["along_track_error_m"]),
+            "-" if v["speed_error"]["p95"] is None else f"{v['speed_error']['p95']:.3f}",
+        )
+    rtf = metrics["real_time_factor"]
+    table.caption = f"{metrics['sim_time_s']:.0f} s simulated in {metrics['wall_time_s']:.1f} s" + (
+        f" ({rtf:.0f}x real time)" if rtf else ""
+    )
+    return table
+
+
+@app.command()
+def run(
+    scenario: Annotated[str, typer.Argument(help="built-in scenario name or a YAML file")],
+    out: Annotated[
+        FsPath | None,
+        typer.Option("--out", help="output folder [default: runs/<scenario>-<timestamp>/]"),
+    ] = None,
+    seed: Annotated[int | None, typer.Option(help="random seed (overrides the file's)")] = None,
+    duration: Annotated[
+        float | None, typer.Option("--duration", help="simulated time [s] (overrides the file's)")
+    ] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="override a field: path.to.field=VALUE (VALUE is YAML); repeatable, e.g. "
+            "--set vehicles[0].gains.k_gamma=0.4 --set world.current=[0.1,0]",
+        ),
+    ] = None,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar or table")] = False,
+) -> None:
+    """Run a mission and write metrics.json, the scenario, time series (CSV) and figures."""
+    logging.basicConfig(level=logging.WARNING if quiet else logging.INFO, format="%(message)s")
+    try:
+        sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration)
+    except ScenarioError as exc:
+        _fail(str(exc))
+    from encircle.sim.runner import run_scenario
+
+    if out is None:
+        stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        out = FsPath("runs") / f"{sc.name}-{stamp}"
+    if out.exists() and not out.is_dir():
+        _fail(f"--out {out}: exists and is not a folder")
+    if quiet:
+        _, metrics = run_scenario(sc, out)
+    else:
+        with Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
+            TimeRemainingColumn(),
+            console=err_console,
+            transient=True,
+        ) as bar:
+            task = bar.add_task(sc.name, total=sc.duration_s)
+            _, metrics = run_scenario(sc, out, progress=lambda t: bar.update(task, completed=t))
+        out_console.print(_summary_table(metrics))
+        log.info("outputs in %s", out)
+
+
+@scenarios_app.callback(invoke_without_command=True)
+def scenarios(ctx: typer.Context) -> None:
+    """List the built-in scenarios."""
+    if ctx.invoked_subcommand is not None:
+        return
+    table = Table(title="built-in scenarios")
+    table.add_column("name")
+    table.add_column("description")
+    for name, factory in BUILTINS.items():
+        table.add_row(name, factory().description)
+    out_console.print(table)
+
+
+@scenarios_app.command("show")
+def scenarios_show(
+    name: Annotated[str, typer.Argument(help="built-in scenario name")],
+) -> None:
+    """Print the complete YAML of a built-in scenario, every default explicit."""
+    if name not in BUILTINS:
+        _fail(f"{name}: no such built-in scenario (built-ins: {', '.join(sorted(BUILTINS))})")
+    sys.stdout.write(scenario_to_yaml(BUILTINS[name]()))
+
+
+@app.command()
+def validate(
+    scenario: Annotated[str, typer.Argument(help="a YAML scenario file or built-in name")],
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="override a field: path.to.field=VALUE")
+    ] = None,
+) -> None:
+    """Check a scenario file; print 'ok' or the first problem (exit code 2)."""
+    try:
+        sc = load_scenario(scenario, set_ or [])
+    except ScenarioError as exc:
+        _fail(str(exc))
+    out_console.print(f"ok: {sc.name} ({len(sc.vehicles)} vehicle(s), {sc.duration_s:g} s)")
+
+
+def main() -> None:
+    app()
+
+
+if __name__ == "__main__":
+    main()

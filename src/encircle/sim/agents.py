@@ -1,0 +1,271 @@
+"""Vehicle agents: one vehicle = model + sensors + observers + path-following law.
+
+An agent knows only what its own sensors give it (noisy, at their rates); the simulator owns the
+true state and steps the physics. Everything is scheduled on integer physics ticks so that a
+seeded run is reproducible bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from encircle.control.asv_path_following import ASVPathFollowing
+from encircle.control.observers import (
+    ComplementaryPositionFilter,
+    CurrentObserver,
+    NavigationFilter,
+)
+from encircle.control.quadrotor_path_following import QuadrotorPathFollowing
+from encircle.geometry.formation import FormationPath, SpeedProfile
+from encircle.geometry.paths import Elevated, Path
+from encircle.sim.scenario import ASVSpec, InitialSpec, QuadrotorSpec
+from encircle.vehicles.asv import ASVKinematic, ASVState, MedusaDynamic
+from encircle.vehicles.quadrotor import Quadrotor, QuadrotorState
+from encircle.vehicles.sensors import noisy
+
+DEG = math.pi / 180.0
+
+#: Recorded columns, the same for every vehicle (z and the third estimate are 0 for an ASV).
+RECORD_FIELDS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "yaw",
+    "speed",
+    "gamma",
+    "gamma_dot",
+    "v_d",
+    "pd_x",
+    "pd_y",
+    "cross_track",
+    "along_track",
+    "pf_error",
+    "speed_error",
+    "e_gamma",
+    "est_x",
+    "est_y",
+    "est_z",
+    "cmd_0",
+    "cmd_1",
+)
+
+
+def _period(physics_hz: float, rate_hz: float) -> int:
+    return max(1, round(physics_hz / rate_hz))
+
+
+def initial_pose(path: Path, initial: InitialSpec) -> tuple[np.ndarray, float]:
+    """World position (2-D) and heading of a vehicle from its scenario ``initial`` block."""
+    if initial.frame == "world":
+        return np.array(initial.position, dtype=float), initial.heading_deg * DEG
+    p, d1 = path.derivatives(initial.gamma, 1)
+    tangent = math.atan2(d1[1], d1[0])
+    t = np.array([math.cos(tangent), math.sin(tangent)])
+    n = np.array([-t[1], t[0]])
+    pos = p[:2] + initial.position[0] * t + initial.position[1] * n
+    return pos, tangent + initial.heading_deg * DEG
+
+
+def _frame_errors(path: Path, gamma: float, error_world: np.ndarray):
+    """Along- and cross-track components of a horizontal error in the path's tangent frame."""
+    d1 = path.first_derivative(gamma)[:2]
+    t = d1 / max(float(np.linalg.norm(d1)), 1e-12)
+    along = float(error_world[0] * t[0] + error_world[1] * t[1])
+    cross = float(t[0] * error_world[1] - t[1] * error_world[0])  # > 0: vehicle left of path
+    return along, cross, float(np.linalg.norm(d1))
+
+
+class ASVAgent:
+    """An ASV: kinematic or Medusa dynamics, GNSS/DVL/AHRS, eq. 19 observer and eqs. 21-22 law."""
+
+    kind = "asv"
+
+    def __init__(
+        self,
+        spec: ASVSpec,
+        reference: Path,
+        profile: SpeedProfile,
+        physics_hz: float,
+        rng: np.random.Generator,
+        noise: bool,
+    ) -> None:
+        self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
+        self.path = FormationPath(reference, spec.mu)
+        self.profile = profile
+        pos, psi = initial_pose(self.path, spec.initial)
+        state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
+        dt = 1.0 / physics_hz
+        if spec.model == "kinematic":
+            self.model = ASVKinematic(state, spec.limits)
+        else:
+            self.model = MedusaDynamic(state, spec.medusa, spec.limits, physics_dt=dt)
+        self.law = ASVPathFollowing(self.path, profile, spec.gains, spec.initial.gamma)
+        self.p_ctrl = _period(physics_hz, spec.rates.control_hz)
+        self.p_inner = _period(physics_hz, spec.rates.inner_loop_hz)
+        self.p_gnss = _period(physics_hz, spec.sensors.gnss.rate_hz)
+        self.p_dvl = _period(physics_hz, spec.sensors.dvl.rate_hz)
+        self.p_ahrs = _period(physics_hz, spec.sensors.ahrs.rate_hz)
+        self.dt_ctrl = self.p_ctrl * dt
+        self.dt_inner = self.p_inner * dt
+        self._sample_sensors(0)
+        self.observer = CurrentObserver(spec.observer, self.fix)
+        self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
+        self._gamma_time = 0.0
+        self.v_coord = 0.0
+        self.v_coord_dot = 0.0
+        self.command = (0.0, 0.0)
+
+    @property
+    def state(self) -> ASVState:
+        return self.model.state
+
+    def _sample_sensors(self, k: int) -> None:
+        s, cfg = self.model.state, self.spec.sensors
+        if k % self.p_gnss == 0:
+            self.fix = noisy((s.x, s.y), cfg.gnss.position_std_m, self.rng, self.noise)
+        if k % self.p_dvl == 0:
+            self.dvl = noisy((s.u, s.v), cfg.dvl.velocity_std_mps, self.rng, self.noise)
+        if k % self.p_ahrs == 0:
+            self.heading = float(noisy(s.psi, cfg.ahrs.angle_std_deg * DEG, self.rng, self.noise))
+
+    def on_tick(self, k: int, t: float) -> None:
+        self._sample_sensors(k)
+        if k % self.p_ctrl == 0:
+            self.observer.update(self.fix, self.heading, self.dvl, self.dt_ctrl)
+            c, s_ = math.cos(self.heading), math.sin(self.heading)
+            u, v = float(self.dvl[0]), float(self.dvl[1])
+            ground = (c * u - s_ * v + self.observer.current[0],
+                      s_ * u + c * v + self.observer.current[1])  # fmt: skip
+            position = self.position_filter.update(self.fix, ground, self.dt_ctrl)
+            cmd = self.law.step(
+                position,
+                self.heading,
+                self.dvl,
+                self.observer.current,
+                self.dt_ctrl,
+                self.v_coord,
+                self.v_coord_dot,
+            )
+            self.command = (cmd.surge_mps, cmd.yaw_rate_rps)
+            self.model.set_reference(*self.command)
+            self._gamma_time = t + self.dt_ctrl
+        if k % self.p_inner == 0:
+            # the inner loops read the vehicle's own high-rate velocity and yaw rate
+            self.model.inner_loop(self.dt_inner)
+
+    def physics(self, dt: float, current: tuple[float, float]) -> None:
+        self.model.step(dt, current)
+
+    def gamma_at(self, t: float) -> float:
+        """The virtual target's gamma at time ``t`` (the law holds it for its next step)."""
+        return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
+
+    def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
+        s = self.model.state
+        gamma = self.gamma_at(t)
+        p_d = self.path.position(gamma)
+        # the law's target point lies |delta| behind the virtual target along the heading
+        delta = self.spec.gains.delta_m
+        target = p_d + delta * np.array([math.cos(s.psi), math.sin(s.psi)])
+        err = np.array([s.x, s.y]) - target
+        along, cross, tangent_norm = _frame_errors(self.path, gamma, err)
+        v_d = float(self.profile(gamma)[0]) + self.v_coord
+        vx, vy = s.ground_velocity(current)
+        speed = math.hypot(vx, vy)
+        est = self.observer.current
+        return (
+            t, s.x, s.y, 0.0, s.psi, speed, gamma, self.law.gamma_dot, v_d,
+            float(p_d[0]), float(p_d[1]), cross, along, float(np.hypot(*err)),
+            speed - tangent_norm * v_d, self.law.e_gamma, float(est[0]), float(est[1]), 0.0,
+            self.command[0], self.command[1],
+        )  # fmt: skip
+
+
+class QuadrotorAgent:
+    """A quadrotor: eq. 10 with a PX4-like inner loop, GNSS + IMU navigation filter, eqs. 23-38."""
+
+    kind = "quadrotor"
+
+    def __init__(
+        self,
+        spec: QuadrotorSpec,
+        reference: Path,
+        profile: SpeedProfile,
+        physics_hz: float,
+        rng: np.random.Generator,
+        noise: bool,
+    ) -> None:
+        self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
+        planar = FormationPath(reference, (spec.mu[0], spec.mu[1], 0.0))
+        self.path = Elevated(planar, spec.altitude_m + spec.mu[2])
+        self.profile = profile
+        pos, psi = initial_pose(planar, spec.initial)
+        state = QuadrotorState(position=np.array([pos[0], pos[1], self.path.altitude]), yaw=psi)
+        self.model = Quadrotor(state, spec.params)
+        self.model.disturbance = np.array(spec.disturbance_mps2, dtype=float)
+        self.law = QuadrotorPathFollowing(
+            self.path, profile, spec.gains, spec.observer, spec.initial.gamma
+        )
+        dt = 1.0 / physics_hz
+        self.p_ctrl = _period(physics_hz, spec.rates.control_hz)
+        self.p_gnss = _period(physics_hz, spec.sensors.gnss.rate_hz)
+        self.dt_ctrl = self.p_ctrl * dt
+        gnss = spec.sensors.gnss
+        self.nav = NavigationFilter(
+            noisy(state.position, gnss.position_std_m, rng, noise),
+            np.zeros(3),
+            spec.sensors.imu.accel_std_mps2,
+            gnss.position_std_m,
+            gnss.velocity_std_mps,
+        )
+        self._gamma_time = 0.0
+        self.v_coord = 0.0
+        self.v_coord_dot = 0.0
+        self.command = (0.0, 0.0)
+
+    @property
+    def state(self) -> QuadrotorState:
+        return self.model.state
+
+    def on_tick(self, k: int, t: float) -> None:
+        s, cfg = self.model.state, self.spec.sensors
+        if k % self.p_ctrl == 0:
+            accel = noisy(self.model.acceleration(), cfg.imu.accel_std_mps2, self.rng, self.noise)
+            self.nav.predict(accel, self.dt_ctrl)
+        if k % self.p_gnss == 0:
+            self.nav.correct(
+                noisy(s.position, cfg.gnss.position_std_m, self.rng, self.noise),
+                noisy(s.velocity, cfg.gnss.velocity_std_mps, self.rng, self.noise),
+            )
+        if k % self.p_ctrl == 0:
+            cmd = self.law.step(
+                self.nav.position, self.nav.velocity, self.dt_ctrl, self.v_coord, self.v_coord_dot
+            )
+            self.model.set_reference(cmd.accel_mps2, cmd.yaw_rad)
+            self.command = (float(np.linalg.norm(cmd.accel_mps2)), cmd.yaw_rad)
+            self._gamma_time = t + self.dt_ctrl
+
+    def physics(self, dt: float, current: tuple[float, float]) -> None:
+        self.model.step(dt)
+
+    def gamma_at(self, t: float) -> float:
+        return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
+
+    def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
+        s = self.model.state
+        gamma = self.gamma_at(t)
+        p_d = self.path.position(gamma)
+        err = s.position - p_d
+        along, cross, tangent_norm = _frame_errors(self.path, gamma, err[:2])
+        v_d = float(self.profile(gamma)[0]) + self.v_coord
+        speed = float(np.linalg.norm(s.velocity))
+        est = self.law.disturbance_estimate
+        return (
+            t, float(s.position[0]), float(s.position[1]), float(s.position[2]), s.yaw, speed,
+            gamma, self.law.gamma_dot, v_d, float(p_d[0]), float(p_d[1]), cross, along,
+            float(np.linalg.norm(err)), speed - tangent_norm * v_d, self.law.e_gamma,
+            float(est[0]), float(est[1]), float(est[2]), self.command[0], self.command[1],
+        )  # fmt: skip

@@ -1,0 +1,180 @@
+"""Load a scenario (built-in name or YAML file), apply ``--set`` overrides, explain errors.
+
+Every problem is raised as :class:`ScenarioError` with one line that names the field or file and
+what was expected, e.g. ``vehicles[1].gains.k_gamma: must be > 0, got -1``.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path as FsPath
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from encircle.sim.builtins import BUILTINS
+from encircle.sim.scenario import Scenario
+
+
+class ScenarioError(ValueError):
+    """An invalid scenario, file or override; the message is meant for the user as is."""
+
+
+def scenario_to_yaml(scenario: Scenario) -> str:
+    """The complete YAML of a scenario, every default explicit."""
+    data = scenario.model_dump(mode="json")
+    return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+
+
+def _describe(err: dict, data: Any) -> str:
+    """One line for one pydantic error, with the location written as a path."""
+    parts: list[str] = []
+    node = data
+    for item in err["loc"]:
+        # tagged unions put the tag in the location: skip it when the data has no such key
+        if isinstance(item, str) and isinstance(node, dict) and item not in node:
+            if item in (node.get("kind"), node.get("type")):
+                continue
+        if isinstance(item, int):
+            parts.append(f"[{item}]")
+        else:
+            parts.append(("." if parts else "") + str(item))
+        try:
+            node = node[item]
+        except (KeyError, IndexError, TypeError):
+            node = None
+    where = "".join(parts) or "scenario"
+    kind, ctx = err["type"], err.get("ctx", {})
+    got = err.get("input")
+    messages = {
+        "greater_than": f"must be > {ctx.get('gt')}",
+        "greater_than_equal": f"must be >= {ctx.get('ge')}",
+        "less_than": f"must be < {ctx.get('lt')}",
+        "less_than_equal": f"must be <= {ctx.get('le')}",
+        "missing": "is required",
+        "extra_forbidden": "is not a known field",
+        "literal_error": f"must be one of {ctx.get('expected')}",
+        "union_tag_invalid": f"must be one of {ctx.get('expected_tags')}",
+        "too_short": f"needs at least {ctx.get('min_length')} item(s)",
+    }
+    msg = messages.get(kind)
+    if msg is None:
+        msg = err["msg"]
+        msg = msg[0].lower() + msg[1:] if msg else kind
+        msg = re.sub(r"^value error, ", "", msg)
+    if kind not in ("missing", "extra_forbidden") and not isinstance(got, dict | list):
+        msg += f", got {got!r}"
+    return f"{where}: {msg}"
+
+
+def validate_scenario(data: Any, source: str = "scenario") -> Scenario:
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        errors = exc.errors()
+        first = _describe(errors[0], data)
+        more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
+        raise ScenarioError(f"{source}: {first}{more}") from None
+
+
+def load_scenario_data(name_or_path: str) -> tuple[dict, str]:
+    """Raw scenario data and a label for messages, from a built-in name or a YAML file."""
+    if name_or_path in BUILTINS:
+        return BUILTINS[name_or_path]().model_dump(mode="json"), name_or_path
+    path = FsPath(name_or_path)
+    if not path.exists():
+        known = ", ".join(sorted(BUILTINS))
+        raise ScenarioError(
+            f"{name_or_path}: no such built-in scenario or file (built-ins: {known})"
+        )
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read the file ({exc})") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ScenarioError(f"{path}: not valid YAML{where}") from None
+    return data, str(path)
+
+
+_KEY = re.compile(r"([^.\[\]]+)|\[([^\]]+)\]")
+
+
+def _split_key(key: str) -> list[str]:
+    tokens = [m.group(1) or m.group(2) for m in _KEY.finditer(key)]
+    if not tokens or "".join(f".{t}" for t in tokens).lstrip(".") == "":
+        raise ScenarioError(f"--set {key!r}: expected path.to.field=VALUE")
+    return tokens
+
+
+def apply_override(data: dict, assignment: str) -> None:
+    """Apply ``path.to.field=VALUE`` (VALUE parsed as YAML) to raw scenario data in place.
+
+    List items are addressed by index (``vehicles[1]`` or ``vehicles.1``) or, for vehicles, by
+    name (``vehicles.medusa.gains.k_gamma=0.4``).
+    """
+    if "=" not in assignment:
+        raise ScenarioError(f"--set {assignment!r}: expected path.to.field=VALUE")
+    key, raw = assignment.split("=", 1)
+    try:
+        value = yaml.safe_load(raw) if raw.strip() else ""
+    except yaml.YAMLError:
+        raise ScenarioError(f"--set {key}: the value {raw!r} is not valid YAML") from None
+    tokens = _split_key(key.strip())
+    node: Any = data
+    walked = ""
+    for i, tok in enumerate(tokens):
+        last = i == len(tokens) - 1
+        if isinstance(node, list):
+            index = None
+            if re.fullmatch(r"-?\d+", tok):
+                index = int(tok)
+            else:
+                names = [x.get("name") if isinstance(x, dict) else None for x in node]
+                if tok in names:
+                    index = names.index(tok)
+            if index is None or not -len(node) <= index < len(node):
+                raise ScenarioError(
+                    f"--set {key}: {walked or 'scenario'} has no item {tok!r} ({len(node)} item(s))"
+                )
+            walked += f"[{index}]"
+            if last:
+                node[index] = value
+            else:
+                node = node[index]
+        elif isinstance(node, dict):
+            if tok not in node:
+                known = ", ".join(map(str, node)) or "none"
+                raise ScenarioError(
+                    f"--set {key}: {walked or 'scenario'} has no field {tok!r} (fields: {known})"
+                )
+            walked += ("." if walked else "") + tok
+            if last:
+                node[tok] = value
+            else:
+                node = node[tok]
+        else:
+            raise ScenarioError(f"--set {key}: {walked} is a value, not a group of fields")
+
+
+def load_scenario(
+    name_or_path: str,
+    overrides: list[str] | None = None,
+    seed: int | None = None,
+    duration_s: float | None = None,
+) -> Scenario:
+    data, source = load_scenario_data(name_or_path)
+    if overrides:
+        # validate first so that override paths can rely on every default being present
+        data = validate_scenario(data, source).model_dump(mode="json")
+        for assignment in overrides:
+            apply_override(data, assignment)
+    if seed is not None:
+        data["seed"] = seed
+    if duration_s is not None:
+        data["duration_s"] = duration_s
+    return validate_scenario(data, source)

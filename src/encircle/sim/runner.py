@@ -1,0 +1,65 @@
+"""Run a scenario and write its outputs: metrics.json, the scenario, time series and figures.
+
+Files are written to a temporary name and renamed, so an interrupted run never leaves a
+half-written metrics file behind.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from encircle.analysis.metrics import mission_metrics
+from encircle.analysis.plots import plot_errors, plot_xy
+from encircle.sim.agents import RECORD_FIELDS
+from encircle.sim.engine import Simulation, SimulationResult
+from encircle.sim.loading import scenario_to_yaml
+from encircle.sim.scenario import Scenario
+
+
+def _atomic_write(path: FsPath, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[FsPath]:
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    scenario_file = out / "scenario.yaml"
+    _atomic_write(scenario_file, scenario_to_yaml(result.scenario))
+    written.append(scenario_file)
+    for name, series in result.series.items():
+        csv = out / f"timeseries_{name}.csv"
+        table = np.column_stack([series[f] for f in RECORD_FIELDS])
+        tmp = csv.with_name(csv.name + ".tmp")
+        np.savetxt(tmp, table, delimiter=",", header=",".join(RECORD_FIELDS), comments="",
+                   fmt="%.9g")  # fmt: skip
+        os.replace(tmp, csv)
+        written.append(csv)
+    written.append(plot_xy(result, out / "xy.png"))
+    written.append(plot_errors(result, out / "errors.png"))
+    metrics_file = out / "metrics.json"
+    _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")
+    written.append(metrics_file)
+    return written
+
+
+def run_scenario(
+    scenario: Scenario,
+    out: FsPath | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> tuple[SimulationResult, dict]:
+    """Simulate ``scenario``; when ``out`` is given, write every output there."""
+    start = time.perf_counter()
+    result = Simulation(scenario).run(progress=progress)
+    wall = time.perf_counter() - start
+    metrics = mission_metrics(result, wall)
+    if out is not None:
+        write_outputs(result, metrics, out)
+    return result, metrics
