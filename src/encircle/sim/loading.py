@@ -47,11 +47,19 @@ def _describe(err: dict, data: Any) -> str:
     where = "".join(parts) or "scenario"
     kind, ctx = err["type"], err.get("ctx", {})
     got = err.get("input")
+    if kind == "union_tag_invalid":
+        where += f".{ctx.get('discriminator', 'type').strip(chr(39))}"
+        got = ctx.get("tag")
+
+    def num(key):
+        value = ctx.get(key)
+        return f"{value:g}" if isinstance(value, int | float) else str(value)
+
     messages = {
-        "greater_than": f"must be > {ctx.get('gt')}",
-        "greater_than_equal": f"must be >= {ctx.get('ge')}",
-        "less_than": f"must be < {ctx.get('lt')}",
-        "less_than_equal": f"must be <= {ctx.get('le')}",
+        "greater_than": f"must be > {num('gt')}",
+        "greater_than_equal": f"must be >= {num('ge')}",
+        "less_than": f"must be < {num('lt')}",
+        "less_than_equal": f"must be <= {num('le')}",
         "missing": "is required",
         "extra_forbidden": "is not a known field",
         "literal_error": f"must be one of {ctx.get('expected')}",
