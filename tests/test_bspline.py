@@ -28,13 +28,13 @@ def scipy_spline(points: np.ndarray) -> BSpline:
 @settings(max_examples=60, deadline=None)
 def test_values_and_derivatives_equal_scipy(n, seed):
     rng = np.random.default_rng(seed)
-    points = rng.normal(scale=20.0, size=(n, 2))
+    points = rng.normal(scale=1.0, size=(n, 2))
     ours = UniformCubicBSpline(points)
     ref = scipy_spline(points)
     gamma = np.concatenate((rng.uniform(0, ours.gamma_max, 200), np.arange(n - 2.0)))
     for der in range(3):
         expected = ref(gamma, nu=der) if der else ref(gamma)
-        np.testing.assert_allclose(ours.evaluate(gamma, der), expected, rtol=0, atol=1e-12 * 20)
+        np.testing.assert_allclose(ours.evaluate(gamma, der), expected, rtol=0, atol=1e-12)
 
 
 def test_domain_end_is_included():
