@@ -215,19 +215,27 @@ class Lemniscate(Path):
 
 
 class BSplinePath(Path):
-    """A uniform cubic B-spline as a path (eqs. 2-7); ``gamma in [0, number of segments]``."""
+    """A uniform cubic B-spline as a path (eqs. 2-7).
 
-    def __init__(self, control_points) -> None:
+    ``gamma in [gamma_offset, gamma_offset + number of segments]``: a growing spline that drops
+    control points it no longer needs raises ``gamma_offset`` by as many, so that the gamma of
+    every point on the curve, and of every vehicle on it, never changes.
+    """
+
+    def __init__(self, control_points, gamma_offset: int = 0) -> None:
         self.spline = UniformCubicBSpline(control_points)
         self.dim = self.spline.control_points.shape[1]
-        self.gamma_max = self.spline.gamma_max
+        self.gamma_offset = int(gamma_offset)
+        self.gamma_min = float(self.gamma_offset)
+        self.gamma_max = self.gamma_offset + self.spline.gamma_max
 
     @property
     def control_points(self) -> np.ndarray:
         return self.spline.control_points
 
     def _eval(self, gamma, order):
-        return [self.spline.evaluate(gamma, der=k) for k in range(order + 1)]
+        local = gamma - self.gamma_offset
+        return [self.spline.evaluate(local, der=k) for k in range(order + 1)]
 
 
 class PathSequence(Path):

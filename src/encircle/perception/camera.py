@@ -1,0 +1,135 @@
+"""Pinhole camera fixed to the quadrotor, and the sea-surface plane (paper sec. 6.1, eqs. 49-52).
+
+Frames: world {U} is ENU; body {B} is x forward, y left, z up; the camera {C} is the optical
+frame (z along the optical axis, x to the right of the image, y down the image). The mount puts
+the camera ``offset_m`` from the centre of mass (21 mm below it) with its optical axis along body
+x pitched by ``pitch_deg`` (-45: down, looking ahead).
+
+``Omega = K [R_CU | T_CU]`` (eqs. 49-51) maps world points to pixels; for points on the sea,
+``Z_U = 0``, its columns 1, 2 and 4 form the plane homography ``H`` and a pixel maps back with
+``H^-1`` (eq. 52). ``H^-1 [x, y, 1]`` equals ``[X, Y, 1] / lambda`` with ``lambda`` the point's
+depth along the optical axis, so a pixel whose third component is not positive looks at the sky (its
+ray meets the plane behind the camera, or never): it is dropped, never turned into a far point.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from encircle.geometry.frames import rot_zyx
+
+
+@dataclass(frozen=True)
+class Intrinsics:
+    """Pinhole intrinsics; defaults are the paper's camera (eq. 71): 640 x 480, 80 deg HFOV."""
+
+    width_px: int = 640
+    height_px: int = 480
+    fx: float = 381.4  # f_d s_x [px]
+    fy: float = 381.4  # f_d s_y [px]
+    cx: float = 320.5  # [px]
+    cy: float = 240.5  # [px]
+
+    def matrix(self) -> np.ndarray:
+        return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
+
+
+@dataclass(frozen=True)
+class Mount:
+    """Fixed camera mount on the body: position [m] in {B} and pitch of the optical axis [deg]."""
+
+    offset_m: tuple[float, float, float] = (0.0, 0.0, -0.021)
+    pitch_deg: float = -45.0
+
+    def body_from_camera(self) -> np.ndarray:
+        """Rotation ``{}^B_C R``: its columns are the camera axes expressed in {B}."""
+        p = math.radians(self.pitch_deg)
+        z_c = np.array([math.cos(p), 0.0, math.sin(p)])  # optical axis
+        x_c = np.array([0.0, -1.0, 0.0])  # image right = body right
+        y_c = np.cross(z_c, x_c)  # image down
+        return np.column_stack((x_c, y_c, z_c))
+
+
+@dataclass(frozen=True)
+class CameraPose:
+    """The drone's pose from its navigation system: ENU position [m], Z-Y-X attitude [rad]."""
+
+    position: tuple[float, float, float]
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+
+
+@dataclass
+class Camera:
+    intrinsics: Intrinsics = field(default_factory=Intrinsics)
+    mount: Mount = field(default_factory=Mount)
+
+    def extrinsics(self, pose: CameraPose) -> tuple[np.ndarray, np.ndarray]:
+        """``(R_CU, T_CU)``: world to camera, ``x_C = R_CU x_U + T_CU`` (eq. 50)."""
+        r_ub = rot_zyx(pose.roll, pose.pitch, pose.yaw)
+        r_bc = self.mount.body_from_camera()
+        r_uc = r_ub @ r_bc
+        cam_u = np.asarray(pose.position, dtype=float) + r_ub @ np.asarray(self.mount.offset_m)
+        r_cu = r_uc.T
+        return r_cu, -r_cu @ cam_u
+
+    def projection_matrix(self, pose: CameraPose) -> np.ndarray:
+        """``Omega = K [R_CU | T_CU]`` (eq. 51), 3 x 4."""
+        r_cu, t_cu = self.extrinsics(pose)
+        return self.intrinsics.matrix() @ np.column_stack((r_cu, t_cu))
+
+    def plane_homography(self, pose: CameraPose) -> np.ndarray:
+        """``H`` with ``lambda [x, y, 1] = H [X, Y, 1]`` for points on ``Z_U = 0`` (eq. 52)."""
+        omega = self.projection_matrix(pose)
+        return omega[:, [0, 1, 3]]
+
+    def world_to_pixel(self, points, pose: CameraPose) -> tuple[np.ndarray, np.ndarray]:
+        """Pixels ``(N, 2)`` of world points ``(N, 3)`` and a mask of those in front of the camera.
+
+        The mask says nothing of the image bounds; see :meth:`in_image`.
+        """
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        h = self.projection_matrix(pose) @ np.column_stack((pts, np.ones(len(pts)))).T
+        depth = h[2]
+        front = depth > 1e-9
+        with np.errstate(divide="ignore", invalid="ignore"):
+            pix = (h[:2] / np.where(front, depth, np.nan)).T
+        return pix, front
+
+    def in_image(self, pixels) -> np.ndarray:
+        pix = np.atleast_2d(np.asarray(pixels, dtype=float))
+        w, h = self.intrinsics.width_px, self.intrinsics.height_px
+        return (
+            np.isfinite(pix).all(axis=1)
+            & (pix[:, 0] >= 0)
+            & (pix[:, 0] <= w - 1)
+            & (pix[:, 1] >= 0)
+            & (pix[:, 1] <= h - 1)
+        )
+
+    def pixel_to_plane(
+        self, pixels, pose: CameraPose, max_range_m: float = 1000.0
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sea-surface points ``(M, 2)`` of pixels ``(N, 2)`` by eq. 52, and the kept-pixel mask.
+
+        A pixel is kept when its ray meets ``Z_U = 0`` in front of the camera within
+        ``max_range_m`` of it; pixels at or above the horizon, and non-finite ones, are dropped.
+        """
+        pix = np.atleast_2d(np.asarray(pixels, dtype=float)).reshape(-1, 2)
+        h = self.plane_homography(pose)
+        try:
+            h_inv = np.linalg.inv(h)
+        except np.linalg.LinAlgError:  # the camera centre lies on the plane
+            return np.zeros((0, 2)), np.zeros(len(pix), dtype=bool)
+        if not np.all(np.isfinite(h_inv)):
+            return np.zeros((0, 2)), np.zeros(len(pix), dtype=bool)
+        finite = np.isfinite(pix).all(axis=1)
+        hom = h_inv @ np.column_stack((np.where(finite[:, None], pix, 0.0), np.ones(len(pix)))).T
+        inv_depth = hom[2]
+        keep = finite & (inv_depth > 1.0 / max_range_m)
+        xy = (hom[:2, keep] / inv_depth[keep]).T
+        return xy, keep

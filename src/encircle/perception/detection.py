@@ -1,0 +1,91 @@
+"""Boundary detection in the drone's image (paper sec. 7): pixels on the spill's edge.
+
+A detector turns an image into a :class:`Detection`: the boundary pixels ``(N, 2)`` as
+``(x, y)`` = (column, row), and the centroid of the detected region, which tells the planner on
+which side of the boundary the spill lies. The default follows the paper: threshold the red
+colours (HSV), then Canny edges on the binary mask. :class:`MaskDetector` takes a binary mask
+from a user's own segmentation instead.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import cv2
+import numpy as np
+
+
+@dataclass
+class Detection:
+    pixels: np.ndarray  # (N, 2) float, (x = column, y = row)
+    region_centroid: np.ndarray | None  # (2,) pixel, or None when nothing was detected
+    region_area_px: int
+
+    @classmethod
+    def empty(cls) -> Detection:
+        return cls(np.zeros((0, 2)), None, 0)
+
+
+class Detector(Protocol):
+    def detect(self, image: np.ndarray) -> Detection: ...
+
+
+def _edges_of_mask(mask: np.ndarray, min_area_px: int) -> Detection:
+    mask = (mask > 0).astype(np.uint8)
+    if min_area_px > 1:  # drop specks: connected components smaller than the minimum
+        _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < min_area_px)
+        small = small[small != 0]
+        if small.size:
+            mask[np.isin(labels, small)] = 0
+    area = int(mask.sum())
+    if area == 0:
+        return Detection.empty()
+    edges = cv2.Canny(mask * 255, 50, 150)
+    rows, cols = np.nonzero(edges)
+    # edges along the image border are the frame, not the spill's boundary
+    h, w = mask.shape
+    inside = (cols > 0) & (cols < w - 1) & (rows > 0) & (rows < h - 1)
+    pixels = np.column_stack((cols[inside], rows[inside])).astype(float)
+    m = cv2.moments(mask, binaryImage=True)
+    centroid = np.array([m["m10"] / m["m00"], m["m01"] / m["m00"]])
+    return Detection(pixels, centroid, area)
+
+
+@dataclass
+class RedThresholdCanny:
+    """The paper's detector: red hues in HSV (both ends of the hue circle), then Canny."""
+
+    min_saturation: int = 100
+    min_value: int = 60
+    hue_width: int = 10  # red is hue < width or hue > 180 - width (OpenCV hue is 0..180)
+    min_area_px: int = 30
+
+    def mask(self, image_bgr: np.ndarray) -> np.ndarray:
+        if image_bgr.ndim != 3 or image_bgr.shape[2] != 3:
+            raise ValueError(f"expected a BGR image of shape (H, W, 3), got {image_bgr.shape}")
+        hsv = cv2.cvtColor(np.ascontiguousarray(image_bgr, dtype=np.uint8), cv2.COLOR_BGR2HSV)
+        lo1 = np.array([0, self.min_saturation, self.min_value], dtype=np.uint8)
+        hi1 = np.array([self.hue_width, 255, 255], dtype=np.uint8)
+        lo2 = np.array([180 - self.hue_width, self.min_saturation, self.min_value], dtype=np.uint8)
+        hi2 = np.array([180, 255, 255], dtype=np.uint8)
+        mask = cv2.inRange(hsv, lo1, hi1) | cv2.inRange(hsv, lo2, hi2)
+        # close pinholes left by noise and glare before taking edges
+        return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+
+    def detect(self, image_bgr: np.ndarray) -> Detection:
+        return _edges_of_mask(self.mask(image_bgr), self.min_area_px)
+
+
+@dataclass
+class MaskDetector:
+    """Boundary of a user's binary segmentation mask (non-zero = spill)."""
+
+    min_area_px: int = 30
+
+    def detect(self, mask: np.ndarray) -> Detection:
+        mask = np.asarray(mask)
+        if mask.ndim != 2:
+            raise ValueError(f"expected a 2-D mask, got shape {mask.shape}")
+        return _edges_of_mask(mask, self.min_area_px)

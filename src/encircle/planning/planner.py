@@ -1,0 +1,184 @@
+"""The onboard boundary planner (paper sec. 6): pixels or points in, a new path (or a reason) out.
+
+One call of :meth:`BoundaryPlanner.update` does what the paper's quadrotor does at 1 Hz: boundary
+pixels to sea-surface points (eq. 52), Algorithm 2, Algorithm 3, the fit of eqs. 54-62 and the
+concatenation of Algorithm 4. It takes numbers and returns numbers (no simulator, clock or file),
+so a real drone can feed it its images and navigation poses. It never returns a path with a NaN
+or a kink: a fit that is not finite, or that bends tighter than ``max_curvature_per_m``, is
+refused and the old path kept, with the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from encircle.geometry.paths import BSplinePath, Path
+from encircle.perception.camera import Camera, CameraPose
+from encircle.perception.detection import Detection
+from encircle.planning.fitting import (
+    chord_length,
+    chord_parameters,
+    fit_bspline,
+    number_of_control_points,
+)
+from encircle.planning.growing import GrowingSpline
+from encircle.planning.pointcloud import order_points, remove_behind
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    neighbour_radius_m: float = 0.6  # N_J (Table A1)
+    lam: float = 0.05  # lambda, weight of int |C'|^2 (Table A1)
+    beta: float = 0.01  # beta, weight of int |C''|^2 (Table A1)
+    rho_m: float = 4.0  # metres per control point (eq. 56; "1/rho = 4.0", see facts.md)
+    rate_hz: float = 1.0  # re-planning rate
+    min_points: int = 15  # fewer ordered points than this: no update
+    max_range_m: float = 150.0  # farther points are dropped (grazing pixels are inaccurate)
+    max_curvature_per_m: float = 0.5  # a tighter bend is a kink: refused
+    spill_side: str = "right"  # side of the direction of travel where the spill lies
+    max_control_points: int = 60  # cap per fit (long visible spans)
+    # Eq. 56 counts the three held control points of eq. 62, which add no freedom to the new
+    # fit: adding them back gives one free control point per rho metres (0: eq. 56 literally).
+    held_control_points_extra: int = 3
+
+    def __post_init__(self) -> None:
+        for name in ("neighbour_radius_m", "rho_m", "rate_hz", "max_range_m",
+                     "max_curvature_per_m"):  # fmt: skip
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
+                raise ValueError(f"planner.{name}: must be > 0, got {value!r}")
+        if self.lam < 0 or self.beta < 0:
+            raise ValueError("planner.lam and planner.beta must be >= 0")
+        if self.spill_side not in ("left", "right"):
+            raise ValueError(
+                f"planner.spill_side: must be 'left' or 'right', got {self.spill_side!r}"
+            )
+        if self.max_control_points < 4:
+            raise ValueError("planner.max_control_points: must be >= 4")
+
+
+@dataclass
+class PlanResult:
+    """A new path, or ``path is None`` and ``reason`` says why the old one stays."""
+
+    path: BSplinePath | None
+    reason: str
+    gamma_s: int | None = None
+    new_control_points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    points: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # all projected points
+    ordered: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # the fitted chain
+    fit_rms_m: float = math.nan
+    #: gamma of the first and last fitted (seen) points: the span the camera actually saw
+    seen_span: tuple[float, float] = (math.nan, math.nan)
+
+    @property
+    def updated(self) -> bool:
+        return self.path is not None
+
+
+class BoundaryPlanner:
+    def __init__(self, config: PlannerConfig | None = None, camera: Camera | None = None) -> None:
+        self.config = config or PlannerConfig()
+        self.camera = camera or Camera()
+        self.spline: GrowingSpline | None = None
+        self._last_t: float | None = None
+
+    @property
+    def path(self) -> BSplinePath | None:
+        return None if self.spline is None else self.spline.path()
+
+    def update(
+        self,
+        detection: Detection,
+        pose: CameraPose,
+        current_path: Path,
+        gamma_drone: float,
+        t: float | None = None,
+        first_gamma: int = 0,
+    ) -> PlanResult:
+        """Re-plan from one camera frame's detection and the pose it was taken at."""
+        pixels = np.asarray(detection.pixels, dtype=float).reshape(-1, 2)
+        points, _ = self.camera.pixel_to_plane(pixels, pose, self.config.max_range_m)
+        inside = None
+        if detection.region_centroid is not None:
+            c, ok = self.camera.pixel_to_plane(np.asarray(detection.region_centroid)[None], pose,
+                                               10 * self.config.max_range_m)  # fmt: skip
+            inside = c[0] if ok[0] else None
+        return self.update_from_points(points, current_path, gamma_drone, inside, t, first_gamma)
+
+    def update_from_points(
+        self,
+        points,
+        current_path: Path,
+        gamma_drone: float,
+        inside_point=None,
+        t: float | None = None,
+        first_gamma: int = 0,
+    ) -> PlanResult:
+        """Re-plan from boundary points on the sea surface (world, metres).
+
+        ``current_path`` and ``gamma_drone`` locate the drone's virtual target; before the first
+        plan they give the start point and heading (first acquisition), and the first spline
+        starts at ``gamma = first_gamma``.
+        """
+        cfg = self.config
+        if t is not None and self._last_t is not None and t - self._last_t < 1.0 / cfg.rate_hz:
+            return PlanResult(None, "rate: too soon since the last re-plan")
+        pts = (
+            np.asarray(points, dtype=float).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
+        )
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        if not math.isfinite(gamma_drone):
+            return PlanResult(None, "gamma of the drone is not finite", points=pts)
+        if len(pts) < cfg.min_points:
+            return PlanResult(None, f"too few boundary points ({len(pts)})", points=pts)
+        if self.spline is None:
+            p, d1 = current_path.derivatives(gamma_drone, 1)
+            p_s, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
+            tangent = np.array([math.cos(heading), math.sin(heading)])
+            fixed = np.vstack((p_s - cfg.rho_m * tangent, p_s, p_s + cfg.rho_m * tangent))
+            gamma_s = int(first_gamma)
+        else:
+            gamma_s, fixed = self.spline.replanning_start(gamma_drone)
+            path = self.spline.path()
+            p, d1 = path.derivatives(float(gamma_s), 1)
+            p_s, heading = p[:2], math.atan2(d1[1], d1[0])
+        if not (np.all(np.isfinite(fixed)) and math.isfinite(heading)):
+            return PlanResult(None, "the re-planning point is not finite", points=pts)
+        ahead = remove_behind(pts, p_s, heading)
+        if len(ahead) < cfg.min_points:
+            return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
+        chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, cfg.spill_side)
+        ordered = chain.points
+        if len(ordered) - 1 < cfg.min_points:
+            return PlanResult(None, f"ordered chain too short ({len(ordered) - 1} points)",
+                              points=pts, ordered=ordered)  # fmt: skip
+        n_control = min(
+            number_of_control_points(chord_length(ordered), cfg.rho_m)
+            + cfg.held_control_points_extra,
+            cfg.max_control_points,
+        )
+        fit = fit_bspline(ordered, n_control, cfg.lam, cfg.beta, fixed=fixed,
+                          gamma=chord_parameters(ordered, n_control))  # fmt: skip
+        control = fit.control_points
+        if not np.all(np.isfinite(control)):
+            return PlanResult(None, "fit is not finite", points=pts, ordered=ordered)
+        check = BSplinePath(control)
+        g = np.linspace(0.0, check.gamma_max, 20 * (len(control) - 3) + 1)
+        curvature = np.abs(check.curvature(g))
+        if not np.all(np.isfinite(curvature)) or curvature.max() > cfg.max_curvature_per_m:
+            reason = f"kink: curvature {curvature.max():.2f} 1/m > {cfg.max_curvature_per_m:g}"
+            return PlanResult(None, reason, points=pts, ordered=ordered)
+        if self.spline is None:
+            self.spline = GrowingSpline(control, gamma_offset=gamma_s)
+            appended = control.copy()
+        else:
+            appended = self.spline.extend(gamma_s, control)
+        self._last_t = t
+        span = (gamma_s + float(fit.gamma[1]), gamma_s + float(fit.gamma[-1]))
+        return PlanResult(
+            self.spline.path(), "updated", gamma_s, appended, pts, ordered, fit.rms_m, span
+        )

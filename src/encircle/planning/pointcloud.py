@@ -1,0 +1,112 @@
+"""Pre-processing of the planar point cloud (paper sec. 6.2, Algorithms 2 and 3).
+
+Algorithm 2 drops the points behind the re-planning point ``p_s`` (negative x in the tangent
+frame at ``p_s``, eq. 53). Algorithm 3 orders the rest: a radius graph of the points (KD-tree,
+neighbours within ``N_J``), its minimum spanning tree, and the longest branch (most points) from
+``p_s`` found by breadth-first search; what is not on it (outliers, other blobs) is discarded.
+``p_s`` is rarely within ``N_J`` of a boundary point (at first sight of the spill it can be
+metres away), so it is linked explicitly (facts.md): to its ``link_k`` nearest points rather than
+the single nearest, so that one outlier near ``p_s`` cannot cut it off from the boundary (the
+minimum spanning tree keeps the shortest of those links that it needs). Everything is sparse:
+O(K log K), no K x K matrix.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+from scipy.spatial import cKDTree
+
+
+def remove_behind(points: np.ndarray, p_s, psi_s: float) -> np.ndarray:
+    """Algorithm 2: the points with ``X°x = [cos psi_s, sin psi_s] . (X - p_s) >= 0`` (eq. 53)."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    d = pts - np.asarray(p_s, dtype=float)
+    ahead = d[:, 0] * math.cos(psi_s) + d[:, 1] * math.sin(psi_s) >= 0.0
+    return pts[ahead]
+
+
+@dataclass
+class OrderedPoints:
+    """The ordered chain from ``p_s`` (row 0 is ``p_s`` itself) and bookkeeping for reports."""
+
+    points: np.ndarray  # (K, 2), starts with p_s
+    discarded: int  # input points not on the chain
+    link_m: float  # length of the explicit link from p_s to its nearest point [m]
+
+
+def _chain(pred: np.ndarray, leaf: int) -> list[int]:
+    chain = []
+    node = leaf
+    while node >= 0:
+        chain.append(node)
+        node = pred[node]
+    return chain[::-1]
+
+
+def order_points(
+    points: np.ndarray,
+    p_s,
+    radius_m: float,
+    inside_point=None,
+    spill_side: str = "right",
+    side_check_m: float = 3.0,
+    link_k: int = 8,
+) -> OrderedPoints:
+    """Algorithm 3. ``inside_point`` (a point inside the spill), when given, picks among the
+    longest branches one along which the spill lies on ``spill_side`` of the direction of travel.
+    """
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    p_s = np.asarray(p_s, dtype=float)
+    if len(pts) == 0:
+        return OrderedPoints(p_s[None, :].copy(), 0, math.nan)
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(radius_m, output_type="ndarray")
+    k = min(link_k, len(pts))
+    link_d, nearest = tree.query(p_s, k=k)
+    nearest = np.atleast_1d(nearest)
+    link_m = float(np.atleast_1d(link_d)[0])
+    n = len(pts) + 1  # node 0 is p_s, node j + 1 is pts[j]
+    i = np.concatenate((np.zeros(k, dtype=np.intp), pairs[:, 0] + 1))
+    j = np.concatenate((nearest + 1, pairs[:, 1] + 1))
+    all_nodes = np.vstack((p_s, pts))
+    w = np.linalg.norm(all_nodes[i] - all_nodes[j], axis=1) + 1e-9  # 0 would mean "no edge"
+    graph = sp.coo_matrix((w, (i, j)), shape=(n, n)).tocsr()
+    mst = minimum_spanning_tree(graph)
+    order, pred = breadth_first_order(mst, 0, directed=False, return_predecessors=True)
+    pred = np.where(pred < 0, -1, pred)
+    depth = np.zeros(n, dtype=np.int64)
+    for node in order[1:]:
+        depth[node] = depth[pred[node]] + 1
+    reached = order[1:]
+    leaves_by_depth = reached[np.argsort(-depth[reached], kind="stable")]
+    chain = _chain(pred, int(leaves_by_depth[0])) if len(reached) else [0]
+    if inside_point is not None and len(chain) > 2:
+        want = -1.0 if spill_side == "right" else 1.0
+        inside = np.asarray(inside_point, dtype=float)
+        tried = 0
+        for leaf in leaves_by_depth:
+            if tried >= 25 or depth[leaf] < 0.5 * depth[leaves_by_depth[0]]:
+                break
+            candidate = _chain(pred, int(leaf))
+            if _side(all_nodes[candidate], inside, side_check_m) == want:
+                chain = candidate
+                break
+            tried += 1
+    ordered = all_nodes[chain]
+    return OrderedPoints(ordered, len(pts) - (len(chain) - 1), float(link_m))
+
+
+def _side(chain_xy: np.ndarray, inside: np.ndarray, along_m: float) -> float:
+    """+1 if ``inside`` lies left of the chain's initial direction, -1 if right."""
+    start = chain_xy[1] if len(chain_xy) > 1 else chain_xy[0]
+    dist = np.linalg.norm(chain_xy[1:] - start, axis=1)
+    far = np.flatnonzero(dist >= along_m)
+    end = chain_xy[1 + far[0]] if far.size else chain_xy[-1]
+    t = end - start
+    r = inside - start
+    return 1.0 if t[0] * r[1] - t[1] * r[0] > 0 else -1.0

@@ -1,0 +1,42 @@
+"""Reference solver for tests and benchmarks only: eq. 59 under eq. 62 with SciPy's SLSQP,
+the paper's own choice (sec. 7), with the analytic gradient."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import minimize
+
+from encircle.geometry.bspline import basis_matrix, regularisation_matrix
+
+
+def fit_bspline_slsqp(points, gamma, n_control, lam=0.05, beta=0.01, fixed=None, x0=None):
+    pts = np.asarray(points, dtype=float)
+    b = basis_matrix(gamma, n_control)
+    q = (b.T @ b + lam * regularisation_matrix(n_control, 1)
+         + beta * regularisation_matrix(n_control, 2)).toarray()  # fmt: skip
+    bx = b.T @ pts  # (n, 2)
+    const = float(np.sum(pts**2))
+
+    def fun(x):
+        p = x.reshape(2, n_control).T
+        return float(np.sum(p * (q @ p)) - 2 * np.sum(p * bx) + const)
+
+    def jac(x):
+        p = x.reshape(2, n_control).T
+        return (2 * (q @ p) - 2 * bx).T.reshape(-1)
+
+    constraints = []
+    if fixed is not None:
+        fixed = np.asarray(fixed, dtype=float).reshape(3, 2)
+        sel = np.zeros((6, 2 * n_control))
+        target = np.zeros(6)
+        for k in range(2):
+            for i in range(3):
+                sel[3 * k + i, k * n_control + i] = 1.0
+                target[3 * k + i] = fixed[i, k]
+        constraints.append({"type": "eq", "fun": lambda x: sel @ x - target, "jac": lambda x: sel})
+    if x0 is None:
+        x0 = np.zeros(2 * n_control)
+    res = minimize(fun, x0, jac=jac, constraints=constraints, method="SLSQP",
+                   options={"maxiter": 2000, "ftol": 1e-14})  # fmt: skip
+    return res.x.reshape(2, n_control).T, float(res.fun), res

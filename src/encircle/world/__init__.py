@@ -1,0 +1,1 @@
+"""The simulated world: spill outlines and (later) the spill field, current and wind."""
