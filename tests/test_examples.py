@@ -10,7 +10,10 @@ import pytest
 
 EXAMPLES = sorted((Path(__file__).parent.parent / "examples").glob("*.py"))
 #: example file -> (the final line's label, the largest acceptable value)
-EXPECTED = {"onboard_asv_law.py": ("final path-following error", 0.1)}
+EXPECTED = {
+    "onboard_asv_law.py": ("final path-following error", 0.1),
+    "onboard_planner.py": ("final worst distance to the true boundary", 1.0),
+}
 
 
 def test_every_example_has_an_expectation():

@@ -150,6 +150,48 @@ def validate(
     out_console.print(f"ok: {sc.name} ({len(sc.vehicles)} vehicle(s), {sc.duration_s:g} s)")
 
 
+@app.command()
+def bench(
+    what: Annotated[str, typer.Argument(help="which benchmark: planner or all")] = "all",
+    json_file: Annotated[
+        FsPath | None, typer.Option("--json", help="also write the figures to this JSON file")
+    ] = None,
+) -> None:
+    """Measure speed side by side in one run (ratios and medians; never asserted in tests)."""
+    import json
+
+    from encircle import bench as benchmarks
+
+    if what not in ("planner", "all"):
+        _fail(f"bench: unknown benchmark {what!r} (known: planner, all)")
+    results = benchmarks.run(what)
+    fit, step = results["planner"]["fit"], results["planner"]["step"]
+    table = Table(title="planner benchmark")
+    table.add_column("measure")
+    table.add_column("value", justify="right")
+    table.add_row(f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form [ms]",
+                  f"{fit['closed_form_ms']:.3f}")  # fmt: skip
+    table.add_row("fit: SLSQP reference [ms]", f"{fit['slsqp_ms']:.1f}")
+    table.add_row("fit: speed-up (SLSQP / closed form)", f"{fit['speedup']:.0f}x")
+    table.add_row("fit: max control-point difference [m]",
+                  f"{fit['max_control_point_difference_m']:.2e}")  # fmt: skip
+    table.add_row(
+        "planner step, pixels to path: median / p95 [ms]",
+        f"{step['planner_step_ms']['median']:.2f} / {step['planner_step_ms']['p95']:.2f}",
+    )
+    table.add_row("detection (threshold + Canny): median [ms]",
+                  f"{step['detection_ms']['median']:.2f}")  # fmt: skip
+    table.add_row(
+        "frames updated / boundary pixels (median)",
+        f"{step['updated']}/{step['frames']} / {step['boundary_pixels_median']:.0f}",
+    )
+    m = results["machine"]
+    table.caption = f"{m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}"
+    out_console.print(table)
+    if json_file is not None:
+        json_file.write_text(json.dumps(results, indent=2) + "\n")
+
+
 def main() -> None:
     app()
 

@@ -79,20 +79,51 @@ def segment_index(gamma: np.ndarray, n_control_points: int) -> np.ndarray:
     return np.clip(np.floor(gamma), 0, last).astype(np.intp)
 
 
-def basis_rows(gamma: np.ndarray, n_control_points: int, der: int = 0):
+def basis_columns(gamma, n_control_points: int, der: int = 0):
+    """Like :func:`basis_rows` but with the values transposed, shape ``(4, q)`` (fast path).
+
+    The four uniform cubic basis polynomials of eq. 6 written out (Horner form).
+    """
+    if n_control_points < 4:
+        raise ValueError(f"a cubic B-spline needs >= 4 control points, got {n_control_points}")
+    gamma = np.asarray(gamma, dtype=float).reshape(-1)
+    first = segment_index(gamma, n_control_points)
+    t = gamma - first
+    vt = np.empty((4, t.size))
+    if der == 0:
+        u = 1.0 - t
+        t2 = t * t
+        np.multiply(t2, t * (1.0 / 6.0), out=vt[3])
+        np.multiply(u * u, u * (1.0 / 6.0), out=vt[0])
+        np.subtract(3.0 * vt[3], t2, out=vt[1])
+        vt[1] += 2.0 / 3.0
+        np.subtract(1.0 - vt[0], vt[1], out=vt[2])  # partition of unity
+        vt[2] -= vt[3]
+    elif der == 1:
+        u = 1.0 - t
+        t2 = t * t
+        vt[0] = -0.5 * u * u
+        vt[1] = 1.5 * t2 - 2.0 * t
+        vt[2] = -1.5 * t2 + t + 0.5
+        vt[3] = 0.5 * t2
+    elif der == 2:
+        vt[0] = 1.0 - t
+        vt[1] = 3.0 * t - 2.0
+        vt[2] = -3.0 * t + 1.0
+        vt[3] = t
+    else:
+        vt[:] = (_monomials(t, der) @ BASIS_MATRIX).T
+    return first, vt
+
+
+def basis_rows(gamma, n_control_points: int, der: int = 0):
     """The four non-zero basis values per parameter and the index of the first one.
 
     Returns ``(first, values)`` with ``first`` shape ``(q,)`` and ``values`` shape ``(q, 4)``:
     row ``k`` of the basis matrix has ``values[k]`` in columns ``first[k] .. first[k] + 3``.
     """
-    if n_control_points < 4:
-        raise ValueError(
-            f"a cubic B-spline needs at least 4 control points, got {n_control_points}"
-        )
-    gamma = np.asarray(gamma, dtype=float).reshape(-1)
-    first = segment_index(gamma, n_control_points)
-    values = _monomials(gamma - first, der) @ BASIS_MATRIX
-    return first, values
+    first, vt = basis_columns(gamma, n_control_points, der)
+    return first, vt.T
 
 
 def basis_matrix(gamma, n_control_points: int, der: int = 0) -> sp.csr_matrix:
@@ -133,6 +164,23 @@ def regularisation_matrix(n_control_points: int, der: int) -> sp.csr_matrix:
     )
 
 
+def combine(first: np.ndarray, vt: np.ndarray, control_points: np.ndarray) -> np.ndarray:
+    """``sum_i vt[i] * P[first + i]``: the curve (or a derivative) from basis columns (4, q).
+
+    Written with 1-D ``np.take`` per coordinate: several times faster than 2-D fancy indexing
+    or an einsum over gathered windows for the thousands of rows a fit has.
+    """
+    idx = [first + i for i in range(4)]
+    out = np.empty((len(first), control_points.shape[1]))
+    for d in range(control_points.shape[1]):
+        col = np.ascontiguousarray(control_points[:, d])
+        acc = vt[0] * np.take(col, idx[0])
+        for i in range(1, 4):
+            acc += vt[i] * np.take(col, idx[i])
+        out[:, d] = acc
+    return out
+
+
 class UniformCubicBSpline:
     """A uniform cubic B-spline curve in R^d defined by its control points (eq. 2, 6).
 
@@ -160,7 +208,6 @@ class UniformCubicBSpline:
     def evaluate(self, gamma, der: int = 0) -> np.ndarray:
         """``C^(der)(gamma)``: shape ``(q, d)`` for an array, ``(d,)`` for a scalar."""
         scalar = np.ndim(gamma) == 0
-        first, values = basis_rows(gamma, self.n_control_points, der)
-        idx = first[:, None] + np.arange(4)[None, :]
-        out = np.einsum("qk,qkd->qd", values, self.control_points[idx])
+        first, vt = basis_columns(gamma, self.n_control_points, der)
+        out = combine(first, vt, self.control_points)
         return out[0] if scalar else out

@@ -15,7 +15,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import LinAlgError, solveh_banded
 
-from encircle.geometry.bspline import basis_rows, segment_gram
+import math
+from functools import lru_cache
+
+from encircle.geometry.bspline import basis_columns, combine, segment_gram
 
 BANDWIDTH = 3
 
@@ -42,33 +45,62 @@ def chord_parameters(points: np.ndarray, n_control: int) -> np.ndarray:
     return np.concatenate(([0.0], np.cumsum(steps) / total * gamma_max))
 
 
-def _banded_normal_matrix(gamma, n_control, lam, beta):
-    """Upper banded storage (``solveh_banded``) of ``B^T B + lambda R1 + beta R2``, and B's rows."""
-    first, values = basis_rows(gamma, n_control)
+_GRAM1 = segment_gram(1)
+_GRAM2 = segment_gram(2)
+# the ten (i, i + d) entries of a 4 x 4 symmetric block that fall in the upper band
+_PAIRS_I = np.array([i for d in range(BANDWIDTH + 1) for i in range(BANDWIDTH + 1 - d)])
+_PAIRS_D = np.array([d for d in range(BANDWIDTH + 1) for _ in range(BANDWIDTH + 1 - d)])
+# A[3 + r, c] couples the free point 3 + r to the held point c when c >= r (band of width 3)
+_COUPLE_R, _COUPLE_C = np.array([(r, c) for r in range(3) for c in range(r, 3)]).T
+
+
+@lru_cache(maxsize=64)
+def _regularisation_band(n_control: int, lam: float, beta: float) -> np.ndarray:
+    """Upper banded storage of ``lambda R1 + beta R2`` (App. D), cached: it only depends on N_C."""
+    reg = lam * _GRAM1 + beta * _GRAM2
     ab = np.zeros((BANDWIDTH + 1, n_control))
-    for d in range(BANDWIDTH + 1):
-        for i in range(BANDWIDTH + 1 - d):
-            ab[BANDWIDTH - d] += np.bincount(
-                first + i + d, weights=values[:, i] * values[:, i + d], minlength=n_control
-            )
-    reg = lam * segment_gram(1) + beta * segment_gram(2)
     seg = np.arange(n_control - 3)
-    for d in range(BANDWIDTH + 1):
-        for i in range(BANDWIDTH + 1 - d):
-            ab[BANDWIDTH - d, seg + i + d] += reg[i, i + d]
-    return ab, first, values
+    for i, d in zip(_PAIRS_I, _PAIRS_D, strict=True):
+        ab[BANDWIDTH - d, seg + i + d] += reg[i, i + d]
+    ab.setflags(write=False)
+    return ab
+
+
+def _banded_normal_matrix(gamma, n_control, lam, beta):
+    """Upper banded storage (``solveh_banded``) of ``B^T B + lambda R1 + beta R2``, and B's
+    columns. Every point adds the outer product of its four basis values at rows/columns
+    ``first + i``; all of them are accumulated with one ``bincount`` over the flattened band.
+    """
+    first, vt = basis_columns(gamma, n_control)
+    products = vt[_PAIRS_I] * vt[_PAIRS_I + _PAIRS_D]  # (10, q)
+    offsets = (BANDWIDTH - _PAIRS_D) * n_control + _PAIRS_I + _PAIRS_D
+    flat = offsets[:, None] + first[None, :]
+    ab = np.bincount(flat.ravel(), weights=products.ravel(), minlength=4 * n_control)
+    ab = ab.reshape(BANDWIDTH + 1, n_control) + _regularisation_band(n_control, lam, beta)
+    return ab, first, vt
+
+
+def _cost(control, first, vt, points, lam, beta):
+    """Residuals ``C(gamma_k) - X_k`` and ``f(P)`` of eq. 59 (regularisation per segment)."""
+    resid = combine(first, vt, control) - points
+    windows = control[np.arange(len(control) - 3)[:, None] + np.arange(4)]  # (segments, 4, 2)
+    reg = float(np.sum(((lam * _GRAM1 + beta * _GRAM2) @ windows) * windows))
+    return resid, float(np.sum(resid**2) + reg)
+
+
+def _banded_quadratic(ab: np.ndarray, p: np.ndarray) -> float:
+    """``sum_k P_k^T A P_k`` over the coordinates, for ``A`` in upper banded storage."""
+    total = float(np.dot(ab[BANDWIDTH], np.einsum("ij,ij->i", p, p)))
+    for d in range(1, BANDWIDTH + 1):
+        total += 2.0 * float(np.dot(ab[BANDWIDTH - d, d:], np.einsum("ij,ij->i", p[:-d], p[d:])))
+    return total
 
 
 def objective(control_points, gamma, points, lam: float, beta: float) -> float:
-    """``f(P)`` of eq. 59 (both coordinates); the regularisation summed segment by segment."""
+    """``f(P)`` of eq. 59 (both coordinates)."""
     p = np.asarray(control_points, dtype=float)
-    first, values = basis_rows(gamma, len(p))
-    idx = first[:, None] + np.arange(4)
-    resid = np.einsum("qk,qkd->qd", values, p[idx]) - points
-    windows = p[np.arange(len(p) - 3)[:, None] + np.arange(4)]  # (segments, 4, 2)
-    gram = lam * segment_gram(1) + beta * segment_gram(2)
-    reg = np.einsum("sid,ij,sjd->", windows, gram, windows)
-    return float(np.sum(resid**2) + reg)
+    first, vt = basis_columns(gamma, len(p))
+    return _cost(p, first, vt, np.asarray(points, dtype=float), lam, beta)[1]
 
 
 @dataclass
@@ -93,27 +125,31 @@ def fit_bspline(
         raise ValueError(f"n_control must be >= 4, got {n_control}")
     if gamma is None:
         gamma = chord_parameters(pts, n_control)
-    ab, first, values = _banded_normal_matrix(gamma, n_control, lam, beta)
-    rhs = np.zeros((n_control, 2))
-    for i in range(4):
-        for k in range(2):
-            rhs[:, k] += np.bincount(first + i, weights=values[:, i] * pts[:, k],
-                                     minlength=n_control)  # fmt: skip
+    ab, first, vt = _banded_normal_matrix(gamma, n_control, float(lam), float(beta))
+    idx = (first[None, :] + np.arange(4)[:, None]).ravel()
+    both = np.concatenate((idx, idx + n_control))
+    weights = np.concatenate(((vt * pts[:, 0]).ravel(), (vt * pts[:, 1]).ravel()))
+    rhs = np.bincount(both, weights=weights, minlength=2 * n_control).reshape(2, n_control).T
     if fixed is None:
         control = _solve(ab, rhs)
     else:
         fixed = np.asarray(fixed, dtype=float).reshape(3, 2)
         # coupling of the free points 3, 4, 5 to the fixed 0, 1, 2: A[3 + r, c] for c >= r
+        m = min(3, n_control - 3)
+        coupling = np.zeros((3, 3))
+        sel = _COUPLE_R < m
+        r, c = _COUPLE_R[sel], _COUPLE_C[sel]
+        coupling[r, c] = ab[c - r, 3 + r]
         rhs_free = rhs[3:].copy()
-        for r in range(min(3, n_control - 3)):
-            for c in range(r, 3):
-                rhs_free[r] -= ab[BANDWIDTH - (3 + r - c), 3 + r] * fixed[c]
+        rhs_free[:m] -= (coupling @ fixed)[:m]
         free = _solve(ab[:, 3:], rhs_free)
         control = np.vstack((fixed, free))
-    idx = first[:, None] + np.arange(4)
-    resid = np.einsum("qk,qkd->qd", values, control[idx]) - pts
-    rms = float(np.sqrt(np.mean(np.sum(resid**2, axis=1)))) if len(pts) else 0.0
-    return FitResult(control, gamma, rms, objective(control, gamma, pts, lam, beta))
+    # f(P) = |X|^2 - 2 P.(B^T X) + P^T A P from the normal equations: O(N_C), no K-sized pass
+    cost = float(np.vdot(pts, pts)) - 2.0 * float(np.vdot(control, rhs))
+    cost += _banded_quadratic(ab, control)
+    reg = _banded_quadratic(_regularisation_band(n_control, float(lam), float(beta)), control)
+    rms = math.sqrt(max(cost - reg, 0.0) / len(pts)) if len(pts) else 0.0
+    return FitResult(control, gamma, rms, cost)
 
 
 def _solve(ab: np.ndarray, rhs: np.ndarray) -> np.ndarray:
