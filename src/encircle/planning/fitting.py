@@ -10,13 +10,12 @@ Cholesky for both coordinates at once: O(K + N_C) work and memory.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import LinAlgError, solveh_banded
-
-import math
-from functools import lru_cache
 
 from encircle.geometry.bspline import basis_columns, combine, segment_gram
 
