@@ -69,6 +69,44 @@ def vehicle_metrics(
     return out
 
 
+def coordination_metrics(result, pf_threshold: float) -> dict:
+    """The ``coordination`` section: team convergence, final error, broadcasts, bytes.
+
+    Convergence is the first time after which, to the end, every vehicle's path-following error
+    stays below ``pf_threshold`` and every linked pair's along-path separation error below the
+    scenario's ``separation_threshold_m``.
+    """
+    rec = result.coordination
+    scenario = result.scenario
+    names = list(result.series)
+    t = result.series[names[0]]["t"]
+    worst_pf = np.max([result.series[n]["pf_error"] / pf_threshold for n in names], axis=0)
+    sep = np.abs(np.column_stack(list(rec.separation_m.values())))
+    worst_sep = np.max(sep, axis=1) / scenario.coordination.separation_threshold_m
+    t_conv = convergence_time(t, np.maximum(worst_pf, worst_sep), 1.0)
+    duration = float(result.sim_time_s)
+    third = duration / 3.0
+
+    def rate(lo, hi):
+        count = sum(((np.asarray(v) >= lo) & (np.asarray(v) < hi)).sum()
+                    for v in rec.broadcast_times.values())  # fmt: skip
+        return float(count) / len(names) / (hi - lo) if hi > lo else None
+
+    return {
+        "mode": scenario.coordination.mode,
+        "convergence_time_s": t_conv,
+        "final_error_m": float(np.max(sep[-1])) if len(sep) else None,
+        "separation_error_m": summary(sep[t >= (t_conv if t_conv is not None else t[0])].ravel()),
+        "broadcasts": {n: len(v) for n, v in rec.broadcast_times.items()},
+        "broadcast_rate_hz": {"first_third": rate(0.0, third),
+                              "last_third": rate(duration - third, duration + 1e-9)},
+        "messages_sent": int(sum(s["sent"] for s in rec.link_stats.values())),
+        "messages_delivered": int(sum(s["delivered"] for s in rec.link_stats.values())),
+        "bytes_sent": int(sum(s["bytes_sent"] for s in rec.link_stats.values())),
+        "links": rec.link_stats,
+    }  # fmt: skip
+
+
 def mission_metrics(result, wall_time_s: float) -> dict:
     scenario = result.scenario
     threshold = scenario.simulation.convergence_threshold_m
@@ -79,7 +117,7 @@ def mission_metrics(result, wall_time_s: float) -> dict:
         if spec.kind == "asv":
             vehicles[spec.name]["model"] = spec.model
     sim_time = float(result.sim_time_s)
-    return {
+    out = {
         "scenario": scenario.name,
         "seed": scenario.seed,
         "sim_time_s": sim_time,
@@ -87,3 +125,6 @@ def mission_metrics(result, wall_time_s: float) -> dict:
         "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else None,
         "vehicles": vehicles,
     }
+    if result.coordination is not None:
+        out["coordination"] = coordination_metrics(result, threshold)
+    return out

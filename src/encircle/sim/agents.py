@@ -50,6 +50,7 @@ RECORD_FIELDS = (
     "est_z",
     "cmd_0",
     "cmd_1",
+    "v_coord",
 )
 
 
@@ -114,6 +115,7 @@ class ASVAgent:
         self.observer = CurrentObserver(spec.observer, self.fix)
         self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
         self._gamma_time = 0.0
+        self.coordinator = None
         self.v_coord = 0.0
         self.v_coord_dot = 0.0
         self.command = (0.0, 0.0)
@@ -180,8 +182,14 @@ class ASVAgent:
             t, s.x, s.y, 0.0, s.psi, speed, gamma, self.law.gamma_dot, v_d,
             float(p_d[0]), float(p_d[1]), cross, along, float(np.hypot(*err)),
             speed - tangent_norm * v_d, self.law.e_gamma, float(est[0]), float(est[1]), 0.0,
-            self.command[0], self.command[1],
+            self.command[0], self.command[1], self.v_coord,
         )  # fmt: skip
+
+    def coordinate(self, t: float):
+        """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
+        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
+        self.v_coord, self.v_coord_dot = out.v_coord, out.v_coord_dot
+        return out
 
 
 class QuadrotorAgent:
@@ -222,6 +230,7 @@ class QuadrotorAgent:
             gnss.velocity_std_mps,
         )
         self._gamma_time = 0.0
+        self.coordinator = None
         self.v_coord = 0.0
         self.v_coord_dot = 0.0
         self.command = (0.0, 0.0)
@@ -268,4 +277,7 @@ class QuadrotorAgent:
             gamma, self.law.gamma_dot, v_d, float(p_d[0]), float(p_d[1]), cross, along,
             float(np.linalg.norm(err)), speed - tangent_norm * v_d, self.law.e_gamma,
             float(est[0]), float(est[1]), float(est[2]), self.command[0], self.command[1],
+            self.v_coord,
         )  # fmt: skip
+
+    coordinate = ASVAgent.coordinate

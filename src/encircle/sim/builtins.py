@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from encircle.sim.scenario import ASVSpec, InitialSpec, QuadrotorSpec, Scenario, WorldSpec
+from encircle.sim.scenario import (
+    ASVSpec,
+    CoordinationSpec,
+    InitialSpec,
+    QuadrotorSpec,
+    Scenario,
+    WorldSpec,
+)
 
 # The lab's lawn-mower (facts.md): 4 legs of 60 m, 26.5 m apart, half circles of 13.25 m,
 # 365 m in all: 730 s at 0.5 m/s.
@@ -46,7 +53,66 @@ def paper_pf_quad() -> Scenario:
     )
 
 
+def paper_lawnmower_2asv() -> Scenario:
+    """Sec. 8.1: two Medusa vessels, the follower 5 m behind and 5 m to the right."""
+    return Scenario(
+        name="paper-lawnmower-2asv",
+        description="Paper sec. 8.1: two Medusa ASVs (dynamic model) on the lab's lawn-mower at "
+        "0.5 m/s, follower mu = [-5, -5, 0] m, bidirectional link, event-triggered CPF; both "
+        "start at rest, 5 m from their desired start point and 45 deg off heading.",
+        duration_s=_LAWN_MOWER_DURATION_S,
+        vehicles=[
+            ASVSpec(
+                name="medusa2",
+                model="dynamic",
+                initial=InitialSpec(frame="path", position=(-3.0, 4.0), heading_deg=45.0),
+            ),
+            ASVSpec(
+                name="medusa1",
+                model="dynamic",
+                mu=(-5.0, -5.0, 0.0),
+                initial=InitialSpec(frame="path", position=(4.0, -3.0), heading_deg=-45.0),
+            ),
+        ],
+        coordination=CoordinationSpec(edges=[("medusa2", "medusa1")]),
+    )
+
+
+def paper_lawnmower_quad_2asv() -> Scenario:
+    """Sec. 8.2: a quadrotor at 30 m and two Medusa vessels behind it, side by side."""
+    return Scenario(
+        name="paper-lawnmower-quad-2asv",
+        description="Paper sec. 8.2: a quadrotor at 30 m and two Medusa ASVs (dynamic model) on "
+        "the lab's lawn-mower at 0.5 m/s, mu1 = [-5, 5, 0] m, mu2 = [-5, -5, 0] m, links "
+        "quad-ASV1 and quad-ASV2, event-triggered CPF; all start at rest, 5 m from their "
+        "desired start point and 45 deg off heading.",
+        duration_s=_LAWN_MOWER_DURATION_S,
+        vehicles=[
+            QuadrotorSpec(
+                name="iris",
+                altitude_m=30.0,
+                initial=InitialSpec(frame="path", position=(-3.0, -4.0), heading_deg=45.0),
+            ),
+            ASVSpec(
+                name="medusa1",
+                model="dynamic",
+                mu=(-5.0, 5.0, 0.0),
+                initial=InitialSpec(frame="path", position=(-4.0, 3.0), heading_deg=-45.0),
+            ),
+            ASVSpec(
+                name="medusa2",
+                model="dynamic",
+                mu=(-5.0, -5.0, 0.0),
+                initial=InitialSpec(frame="path", position=(3.0, -4.0), heading_deg=45.0),
+            ),
+        ],
+        coordination=CoordinationSpec(edges=[("iris", "medusa1"), ("iris", "medusa2")]),
+    )
+
+
 BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-pf-asv": paper_pf_asv,
     "paper-pf-quad": paper_pf_quad,
+    "paper-lawnmower-2asv": paper_lawnmower_2asv,
+    "paper-lawnmower-quad-2asv": paper_lawnmower_quad_2asv,
 }

@@ -1,9 +1,10 @@
 """Fixed-step, multi-rate simulation engine.
 
-Time advances in integer physics ticks (``dt = 1 / physics_hz``); every sensor, controller and
-the recorder runs on ticks that are whole multiples of it, so the schedule has no floating-point
-drift and a seeded run is identical bit for bit. Per tick: record (if due), then each agent
-samples its sensors and runs its controllers (if due), then the physics of every vehicle.
+Time advances in integer physics ticks (``dt = 1 / physics_hz``); every sensor, controller, the
+trigger check and the recorder run on ticks that are whole multiples of it, so the schedule has
+no floating-point drift and a seeded run is identical bit for bit. Per tick: record (if due);
+deliver the messages that have arrived; the trigger checks of Algorithm 1 (if due) and their
+broadcasts; each agent's sensors and controllers (if due); the physics of every vehicle.
 """
 
 from __future__ import annotations
@@ -13,9 +14,22 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from encircle.coordination.event_triggered import EventTriggeredCoordinator
+from encircle.coordination.messages import GammaBroadcast, decode
+from encircle.coordination.network import LinkConfig, Network
 from encircle.geometry.formation import SpeedProfile
 from encircle.sim.agents import RECORD_FIELDS, ASVAgent, QuadrotorAgent
 from encircle.sim.scenario import ASVSpec, Scenario
+
+
+@dataclass
+class CoordinationRecord:
+    """What the team did together: pair separations, broadcast times, link counters."""
+
+    edges: list[tuple[str, str]]
+    separation_m: dict[str, np.ndarray]  # "a-b" -> along-path separation error [m] over time
+    broadcast_times: dict[str, list[float]]
+    link_stats: dict[str, dict]
 
 
 @dataclass
@@ -26,6 +40,7 @@ class SimulationResult:
     series: dict[str, dict[str, np.ndarray]]
     sim_time_s: float
     reference_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    coordination: CoordinationRecord | None = None
 
 
 class Simulation:
@@ -37,15 +52,49 @@ class Simulation:
         self.reference = scenario.mission.path.build()
         self.profile = SpeedProfile(self.reference, scenario.mission.speed_mps)
         self.current = tuple(float(c) for c in scenario.world.current)
-        seeds = np.random.SeedSequence(scenario.seed).spawn(len(scenario.vehicles))
+        seeds = np.random.SeedSequence(scenario.seed).spawn(len(scenario.vehicles) + 1)
         self.agents = []
-        for spec, seed in zip(scenario.vehicles, seeds, strict=True):
+        for spec, seed in zip(scenario.vehicles, seeds, strict=False):
             cls = ASVAgent if isinstance(spec, ASVSpec) else QuadrotorAgent
             self.agents.append(
                 cls(spec, self.reference, self.profile, self.physics_hz,
                     np.random.default_rng(seed), sim.sensor_noise)
             )  # fmt: skip
+        self.by_name = {a.name: a for a in self.agents}
+        self.ids = {a.name: i for i, a in enumerate(self.agents)}
         self.record_period = max(1, round(sim.physics_hz / sim.record_hz))
+        self.network: Network | None = None
+        self.edges: list[tuple[str, str]] = []
+        coord = scenario.coordination
+        if coord is not None:
+            graph = scenario.graph()
+            self.network = Network(np.random.default_rng(seeds[-1]))
+            for a, b, _ in graph.edges:
+                link = scenario.link_config(a, b)
+                self.network.connect(a, b, LinkConfig(**link.model_dump(exclude={"between"})))
+                self.edges.append((a, b))
+            for agent in self.agents:
+                agent.coordinator = EventTriggeredCoordinator(
+                    graph.neighbours(agent.name),
+                    self.profile,
+                    self._tangent_norm,
+                    coord.gains,
+                    gamma0=agent.spec.initial.gamma,
+                    continuous=coord.mode == "continuous",
+                )
+            self.coord_period = max(1, round(sim.physics_hz / coord.trigger_rate_hz))
+
+    def _tangent_norm(self, gamma: float) -> float:
+        d1 = self.reference.first_derivative(gamma)
+        return float(np.hypot(d1[0], d1[1]))
+
+    def _separations(self) -> list[float]:
+        out = []
+        for a, b in self.edges:
+            ga = self.by_name[a].gamma_at(self._t)
+            gb = self.by_name[b].gamma_at(self._t)
+            out.append((ga - gb) * self._tangent_norm(0.5 * (ga + gb)))
+        return out
 
     def run(
         self, duration_s: float | None = None, progress: Callable[[float], None] | None = None
@@ -53,14 +102,30 @@ class Simulation:
         duration = self.scenario.duration_s if duration_s is None else duration_s
         n_steps = round(duration * self.physics_hz)
         rows: dict[str, list[tuple[float, ...]]] = {a.name: [] for a in self.agents}
+        separations: list[list[float]] = []
+        broadcasts: dict[str, list[float]] = {a.name: [] for a in self.agents}
         progress_every = max(1, n_steps // 200)
+        net = self.network
         for k in range(n_steps + 1):
-            t = k * self.dt
+            t = self._t = k * self.dt
             if k % self.record_period == 0:
                 for agent in self.agents:
                     rows[agent.name].append(agent.record(t, self.current))
+                if self.edges:
+                    separations.append(self._separations())
             if k == n_steps:
                 break
+            if net is not None:
+                for src, dst, data in net.deliver(t):
+                    msg = decode(data)
+                    self.by_name[dst].coordinator.on_message(src, msg.gamma, msg.send_time, t)
+                if k % self.coord_period == 0:
+                    for agent in self.agents:
+                        out = agent.coordinate(t)
+                        if out.broadcast:
+                            msg = GammaBroadcast(self.ids[agent.name], t, out.gamma)
+                            net.broadcast(agent.name, msg.encode(), t)
+                            broadcasts[agent.name].append(t)
             for agent in self.agents:
                 agent.on_tick(k, t)
             for agent in self.agents:
@@ -72,6 +137,16 @@ class Simulation:
             for name, r in rows.items()
         }
         g = np.linspace(self.reference.gamma_min, self.reference.gamma_max, 2000)
+        coordination = None
+        if net is not None:
+            sep = np.array(separations, dtype=float).reshape(-1, len(self.edges))
+            coordination = CoordinationRecord(
+                self.edges,
+                {f"{a}-{b}": sep[:, i] for i, (a, b) in enumerate(self.edges)},
+                broadcasts,
+                {name: vars(st).copy() for name, st in net.stats().items()},
+            )
         return SimulationResult(
-            self.scenario, series, n_steps * self.dt, self.reference.position(g)[:, :2]
-        )
+            self.scenario, series, n_steps * self.dt, self.reference.position(g)[:, :2],
+            coordination,
+        )  # fmt: skip

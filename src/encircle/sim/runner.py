@@ -14,6 +14,7 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from encircle.analysis.coordination_plots import plot_coordination
 from encircle.analysis.metrics import mission_metrics
 from encircle.analysis.plots import plot_errors, plot_xy
 from encircle.sim.agents import RECORD_FIELDS
@@ -44,6 +45,8 @@ def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[
         written.append(csv)
     written.append(plot_xy(result, out / "xy.png"))
     written.append(plot_errors(result, out / "errors.png"))
+    if result.coordination is not None:
+        written.append(plot_coordination(result, out / "coordination.png"))
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")
     written.append(metrics_file)

@@ -16,6 +16,8 @@ from encircle.control.gains import (
     DisturbanceObserverGains,
     QuadrotorPathFollowingGains,
 )
+from encircle.coordination.event_triggered import ETCGains
+from encircle.coordination.graph import CommunicationGraph, GraphError
 from encircle.sim.paths_spec import LawnMowerSpec, PathSpec
 from encircle.vehicles.asv import ASVLimits, MedusaParams
 from encircle.vehicles.quadrotor import QuadrotorParams
@@ -121,6 +123,52 @@ class QuadrotorSpec(_Model):
 VehicleSpec = Annotated[ASVSpec | QuadrotorSpec, Field(discriminator="kind")]
 
 
+class LinkSpec(_Model):
+    """One radio link (both directions)."""
+
+    latency_s: float = Field(0.05, ge=0, description="transport delay [s]")
+    jitter_s: float = Field(0.0, ge=0, description="extra uniform delay in [0, jitter_s] [s]")
+    loss: float = Field(0.0, ge=0, le=1, description="independent loss probability")
+    burst_enter: float = Field(
+        0.0, ge=0, le=1, description="bursty loss (Gilbert-Elliott): P(good -> bad) per message"
+    )
+    burst_exit: float = Field(0.3, ge=0, le=1, description="P(bad -> good) per message")
+    burst_loss: float = Field(1.0, ge=0, le=1, description="loss probability in the bad state")
+    max_rate_hz: float | None = Field(
+        None, gt=0, description="most messages per second; faster ones are dropped (null: none)"
+    )
+
+
+class LinkOverride(LinkSpec):
+    between: tuple[str, str] = Field(description="the two vehicles this link joins")
+
+
+class NetworkSpec(_Model):
+    default_link: LinkSpec = Field(default_factory=LinkSpec, description="every link's settings")
+    links: list[LinkOverride] = Field(
+        default_factory=list, description="settings of particular links, overriding the default"
+    )
+
+
+Edge = tuple[str, str] | tuple[str, str, float]
+
+
+class CoordinationSpec(_Model):
+    """Cooperative path following (sec. 5): who talks to whom, and how often."""
+
+    mode: Literal["event_triggered", "continuous"] = Field(
+        "event_triggered", description="Algorithm 1, or a broadcast at every check (comparison)"
+    )
+    edges: list[Edge] = Field(
+        min_length=1, description="undirected links [a, b] or [a, b, weight] between vehicles"
+    )
+    trigger_rate_hz: float = Field(10.0, gt=0, description="rate of the trigger check [Hz]")
+    gains: ETCGains = Field(default_factory=ETCGains)
+    separation_threshold_m: float = Field(
+        1.0, gt=0, description="along-path separation error below which a pair is coordinated [m]"
+    )
+
+
 def _check_rate(physics_hz: float, rate_hz: float, where: str) -> None:
     ratio = physics_hz / rate_hz
     if rate_hz > physics_hz or abs(ratio - round(ratio)) > 1e-9:
@@ -141,6 +189,10 @@ class Scenario(_Model):
     world: WorldSpec = Field(default_factory=WorldSpec)
     mission: MissionSpec = Field(default_factory=MissionSpec)
     vehicles: list[VehicleSpec] = Field(min_length=1, description="the team")
+    coordination: CoordinationSpec | None = Field(
+        None, description="cooperative path following; null: each vehicle on its own"
+    )
+    network: NetworkSpec = Field(default_factory=NetworkSpec)
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -163,4 +215,28 @@ class Scenario(_Model):
                 rates["sensors.dvl.rate_hz"] = v.sensors.dvl.rate_hz
             for key, rate in rates.items():
                 _check_rate(phys, rate, f"vehicles[{i}].{key}")
+        if self.coordination is not None:
+            _check_rate(phys, self.coordination.trigger_rate_hz, "coordination.trigger_rate_hz")
+            try:
+                graph = CommunicationGraph(names, self.coordination.edges)
+            except GraphError as exc:
+                raise ValueError(f"coordination.edges: {exc}") from None
+            linked = {frozenset(e[:2]) for e in graph.edges}
+            for k, link in enumerate(self.network.links):
+                if frozenset(link.between) not in linked:
+                    raise ValueError(
+                        f"network.links[{k}].between: {list(link.between)} is not an edge of "
+                        "coordination.edges"
+                    )
         return self
+
+    def graph(self) -> CommunicationGraph | None:
+        if self.coordination is None:
+            return None
+        return CommunicationGraph([v.name for v in self.vehicles], self.coordination.edges)
+
+    def link_config(self, a: str, b: str) -> LinkSpec:
+        for link in self.network.links:
+            if set(link.between) == {a, b}:
+                return link
+        return self.network.default_link

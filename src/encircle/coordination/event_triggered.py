@@ -1,0 +1,144 @@
+"""Event-triggered cooperative path following (paper sec. 5, eqs. 39-48, Algorithm 1).
+
+Each vehicle ``i`` runs estimators of its own and its in-neighbours' virtual targets, integrating
+the common speed profile between resets (eq. 44): ``gamma_hat' = v_L(gamma_hat)``. At the trigger
+rate it checks ``delta_i = |gamma_hat_i - gamma_i| - g(t)``, ``g(t) = c + b exp(-alpha t)``
+(eqs. 47-48); when ``delta_i >= 0`` it broadcasts ``gamma_i`` and resets its own estimator. A
+received ``gamma_j`` resets ``gamma_hat_j`` (extrapolated over the message's age along ``v_L``).
+The coordination speed is eq. 43, ``v_coord = -k_eps sum_j a_ij (gamma_i - gamma_hat_j)``.
+
+Saturation (a documented choice, facts.md): in gamma units, eq. 43 asks for about ``k_eps``
+times the separation in metres per second (5 m/s for 5 m), far beyond a Medusa, and the pair
+oscillates. The correction is therefore bounded as a speed: with ``s = |C'(gamma_i)|``,
+``v_coord = -(v_max / s) tanh(k_eps s e / v_max)``, ``e = sum_j a_ij (gamma_i - gamma_hat_j)``,
+which equals eq. 43 for small errors. ``v_max = None`` gives eq. 43 unsaturated.
+
+Consensus gain (a documented choice): Table A1's ``k_eps = 1.0`` puts two vessels with the
+Medusa dynamics into a limit cycle. With the virtual target slaved to its vessel, ``v_coord``
+reaches the surge reference directly, and the pair's separation ``s`` obeys about
+``tau s'' + s' + 2 k_eps s = 0`` with the surge response's ``tau ~ 1.5 s`` (plus the thrusters'
+0.35 s delay): damping ``1 / (2 sqrt(2 k_eps tau))`` is 0.29 at ``k_eps = 1``. Measured on
+``paper-lawnmower-2asv`` (240 s): speeds oscillate +-0.14 m/s with a 7 s period and 715
+broadcasts; with ``k_eps = 0.3`` (damping 0.53) speeds settle and 148 broadcasts are sent. The
+default is 0.3; set ``coordination.gains.k_eps`` to 1.0 for Table A1.
+
+Pure algorithm: no clock, no network. The caller passes the time, delivers messages and sends
+what :meth:`EventTriggeredCoordinator.step` says to send.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class ETCGains(BaseModel):
+    """Consensus and trigger gains (Table A1) and the choices around them."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    k_eps: float = Field(
+        0.3, gt=0, description="consensus gain k_eps [1/s] (eq. 43; Table A1: 1.0, see above)"
+    )
+    c: float = Field(0.001, ge=0, description="trigger threshold floor c [gamma] (eq. 48)")
+    b: float = Field(5.0, ge=0, description="trigger threshold amplitude b [gamma] (eq. 48)")
+    alpha: float = Field(1.0, ge=0, description="trigger threshold decay alpha [1/s] (eq. 48)")
+    max_correction_mps: float | None = Field(
+        1.0, gt=0, description="bound of the coordination speed [m/s]; null: eq. 43 unsaturated"
+    )
+
+
+@dataclass
+class CoordinationOutput:
+    broadcast: bool  # send gamma_i to the out-neighbours now
+    gamma: float  # the value to send
+    v_coord: float  # [gamma/s], eq. 43 (saturated)
+    v_coord_dot: float  # [gamma/s^2]
+
+
+@dataclass
+class _Estimate:
+    value: float
+    time: float
+
+
+class EventTriggeredCoordinator:
+    def __init__(
+        self,
+        neighbours: Mapping[str, float],
+        speed_profile: Callable[[float], tuple[float, float]],
+        tangent_norm: Callable[[float], float],
+        gains: ETCGains | None = None,
+        gamma0: float = 0.0,
+        t0: float = 0.0,
+        continuous: bool = False,
+    ) -> None:
+        """``speed_profile(gamma) -> (v_L, dv_L/dgamma)`` and ``tangent_norm(gamma) = |C'|`` of
+        the common reference; ``neighbours`` maps in-neighbour names to weights ``a_ij``.
+        ``continuous`` broadcasts at every check (the comparison case of sec. 8)."""
+        self.neighbours = dict(neighbours)
+        self.speed_profile = speed_profile
+        self.tangent_norm = tangent_norm
+        self.gains = gains or ETCGains()
+        self.continuous = continuous
+        self.own = _Estimate(float(gamma0), t0)
+        # before anything is heard, a neighbour is assumed to start where this vehicle starts
+        self.others = {j: _Estimate(float(gamma0), t0) for j in self.neighbours}
+        self.broadcasts = 0
+        self.v_coord = 0.0
+
+    def threshold(self, t: float) -> float:
+        g = self.gains
+        return g.c + g.b * math.exp(-g.alpha * t)
+
+    def _advance(self, est: _Estimate, t: float, max_step: float = 0.1) -> None:
+        """Integrate eq. 44 from the estimate's time to ``t`` (midpoint steps of <= max_step)."""
+        span = t - est.time
+        if span <= 0:
+            return
+        n = max(1, math.ceil(span / max_step))
+        h = span / n
+        value = est.value
+        for _ in range(n):
+            half = value + 0.5 * h * float(self.speed_profile(value)[0])
+            value += h * float(self.speed_profile(half)[0])
+        est.value, est.time = value, t
+
+    def on_message(self, sender: str, gamma: float, send_time: float, now: float) -> None:
+        """Algorithm 1: reset the estimate of an in-neighbour on receiving its gamma."""
+        if sender not in self.others or not math.isfinite(gamma):
+            return
+        est = _Estimate(float(gamma), min(send_time, now))
+        self._advance(est, now)  # the message is ``now - send_time`` old
+        self.others[sender] = est
+
+    def estimate(self, name: str) -> float:
+        return self.others[name].value
+
+    def step(self, t: float, gamma: float, gamma_dot: float = 0.0) -> CoordinationOutput:
+        """Algorithm 1 at one trigger check: estimators, trigger, eq. 43."""
+        self._advance(self.own, t)
+        for est in self.others.values():
+            self._advance(est, t)
+        broadcast = self.continuous or abs(self.own.value - gamma) - self.threshold(t) >= 0.0
+        if broadcast:
+            self.own = _Estimate(float(gamma), t)
+            self.broadcasts += 1
+        e = sum(w * (gamma - self.others[j].value) for j, w in self.neighbours.items())
+        e_dot = sum(
+            w * (gamma_dot - float(self.speed_profile(self.others[j].value)[0]))
+            for j, w in self.neighbours.items()
+        )
+        k, v_max = self.gains.k_eps, self.gains.max_correction_mps
+        if v_max is None:
+            v_coord, v_coord_dot = -k * e, -k * e_dot
+        else:
+            s = max(float(self.tangent_norm(gamma)), 1e-9)
+            x = k * s * e / v_max
+            v_coord = -(v_max / s) * math.tanh(x)
+            v_coord_dot = -k * e_dot / math.cosh(min(abs(x), 350.0)) ** 2
+        self.v_coord = v_coord
+        return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)
