@@ -98,8 +98,11 @@ def _consensus(graph, seconds=40.0, dt=0.02, rate_hz=10.0, v_l=0.01, loss=0.0, s
     def profile(g):
         return v_l, 0.0
 
-    coords = {n: EventTriggeredCoordinator(graph.neighbours(n), profile, lambda g: 50.0,
-                                           ETCGains(k_eps=0.3), gamma0=0.0) for n in names}  # fmt: skip
+    gains = ETCGains(k_eps=0.3)
+    coords = {
+        n: EventTriggeredCoordinator(graph.neighbours(n), profile, lambda g: 50.0, gains)
+        for n in names
+    }
     times = {n: [] for n in names}
     v = {n: 0.0 for n in names}
     period = round(1.0 / (rate_hz * dt))
@@ -142,7 +145,7 @@ def test_event_triggered_consensus_on_graphs(kind, n):
 
 
 def test_consensus_survives_packet_loss():
-    g, lg, _ = _consensus(CommunicationGraph.ring(NAMES[:5]), seconds=80.0, loss=0.3)
+    _, lg, _ = _consensus(CommunicationGraph.ring(NAMES[:5]), seconds=80.0, loss=0.3)
     assert np.max(np.abs(lg)) * 50.0 < 0.05
 
 

@@ -8,10 +8,10 @@ from pathlib import Path as FsPath
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from encircle.analysis.plots import COLOURS  # noqa: E402
+from encircle.analysis.plots import COLOURS
 
 
 def plot_coordination(result, path: FsPath, snapshots: int = 8) -> FsPath:
