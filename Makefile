@@ -14,8 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/encircle run paper-pf-quad --out runs/demo-paper-pf-quad
-	$(BIN)/encircle run paper-pf-asv --out runs/demo-paper-pf-asv
+	$(BIN)/encircle run paper-lawnmower-quad-2asv --out runs/demo
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests examples
