@@ -42,11 +42,16 @@ def test_graph_refuses_bad_topologies():
 def test_messages_round_trip_compactly():
     msg = GammaBroadcast(3, 12.5, 1.23456789)
     data = msg.encode()
-    assert len(data) == 19 and decode(data) == msg
+    assert len(data) == 28
+    back = decode(data)
+    assert (back.sender, back.send_time, back.gamma) == (3, 12.5, 1.23456789)
+    assert math.isnan(back.current[0])
     pts = np.array([[1.0, 2.0], [3.5, -4.25], [1000.0, 2000.0]])
-    path = decode(PathUpdate(0, 4.0, 17, pts).encode())
-    assert path.gamma_s == 17 and path.send_time == 4.0
-    np.testing.assert_allclose(path.control_points, pts, atol=1e-3)
+    path = decode(PathUpdate(0, 4.0, 5, 17, pts).encode())
+    assert path.gamma_s == 17 and path.send_time == 4.0 and path.seq == 5 and path.rebase is None
+    np.testing.assert_array_equal(path.control_points, pts)
+    first = decode(PathUpdate(0, 4.0, 1, 0, pts, rebase=(2.5, 15.0)).encode())
+    assert first.rebase == (2.5, 15.0)
     for bad in (b"", b"\x01\x00", GammaBroadcast(1, 0.0, 1.0).encode()[:-1], b"\x09" + bytes(18)):
         with pytest.raises(MessageError):
             decode(bad)

@@ -115,6 +115,15 @@ class EventTriggeredCoordinator:
         self._advance(est, now)  # the message is ``now - send_time`` old
         self.others[sender] = est
 
+    def rebase(self, old_gamma: float, new_gamma: float, scale: float) -> None:
+        """Map every estimate to a new path's gamma: ``new + (gamma - old) * scale``.
+
+        Used when the team switches from one reference path to another (e.g. from the search
+        pattern to the first planned spline) so that the estimators stay meaningful.
+        """
+        for est in (self.own, *self.others.values()):
+            est.value = new_gamma + (est.value - old_gamma) * scale
+
     def estimate(self, name: str) -> float:
         return self.others[name].value
 

@@ -5,14 +5,16 @@ Every message starts with a header: type (u8), sender id (u16), send time [s] (f
 
 from __future__ import annotations
 
+import math
 import struct
 from dataclasses import dataclass
 
 import numpy as np
 
 _HEADER = struct.Struct("<BHd")
-_GAMMA = struct.Struct("<d")
-_PATH = struct.Struct("<iH")
+_GAMMA = struct.Struct("<dBff")  # gamma, path epoch, current estimate (east, north)
+_PATH = struct.Struct("<IiHB")  # seq, gamma_s, number of points, has rebase
+_REBASE = struct.Struct("<dd")  # old gamma, scale
 
 GAMMA_BROADCAST = 1
 PATH_UPDATE = 2
@@ -24,30 +26,48 @@ class MessageError(ValueError):
 
 @dataclass(frozen=True)
 class GammaBroadcast:
-    """Eq. 47-48 broadcast: the sender's virtual-target parameter ``gamma``."""
+    """Eq. 47-48 broadcast: the sender's virtual-target parameter ``gamma``.
+
+    ``epoch`` counts the path switches (rebases) the sender has made, so that a gamma of the
+    search path still in flight is not taken for a gamma of the planned path. ``current`` is the
+    sender's estimate of the ocean current (eq. 19; NaN if it has none): the drone's planner uses
+    the team's estimate to predict how the spill drifts."""
 
     sender: int
     send_time: float
     gamma: float
+    epoch: int = 0
+    current: tuple[float, float] = (math.nan, math.nan)  # the sender's ocean-current estimate
 
     def encode(self) -> bytes:
-        return _HEADER.pack(GAMMA_BROADCAST, self.sender, self.send_time) + _GAMMA.pack(self.gamma)
+        head = _HEADER.pack(GAMMA_BROADCAST, self.sender, self.send_time)
+        return head + _GAMMA.pack(self.gamma, self.epoch, *self.current)
 
 
 @dataclass(frozen=True)
 class PathUpdate:
-    """A re-planned path: replace the curve from ``gamma_s`` with these appended control points
-    (Algorithm 4, eq. 66). ``float32`` coordinates: millimetre precision over 10 km."""
+    """A re-planned path (Algorithm 4, eq. 66): the control points from index ``gamma_s`` on,
+    the three held ones first, so a receiver that missed an update can still join the curve.
+
+    ``seq`` orders updates; ``rebase = (old_gamma, scale)`` comes with the first path, which
+    replaces the search path: a vehicle's new gamma is ``gamma_s + (gamma - old_gamma) * scale``.
+    Coordinates are ``float64``: the planner's curve and every copy of it must be the same.
+    """
 
     sender: int
     send_time: float
+    seq: int
     gamma_s: int
     control_points: np.ndarray  # (n, 2)
+    rebase: tuple[float, float] | None = None
 
     def encode(self) -> bytes:
-        pts = np.asarray(self.control_points, dtype="<f4").reshape(-1, 2)
+        pts = np.asarray(self.control_points, dtype="<f8").reshape(-1, 2)
         head = _HEADER.pack(PATH_UPDATE, self.sender, self.send_time)
-        return head + _PATH.pack(self.gamma_s, len(pts)) + pts.tobytes()
+        body = _PATH.pack(self.seq, self.gamma_s, len(pts), self.rebase is not None)
+        if self.rebase is not None:
+            body += _REBASE.pack(*self.rebase)
+        return head + body + pts.tobytes()
 
 
 def decode(data: bytes) -> GammaBroadcast | PathUpdate:
@@ -58,13 +78,23 @@ def decode(data: bytes) -> GammaBroadcast | PathUpdate:
     if kind == GAMMA_BROADCAST:
         if len(body) != _GAMMA.size:
             raise MessageError("gamma broadcast: wrong length")
-        return GammaBroadcast(sender, send_time, _GAMMA.unpack(body)[0])
+        gamma, epoch, ce, cn = _GAMMA.unpack(body)
+        return GammaBroadcast(sender, send_time, gamma, epoch, (ce, cn))
     if kind == PATH_UPDATE:
         if len(body) < _PATH.size:
             raise MessageError("path update: wrong length")
-        gamma_s, n = _PATH.unpack_from(body)
-        pts = np.frombuffer(body[_PATH.size :], dtype="<f4")
-        if pts.size != 2 * n:
+        seq, gamma_s, n, has_rebase = _PATH.unpack_from(body)
+        rest = body[_PATH.size :]
+        rebase = None
+        if has_rebase:
+            if len(rest) < _REBASE.size:
+                raise MessageError("path update: wrong length")
+            rebase = _REBASE.unpack_from(rest)
+            rest = rest[_REBASE.size :]
+        if len(rest) != 16 * n:
             raise MessageError("path update: wrong number of control points")
-        return PathUpdate(sender, send_time, gamma_s, pts.reshape(n, 2).astype(float))
+        pts = np.frombuffer(rest, dtype="<f8").reshape(n, 2).astype(float)
+        if not np.all(np.isfinite(pts)):
+            raise MessageError("path update: control points are not finite")
+        return PathUpdate(sender, send_time, seq, gamma_s, pts, rebase)
     raise MessageError(f"unknown message type {kind}")

@@ -1,9 +1,13 @@
-"""Render the drone's camera image of the sea with a spill outline in it (an image warp).
+"""Render the drone's camera image of the sea with the spill in it, as an image warp.
 
 The sea surface is the plane ``Z_U = 0``; its image is the plane homography ``H`` of the camera
-pose (eq. 52). A spill outline (world polygon) is mapped by ``H`` and filled by OpenCV, the sea
-gets its colour, a texture and pixel noise. Pixels above the horizon are sky. No per-pixel
-Python loop.
+pose (eq. 52). A spill given as a concentration raster is warped into the image by ``H`` composed
+with the raster's affine map and thresholded; one given as outline polygons is mapped by ``H``
+and filled. The sea gets its colour, a texture and pixel noise; pixels above the horizon are sky.
+No per-pixel Python loop.
+
+Texture and noise come from a small bank of images drawn once from the seeded generator; each
+frame picks one, so a frame costs a warp and an add, and a seeded run is still reproducible.
 """
 
 from __future__ import annotations
@@ -21,10 +25,10 @@ SKY_BGR = (230, 200, 170)
 def horizon_mask(camera: Camera, pose: CameraPose) -> np.ndarray:
     """Boolean image, True where the pixel sees the sea (its ray meets Z = 0 in front)."""
     w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
-    u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
     hom = np.linalg.inv(camera.plane_homography(pose))
-    inv_depth = hom[2, 0] * u + hom[2, 1] * v + hom[2, 2]
-    return inv_depth > 1e-3
+    u = np.arange(w, dtype=np.float32)[None, :]
+    v = np.arange(h, dtype=np.float32)[:, None]
+    return (hom[2, 0] * u + hom[2, 1] * v + hom[2, 2]) > 1e-3
 
 
 def clip_polygon_to_front(
@@ -48,31 +52,83 @@ def clip_polygon_to_front(
     return np.array(out)[:, :2] if out else np.zeros((0, 2))
 
 
+class FrameRenderer:
+    """Renders frames for one camera; holds the seeded bank of sea textures and noise."""
+
+    def __init__(
+        self,
+        camera: Camera,
+        rng: np.random.Generator | None = None,
+        noise_std: float = 4.0,
+        texture_std: float = 8.0,
+        bank_size: int = 6,
+    ) -> None:
+        self.camera = camera
+        self.rng = rng
+        w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
+        self._sea = np.empty((h, w, 3), dtype=np.uint8)
+        self._sea[:] = SEA_BGR
+        self._bank: list[np.ndarray] = []
+        if rng is not None:
+            for _ in range(bank_size):
+                coarse = rng.normal(0.0, texture_std, (h // 16 + 1, w // 16 + 1)).astype(np.float32)
+                texture = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_CUBIC)[..., None]
+                noise = rng.normal(0.0, noise_std, (h, w, 3)).astype(np.float32)
+                self._bank.append(np.clip(np.rint(texture + noise), -127, 127).astype(np.int16))
+
+    def _base(self) -> np.ndarray:
+        return self._sea.copy()
+
+    def _finish(self, img: np.ndarray, pose: CameraPose) -> np.ndarray:
+        img[~horizon_mask(self.camera, pose)] = SKY_BGR
+        if self._bank:
+            k = int(self.rng.integers(len(self._bank)))
+            img = np.clip(img.astype(np.int16) + self._bank[k], 0, 255).astype(np.uint8)
+        return img
+
+    def render_field(
+        self,
+        pose: CameraPose,
+        concentration: np.ndarray,
+        grid_to_world: np.ndarray,
+        threshold: float,
+    ) -> np.ndarray:
+        """BGR image with the spill red where the concentration exceeds ``threshold``.
+
+        ``concentration`` is a raster (rows = y), ``grid_to_world`` the 3 x 3 map from its
+        (column, row, 1) to world (x, y, 1); the raster is warped by ``H G`` (bilinear), then
+        thresholded, so the boundary falls between pixels where the iso-contour does.
+        """
+        w, h = self.camera.intrinsics.width_px, self.camera.intrinsics.height_px
+        warp = self.camera.plane_homography(pose) @ grid_to_world
+        seen = cv2.warpPerspective(
+            np.ascontiguousarray(concentration, dtype=np.float32), warp, (w, h),
+            flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0,
+        )  # fmt: skip
+        img = self._base()
+        img[seen > threshold] = SPILL_BGR
+        return self._finish(img, pose)
+
+    def render_polygons(self, pose: CameraPose, polygons: list[np.ndarray]) -> np.ndarray:
+        """BGR image with spill ``polygons`` (world, metres) filled red."""
+        img = self._base()
+        hom = self.camera.plane_homography(pose)
+        for poly in polygons:
+            front = clip_polygon_to_front(self.camera, pose, np.asarray(poly, dtype=float))
+            if len(front) < 3:
+                continue
+            pix = cv2.perspectiveTransform(front[None].astype(np.float64), hom)[0]
+            pix = np.clip(pix, -1e5, 1e5)
+            cv2.fillPoly(img, [np.round(pix * 16).astype(np.int32)], SPILL_BGR, cv2.LINE_8,
+                         shift=4)  # fmt: skip
+        return self._finish(img, pose)
+
+
 def render_polygons(
     camera: Camera,
     pose: CameraPose,
     polygons: list[np.ndarray],
     rng: np.random.Generator | None = None,
-    noise_std: float = 4.0,
 ) -> np.ndarray:
-    """BGR image (H, W, 3) of the sea seen from ``pose`` with spill ``polygons`` (world, metres)."""
-    w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
-    img = np.empty((h, w, 3), dtype=np.uint8)
-    img[:] = SEA_BGR
-    if rng is not None:  # a low-frequency texture of the sea, then pixel noise
-        texture = rng.normal(0.0, 8.0, (h // 16 + 1, w // 16 + 1)).astype(np.float32)
-        texture = cv2.resize(texture, (w, h), interpolation=cv2.INTER_CUBIC)
-        img = np.clip(img.astype(np.float32) + texture[..., None], 0, 255).astype(np.uint8)
-    hom = camera.plane_homography(pose)
-    for poly in polygons:
-        front = clip_polygon_to_front(camera, pose, np.asarray(poly, dtype=float))
-        if len(front) < 3:
-            continue
-        pix = cv2.perspectiveTransform(front[None].astype(np.float64), hom)[0]
-        pix = np.clip(pix, -1e5, 1e5)
-        cv2.fillPoly(img, [np.round(pix * 16).astype(np.int32)], SPILL_BGR, cv2.LINE_8, shift=4)
-    img[~horizon_mask(camera, pose)] = SKY_BGR
-    if rng is not None and noise_std > 0:
-        noise = rng.normal(0.0, noise_std, img.shape).astype(np.float32)
-        img = np.clip(img.astype(np.float32) + noise, 0, 255).astype(np.uint8)
-    return img
+    """One frame of spill ``polygons`` (a one-off :class:`FrameRenderer`)."""
+    return FrameRenderer(camera, rng, bank_size=1).render_polygons(pose, polygons)

@@ -37,12 +37,18 @@ class PlannerConfig:
     rate_hz: float = 1.0  # re-planning rate
     min_points: int = 15  # fewer ordered points than this: no update
     max_range_m: float = 150.0  # farther points are dropped (grazing pixels are inaccurate)
-    max_curvature_per_m: float = 0.5  # a tighter bend is a kink: refused
+    max_curvature_per_m: float = 1.0  # a tighter bend is a kink: refused
     spill_side: str = "right"  # side of the direction of travel where the spill lies
     max_control_points: int = 60  # cap per fit (long visible spans)
     # Eq. 56 counts the three held control points of eq. 62, which add no freedom to the new
     # fit: adding them back gives one free control point per rho metres (0: eq. 56 literally).
     held_control_points_extra: int = 3
+    # First sight: start encircling only once the boundary is this close ahead of p_s, so that
+    # the first path is not a long straight approach to a far edge seen at a grazing angle.
+    acquisition_range_m: float = 15.0
+    # Speed the drone flies the path at [m/s]: with a drift estimate, a point seen s metres
+    # ahead is moved by drift * s / speed, where the spill will be when the drone gets there.
+    travel_speed_mps: float = 0.5
 
     def __post_init__(self) -> None:
         for name in ("neighbour_radius_m", "rho_m", "rate_hz", "max_range_m",
@@ -98,8 +104,12 @@ class BoundaryPlanner:
         gamma_drone: float,
         t: float | None = None,
         first_gamma: int = 0,
+        drift_mps=None,
     ) -> PlanResult:
-        """Re-plan from one camera frame's detection and the pose it was taken at."""
+        """Re-plan from one camera frame's detection and the pose it was taken at.
+
+        ``drift_mps`` (east, north), when known (e.g. the team's current estimate), predicts
+        where the boundary will be when the drone reaches each point (beyond the paper)."""
         pixels = np.asarray(detection.pixels, dtype=float).reshape(-1, 2)
         points, _ = self.camera.pixel_to_plane(pixels, pose, self.config.max_range_m)
         inside = None
@@ -107,7 +117,8 @@ class BoundaryPlanner:
             c, ok = self.camera.pixel_to_plane(np.asarray(detection.region_centroid)[None], pose,
                                                10 * self.config.max_range_m)  # fmt: skip
             inside = c[0] if ok[0] else None
-        return self.update_from_points(points, current_path, gamma_drone, inside, t, first_gamma)
+        return self.update_from_points(points, current_path, gamma_drone, inside, t, first_gamma,
+                                       drift_mps)  # fmt: skip
 
     def update_from_points(
         self,
@@ -117,6 +128,7 @@ class BoundaryPlanner:
         inside_point=None,
         t: float | None = None,
         first_gamma: int = 0,
+        drift_mps=None,
     ) -> PlanResult:
         """Re-plan from boundary points on the sea surface (world, metres).
 
@@ -152,10 +164,18 @@ class BoundaryPlanner:
         if len(ahead) < cfg.min_points:
             return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
         chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, cfg.spill_side)
+        if self.spline is None and chain.link_m > cfg.acquisition_range_m:
+            return PlanResult(None, f"boundary seen {chain.link_m:.0f} m ahead; closer than "
+                              f"{cfg.acquisition_range_m:g} m needed to start", points=pts)  # fmt: skip
         ordered = chain.points
         if len(ordered) - 1 < cfg.min_points:
             return PlanResult(None, f"ordered chain too short ({len(ordered) - 1} points)",
                               points=pts, ordered=ordered)  # fmt: skip
+        if drift_mps is not None and np.all(np.isfinite(drift_mps)):
+            ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
+            lead_s = ahead_m / cfg.travel_speed_mps
+            ordered = ordered.copy()
+            ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
         n_control = min(
             number_of_control_points(chord_length(ordered), cfg.rho_m)
             + cfg.held_control_points_extra,

@@ -80,33 +80,29 @@ def order_points(
     order, pred = breadth_first_order(mst, 0, directed=False, return_predecessors=True)
     pred = np.where(pred < 0, -1, pred)
     depth = np.zeros(n, dtype=np.int64)
+    # With a side hint, every node gets the arm of the boundary it lies on as seen from the
+    # point nearest p_s: the boundary's two directions there fall on either side of the line
+    # from that point into the spill. A node inherits its parent's arm; the arms are decided
+    # at ``side_check_m`` from the split, clear of the noise around it.
+    arm = np.zeros(n, dtype=np.int8)
+    if inside_point is not None:
+        split = all_nodes[int(nearest[0]) + 1]
+        inward = np.asarray(inside_point, dtype=float) - split
+        rel = all_nodes - split
+        sign = np.sign(inward[0] * rel[:, 1] - inward[1] * rel[:, 0]).astype(np.int8)
+        far = np.hypot(rel[:, 0], rel[:, 1]) >= side_check_m
     for node in order[1:]:
-        depth[node] = depth[pred[node]] + 1
+        parent = pred[node]
+        depth[node] = depth[parent] + 1
+        if inside_point is not None:
+            arm[node] = arm[parent] if arm[parent] else (sign[node] if far[node] else 0)
     reached = order[1:]
-    leaves_by_depth = reached[np.argsort(-depth[reached], kind="stable")]
-    chain = _chain(pred, int(leaves_by_depth[0])) if len(reached) else [0]
-    if inside_point is not None and len(chain) > 2:
-        want = -1.0 if spill_side == "right" else 1.0
-        inside = np.asarray(inside_point, dtype=float)
-        tried = 0
-        for leaf in leaves_by_depth:
-            if tried >= 25 or depth[leaf] < 0.5 * depth[leaves_by_depth[0]]:
-                break
-            candidate = _chain(pred, int(leaf))
-            if _side(all_nodes[candidate], inside, side_check_m) == want:
-                chain = candidate
-                break
-            tried += 1
+    if inside_point is not None:
+        want = 1 if spill_side == "right" else -1  # spill on the right: inward x travel > 0
+        reached = reached[arm[reached] == want]
+    if len(reached) == 0:
+        return OrderedPoints(p_s[None, :].copy(), len(pts), float(link_m))
+    leaf = int(reached[np.argmax(depth[reached])])
+    chain = _chain(pred, leaf)
     ordered = all_nodes[chain]
     return OrderedPoints(ordered, len(pts) - (len(chain) - 1), float(link_m))
-
-
-def _side(chain_xy: np.ndarray, inside: np.ndarray, along_m: float) -> float:
-    """+1 if ``inside`` lies left of the chain's initial direction, -1 if right."""
-    start = chain_xy[1] if len(chain_xy) > 1 else chain_xy[0]
-    dist = np.linalg.norm(chain_xy[1:] - start, axis=1)
-    far = np.flatnonzero(dist >= along_m)
-    end = chain_xy[1 + far[0]] if far.size else chain_xy[-1]
-    t = end - start
-    r = inside - start
-    return 1.0 if t[0] * r[1] - t[1] * r[0] > 0 else -1.0

@@ -94,8 +94,11 @@ class ASVAgent:
         noise: bool,
     ) -> None:
         self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
-        self.path = FormationPath(reference, spec.mu)
-        self.profile = profile
+        self.reference, self.profile = reference, profile
+        self.path = self._own_path(reference)
+        self.epoch = 0  # path switches so far (see set_reference)
+        self.rebases: list[tuple[float, float, float]] = []
+        self.team_current: dict[str, tuple[float, float]] = {}
         pos, psi = initial_pose(self.path, spec.initial)
         state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
         dt = 1.0 / physics_hz
@@ -123,6 +126,54 @@ class ASVAgent:
     @property
     def state(self) -> ASVState:
         return self.model.state
+
+    def _own_path(self, reference: Path) -> Path:
+        return FormationPath(reference, self.spec.mu)
+
+    def tangent_norm(self, gamma: float) -> float:
+        d1 = self.reference.first_derivative(gamma)
+        return float(math.hypot(d1[0], d1[1]))
+
+    def set_reference(self, reference: Path, rebase: tuple[float, float, float] | None = None):
+        """Follow a new reference curve. ``rebase = (old_gamma, new_gamma, scale)`` maps gamma
+        from the old curve's scale to the new one's (``new + (gamma - old) * scale``); without it
+        the new curve shares the old one's gamma (a grown spline)."""
+        self.reference = reference
+        self.profile = SpeedProfile(reference, self.profile.speed_mps)
+        self.path = self._own_path(reference)
+        self.law.set_path(self.path, self.profile)
+        if rebase is not None:
+            old, new, scale = rebase
+            self.law.gamma = new + (self.law.gamma - old) * scale
+            self.law.gamma_dot *= scale
+            if self.coordinator is not None:
+                self.coordinator.rebase(old, new, scale)
+            self.epoch += 1
+            self.rebases.append(rebase)
+
+    def receive_gamma(self, sender: str, gamma: float, epoch: int, send_time: float, t: float):
+        """A neighbour's broadcast, mapped onto this vehicle's current path if it was sent
+        before a path switch this vehicle has already made (one sent after a switch this
+        vehicle has not yet made is dropped: the path update comes with or before it)."""
+        if epoch > self.epoch:
+            return
+        for old, new, scale in self.rebases[epoch:]:
+            gamma = new + (gamma - old) * scale
+        self.coordinator.on_message(sender, gamma, send_time, t)
+
+    def report_current(self, sender: str, current) -> None:
+        if all(math.isfinite(c) for c in current):
+            self.team_current[sender] = (float(current[0]), float(current[1]))
+
+    def current_estimate(self) -> tuple[float, float]:
+        """What this vehicle knows of the current: its own observer, or its team's reports."""
+        observer = getattr(self, "observer", None)
+        if observer is not None:
+            return float(observer.current[0]), float(observer.current[1])
+        if not self.team_current:
+            return math.nan, math.nan
+        values = np.array(list(self.team_current.values()))
+        return float(values[:, 0].mean()), float(values[:, 1].mean())
 
     def _sample_sensors(self, k: int) -> None:
         s, cfg = self.model.state, self.spec.sensors
@@ -207,10 +258,12 @@ class QuadrotorAgent:
         noise: bool,
     ) -> None:
         self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
-        planar = FormationPath(reference, (spec.mu[0], spec.mu[1], 0.0))
-        self.path = Elevated(planar, spec.altitude_m + spec.mu[2])
-        self.profile = profile
-        pos, psi = initial_pose(planar, spec.initial)
+        self.reference, self.profile = reference, profile
+        self.path = self._own_path(reference)
+        self.epoch = 0
+        self.rebases: list[tuple[float, float, float]] = []
+        self.team_current: dict[str, tuple[float, float]] = {}
+        pos, psi = initial_pose(self.path.planar, spec.initial)
         state = QuadrotorState(position=np.array([pos[0], pos[1], self.path.altitude]), yaw=psi)
         self.model = Quadrotor(state, spec.params)
         self.model.disturbance = np.array(spec.disturbance_mps2, dtype=float)
@@ -238,6 +291,22 @@ class QuadrotorAgent:
     @property
     def state(self) -> QuadrotorState:
         return self.model.state
+
+    def _own_path(self, reference: Path) -> Path:
+        planar = FormationPath(reference, (self.spec.mu[0], self.spec.mu[1], 0.0))
+        return Elevated(planar, self.spec.altitude_m + self.spec.mu[2])
+
+    tangent_norm = ASVAgent.tangent_norm
+    set_reference = ASVAgent.set_reference
+    receive_gamma = ASVAgent.receive_gamma
+    report_current = ASVAgent.report_current
+    current_estimate = ASVAgent.current_estimate
+
+    def estimated_pose(self):
+        """The pose the drone's navigation gives: filtered position, AHRS attitude (noisy)."""
+        s, ahrs = self.model.state, self.spec.sensors.ahrs
+        att = noisy((s.roll, s.pitch, s.yaw), ahrs.angle_std_deg * DEG, self.rng, self.noise)
+        return tuple(float(v) for v in self.nav.position), tuple(float(a) for a in att)
 
     def on_tick(self, k: int, t: float) -> None:
         s, cfg = self.model.state, self.spec.sensors

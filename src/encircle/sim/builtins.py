@@ -8,8 +8,10 @@ from encircle.sim.scenario import (
     ASVSpec,
     CoordinationSpec,
     InitialSpec,
+    MissionSpec,
     QuadrotorSpec,
     Scenario,
+    SpillSpec,
     WorldSpec,
 )
 
@@ -110,9 +112,30 @@ def paper_lawnmower_quad_2asv() -> Scenario:
     )
 
 
+def paper_encircle() -> Scenario:
+    """Sec. 8.3: the quadrotor searches, finds the spill and encircles it with one Medusa."""
+    return Scenario(
+        name="paper-encircle",
+        description="Paper sec. 8.3: a quadrotor at 30 m flies a lawn-mower search at 0.5 m/s; "
+        "on first sight of the spill it re-plans at 1 Hz along the boundary, and one Medusa ASV "
+        "(dynamic model) follows with mu = [-5, 5, 0] m through event-triggered CPF, outside the "
+        "spill; 1.2 laps of a 60 x 40 m irregular, creased spill drifting at 0.05 m/s.",
+        duration_s=1200.0,
+        world=WorldSpec(current=(0.05, 0.0)),
+        mission=MissionSpec(kind="encircle", laps=1.2),
+        spill=SpillSpec(),
+        vehicles=[
+            QuadrotorSpec(name="iris", altitude_m=30.0),
+            ASVSpec(name="medusa", model="dynamic", mu=(-5.0, 5.0, 0.0)),
+        ],
+        coordination=CoordinationSpec(edges=[("iris", "medusa")]),
+    )
+
+
 BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-pf-asv": paper_pf_asv,
     "paper-pf-quad": paper_pf_quad,
     "paper-lawnmower-2asv": paper_lawnmower_2asv,
     "paper-lawnmower-quad-2asv": paper_lawnmower_quad_2asv,
+    "paper-encircle": paper_encircle,
 }

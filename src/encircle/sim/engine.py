@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from encircle.coordination.event_triggered import EventTriggeredCoordinator
-from encircle.coordination.messages import GammaBroadcast, decode
+from encircle.coordination.messages import GammaBroadcast, PathUpdate, decode
 from encircle.coordination.network import LinkConfig, Network
 from encircle.geometry.formation import SpeedProfile
 from encircle.sim.agents import RECORD_FIELDS, ASVAgent, QuadrotorAgent
@@ -41,6 +41,7 @@ class SimulationResult:
     sim_time_s: float
     reference_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     coordination: CoordinationRecord | None = None
+    encircling: object | None = None  # sim.encircling.EncirclingRecord
 
 
 class Simulation:
@@ -49,7 +50,13 @@ class Simulation:
         sim = scenario.simulation
         self.physics_hz = sim.physics_hz
         self.dt = 1.0 / sim.physics_hz
-        self.reference = scenario.mission.path.build()
+        self.mission = None
+        if scenario.mission.kind == "encircle" and scenario.mission.search.auto:
+            from encircle.sim.encircling import auto_search, spill_outline
+
+            self.reference = auto_search(spill_outline(scenario)[0], scenario.mission.search)
+        else:
+            self.reference = scenario.mission.path.build()
         self.profile = SpeedProfile(self.reference, scenario.mission.speed_mps)
         self.current = tuple(float(c) for c in scenario.world.current)
         seeds = np.random.SeedSequence(scenario.seed).spawn(len(scenario.vehicles) + 1)
@@ -76,13 +83,18 @@ class Simulation:
             for agent in self.agents:
                 agent.coordinator = EventTriggeredCoordinator(
                     graph.neighbours(agent.name),
-                    self.profile,
-                    self._tangent_norm,
+                    lambda g, a=agent: a.profile(g),  # the agent's current reference
+                    lambda g, a=agent: a.tangent_norm(g),
                     coord.gains,
                     gamma0=agent.spec.initial.gamma,
                     continuous=coord.mode == "continuous",
                 )
             self.coord_period = max(1, round(sim.physics_hz / coord.trigger_rate_hz))
+        self._t = 0.0
+        if scenario.mission.kind == "encircle":
+            from encircle.sim.encircling import EncirclingMission
+
+            self.mission = EncirclingMission(self)
 
     def _tangent_norm(self, gamma: float) -> float:
         d1 = self.reference.first_derivative(gamma)
@@ -93,7 +105,7 @@ class Simulation:
         for a, b in self.edges:
             ga = self.by_name[a].gamma_at(self._t)
             gb = self.by_name[b].gamma_at(self._t)
-            out.append((ga - gb) * self._tangent_norm(0.5 * (ga + gb)))
+            out.append((ga - gb) * self.by_name[a].tangent_norm(0.5 * (ga + gb)))
         return out
 
     def run(
@@ -105,7 +117,8 @@ class Simulation:
         separations: list[list[float]] = []
         broadcasts: dict[str, list[float]] = {a.name: [] for a in self.agents}
         progress_every = max(1, n_steps // 200)
-        net = self.network
+        net, mission = self.network, self.mission
+        last = n_steps
         for k in range(n_steps + 1):
             t = self._t = k * self.dt
             if k % self.record_period == 0:
@@ -113,19 +126,33 @@ class Simulation:
                     rows[agent.name].append(agent.record(t, self.current))
                 if self.edges:
                     separations.append(self._separations())
+                if mission is not None:
+                    mission.on_record(t)
+                    if mission.done():
+                        last = k
+                        break
             if k == n_steps:
                 break
             if net is not None:
                 for src, dst, data in net.deliver(t):
                     msg = decode(data)
-                    self.by_name[dst].coordinator.on_message(src, msg.gamma, msg.send_time, t)
-                if k % self.coord_period == 0:
-                    for agent in self.agents:
-                        out = agent.coordinate(t)
-                        if out.broadcast:
-                            msg = GammaBroadcast(self.ids[agent.name], t, out.gamma)
-                            net.broadcast(agent.name, msg.encode(), t)
-                            broadcasts[agent.name].append(t)
+                    receiver = self.by_name[dst]
+                    if isinstance(msg, PathUpdate):
+                        if mission is not None:
+                            mission.on_path_update(receiver, msg, src, t)
+                    else:
+                        receiver.receive_gamma(src, msg.gamma, msg.epoch, msg.send_time, t)
+                        receiver.report_current(src, msg.current)
+            if mission is not None:
+                mission.tick(k, t)
+            if net is not None and k % self.coord_period == 0:
+                for agent in self.agents:
+                    out = agent.coordinate(t)
+                    if out.broadcast:
+                        msg = GammaBroadcast(self.ids[agent.name], t, out.gamma, agent.epoch,
+                                             agent.current_estimate())  # fmt: skip
+                        net.broadcast(agent.name, msg.encode(), t)
+                        broadcasts[agent.name].append(t)
             for agent in self.agents:
                 agent.on_tick(k, t)
             for agent in self.agents:
@@ -136,6 +163,7 @@ class Simulation:
             name: dict(zip(RECORD_FIELDS, np.array(r, dtype=float).T, strict=True))
             for name, r in rows.items()
         }
+        n_steps = last
         g = np.linspace(self.reference.gamma_min, self.reference.gamma_max, 2000)
         coordination = None
         if net is not None:
@@ -146,7 +174,16 @@ class Simulation:
                 broadcasts,
                 {name: vars(st).copy() for name, st in net.stats().items()},
             )
+        encircling = None
+        if mission is not None:
+            encircling = mission.record
+            if self.mission.planner.spline is not None:
+                path = self.mission.planner.spline.path()
+                gg = np.linspace(
+                    path.gamma_min, path.gamma_max, 40 * int(path.gamma_max - path.gamma_min + 1)
+                )
+                encircling.final_path = path.position(gg)
         return SimulationResult(
             self.scenario, series, n_steps * self.dt, self.reference.position(g)[:, :2],
-            coordination,
+            coordination, encircling,
         )  # fmt: skip

@@ -40,14 +40,98 @@ class SimulationSpec(_Model):
     )
 
 
+class OriginSpec(_Model):
+    lat: float = Field(ge=-90, le=90, description="latitude of the local frame's origin [deg]")
+    lon: float = Field(ge=-180, le=180, description="longitude of the local frame's origin [deg]")
+
+
 class WorldSpec(_Model):
     current: Vec2 = Field((0.0, 0.0), description="ocean current [east, north] [m/s]")
     wind: Vec2 = Field((0.0, 0.0), description="wind at 10 m [east, north] [m/s]")
+    origin: OriginSpec | None = Field(
+        None, description="WGS84 origin of the ENU frame; null: the outline file's centroid"
+    )
+
+
+class SearchSpec(_Model):
+    """The drone's search pattern before it first sees the spill (encircling missions)."""
+
+    auto: bool = Field(
+        True,
+        description="derive a lawn-mower from the spill: it starts outside the spill, near it, "
+        "and crosses it; false: fly mission.path",
+    )
+    standoff_m: float = Field(
+        40.0, gt=0, description="how far outside the spill's extent the search starts [m]"
+    )
+    spacing_m: float = Field(26.5, gt=0, description="distance between legs [m]")
+    n_legs: int = Field(4, ge=1, description="number of legs")
+    heading_deg: float = Field(0.0, description="direction of the first leg [deg from east]")
 
 
 class MissionSpec(_Model):
+    kind: Literal["follow", "encircle"] = Field(
+        "follow", description="follow the given path, or search and encircle the spill (sec. 8.3)"
+    )
     path: PathSpec = Field(default_factory=LawnMowerSpec, description="the reference path C")
     speed_mps: float = Field(0.5, gt=0, description="desired speed V along the reference [m/s]")
+    laps: float = Field(1.2, gt=0, description="encircling: laps of the spill before the end")
+    search: SearchSpec = Field(default_factory=SearchSpec)
+    spill_side: Literal["left", "right"] = Field(
+        "right", description="encircling: side of the direction of travel where the spill lies"
+    )
+
+
+class SpillSpec(_Model):
+    """The spill: a built-in outline or a user's file, then advection and diffusion."""
+
+    outline: str | None = Field(
+        None,
+        description="outline file: GeoJSON polygon (lon/lat) or CSV of x, y [m]; null: the "
+        "built-in irregular shape below",
+    )
+    length_m: float = Field(60.0, gt=0, description="built-in shape: length [m]")
+    width_m: float = Field(40.0, gt=0, description="built-in shape: width [m]")
+    center: Vec2 = Field((0.0, 0.0), description="built-in shape: centre [m]")
+    rotation_deg: float = Field(0.0, description="built-in shape: rotation [deg]")
+    crease_depth: float = Field(
+        0.1, ge=0, lt=0.5, description="built-in shape: depth of the crease, share of the radius"
+    )
+    resolution_m: float = Field(0.25, gt=0, description="raster cell size [m]")
+    threshold: float = Field(0.5, gt=0, lt=1, description="concentration seen as spill")
+    diffusivity_m2ps: float = Field(0.002, ge=0, description="diffusivity K [m^2/s]")
+    wind_drift_factor: float = Field(0.03, ge=0, le=0.2, description="share of the wind drift")
+    update_hz: float = Field(1.0, gt=0, description="rate at which the field evolves [Hz]")
+
+
+class PlannerSpec(_Model):
+    """The drone's online planner (sec. 6; Table A1)."""
+
+    rate_hz: float = Field(1.0, gt=0, description="re-planning rate [Hz]")
+    neighbour_radius_m: float = Field(0.6, gt=0, description="N_J of Algorithm 3 [m]")
+    lam: float = Field(0.05, ge=0, description="lambda: weight of int |C'|^2 (eq. 58)")
+    beta: float = Field(0.01, ge=0, description="beta: weight of int |C''|^2 (eq. 58)")
+    rho_m: float = Field(4.0, gt=0, description="metres per control point (eq. 56)")
+    min_points: int = Field(15, ge=4, description="fewest ordered points for a re-plan")
+    max_range_m: float = Field(80.0, gt=0, description="farther boundary points are dropped [m]")
+    max_curvature_per_m: float = Field(1.0, gt=0, description="a tighter bend is refused [1/m]")
+    held_control_points_extra: int = Field(
+        3, ge=0, le=3, description="add eq. 62's held points back to N_C (0: eq. 56 literally)"
+    )
+    max_control_points: int = Field(60, ge=4, description="cap on N_C per fit")
+    acquisition_range_m: float = Field(
+        15.0, gt=0, description="first sight: start once the boundary is this close ahead [m]"
+    )
+    drift_compensation: bool = Field(
+        True,
+        description="move each boundary point by the team's current estimate times the time "
+        "until the drone gets there (beyond the paper; false: the paper's planner)",
+    )
+
+
+class OutputsSpec(_Model):
+    animation: bool = Field(True, description="write an animated GIF of the mission")
+    animation_frames: int = Field(60, ge=2, description="frames of the GIF")
 
 
 class InitialSpec(_Model):
@@ -98,6 +182,19 @@ class QuadSensorsSpec(_Model):
     ahrs: AHRSConfig = Field(default_factory=lambda: AHRSConfig(rate_hz=50.0, angle_std_deg=0.2))
 
 
+class CameraSpec(_Model):
+    """The drone's fixed camera (paper sec. 7, eq. 71)."""
+
+    width_px: int = Field(640, gt=0)
+    height_px: int = Field(480, gt=0)
+    fx: float = Field(381.4, gt=0, description="f_d s_x [px]")
+    fy: float = Field(381.4, gt=0, description="f_d s_y [px]")
+    cx: float = Field(320.5, description="[px]")
+    cy: float = Field(240.5, description="[px]")
+    mount_offset_m: Vec3 = Field((0.0, 0.0, -0.021), description="position in the body [m]")
+    mount_pitch_deg: float = Field(-45.0, ge=-90, le=90, description="optical-axis pitch [deg]")
+
+
 class QuadRatesSpec(_Model):
     control_hz: float = Field(50.0, gt=0, description="path-following law and observers [Hz]")
 
@@ -118,6 +215,7 @@ class QuadrotorSpec(_Model):
     params: QuadrotorParams = Field(default_factory=QuadrotorParams)
     sensors: QuadSensorsSpec = Field(default_factory=QuadSensorsSpec)
     rates: QuadRatesSpec = Field(default_factory=QuadRatesSpec)
+    camera: CameraSpec = Field(default_factory=CameraSpec)
 
 
 VehicleSpec = Annotated[ASVSpec | QuadrotorSpec, Field(discriminator="kind")]
@@ -193,6 +291,9 @@ class Scenario(_Model):
         None, description="cooperative path following; null: each vehicle on its own"
     )
     network: NetworkSpec = Field(default_factory=NetworkSpec)
+    spill: SpillSpec | None = Field(None, description="the spill; needed by encircling missions")
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    outputs: OutputsSpec = Field(default_factory=OutputsSpec)
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -215,6 +316,14 @@ class Scenario(_Model):
                 rates["sensors.dvl.rate_hz"] = v.sensors.dvl.rate_hz
             for key, rate in rates.items():
                 _check_rate(phys, rate, f"vehicles[{i}].{key}")
+        if self.mission.kind == "encircle":
+            if self.spill is None:
+                raise ValueError("spill: an encircling mission needs a spill")
+            if not any(isinstance(v, QuadrotorSpec) for v in self.vehicles):
+                raise ValueError("vehicles: an encircling mission needs a quadrotor with a camera")
+            if len(self.vehicles) > 1 and self.coordination is None:
+                raise ValueError("coordination: a team encircling needs a communication graph")
+            _check_rate(phys, self.planner.rate_hz, "planner.rate_hz")
         if self.coordination is not None:
             _check_rate(phys, self.coordination.trigger_rate_hz, "coordination.trigger_rate_hz")
             try:

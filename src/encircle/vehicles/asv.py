@@ -69,8 +69,10 @@ class MedusaParams(BaseModel):
     yaw_rate_ki: float = Field(0.04444, ge=0, description="yaw-rate PI integral gain [N m/deg]")
     damping_feedforward: bool = Field(
         True,
-        description="add the model's damping at the reference to the PI output (a feed-forward "
-        "the lab PI lacks; it removes the PI's slow integral build-up at cruise)",
+        description="add the model's surge damping at the reference to the surge PI output (a "
+        "feed-forward the lab PI lacks: without it the surge loop settles 20 % short after 20 s)."
+        " Not applied to yaw: there the sway coupling (m_u - m_v) u v makes the damping model "
+        "overestimate the torque and the rate overshoots by 50 %",
     )
 
 
@@ -200,9 +202,8 @@ class MedusaDynamic:
         e_r_deg = (self._r_ref - s.r) / DEG  # the lab tunes the yaw-rate loop in deg/s
         ff_u = ff_r = 0.0
         if p.damping_feedforward:
-            ur, rr = self._u_ref, self._r_ref
+            ur = self._u_ref
             ff_u = -(p.damping_surge_lin * ur + p.damping_surge_quad * abs(ur) * ur)
-            ff_r = -(p.damping_yaw_lin * rr + p.damping_yaw_quad * abs(rr) * rr)
         tau_u = ff_u + p.surge_kp * e_u + self._surge_integral
         tau_r = ff_r + p.yaw_rate_kp * e_r_deg + self._yaw_integral
         # integrate only while unsaturated (conditional anti-windup)
