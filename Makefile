@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/encircle run paper-lawnmower-quad-2asv --out runs/demo
+	$(BIN)/encircle run paper-encircle --out runs/demo
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests examples

@@ -103,7 +103,7 @@ def _consensus(graph, seconds=40.0, dt=0.02, rate_hz=10.0, v_l=0.01, loss=0.0, s
     def profile(g):
         return v_l, 0.0
 
-    gains = ETCGains(k_eps=0.3)
+    gains = ETCGains(k_eps=0.3, threshold_scale_m=50.0)  # c = 0.001 gamma = 5 cm here
     coords = {
         n: EventTriggeredCoordinator(graph.neighbours(n), profile, lambda g: 50.0, gains)
         for n in names

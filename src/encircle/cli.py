@@ -36,28 +36,55 @@ def _fail(message: str) -> None:
     raise typer.Exit(code=2)
 
 
+def _fmt(value, digits: int = 2) -> str:
+    return "-" if value is None else f"{value:.{digits}f}"
+
+
 def _summary_table(metrics: dict) -> Table:
+    """The end-of-run table: one row per vehicle, then the team's figures in the caption."""
+    encircling = "encircling" in metrics
     table = Table(title=f"{metrics['scenario']} (seed {metrics['seed']})")
-    for col in ("vehicle", "converged at [s]", "cross-track mean/p95/max [m]",
-                "along-track mean/p95/max [m]", "speed err p95 [m/s]"):  # fmt: skip
-        table.add_column(col)
-
-    def triple(s):
-        return "-" if s["mean"] is None else f"{s['mean']:.3f} / {s['p95']:.3f} / {s['max']:.3f}"
-
+    columns = ["vehicle", "converged at [s]", "cross-track p95 [m]", "along-track p95 [m]",
+               "speed error p95 [m/s]"]  # fmt: skip
+    if encircling:
+        columns += ["boundary distance p95 [m]", "boundary offset error p95 [m]"]
+    for col in columns:
+        table.add_column(col, justify="right" if col != "vehicle" else "left")
     for name, v in metrics["vehicles"].items():
         conv = v["convergence_time_s"]
-        table.add_row(
+        row = [
             f"{name} ({v['kind']})",
             "never" if conv is None else f"{conv:.1f}",
-            triple(v["cross_track_error_m"]),
-            triple(v["along_track_error_m"]),
-            "-" if v["speed_error"]["p95"] is None else f"{v['speed_error']['p95']:.3f}",
+            _fmt(v["cross_track_error_m"]["p95"], 3),
+            _fmt(v["along_track_error_m"]["p95"], 3),
+            _fmt(v["speed_error"]["p95"], 3),
+        ]
+        if encircling:
+            row += [_fmt(v["boundary_distance_m"]["p95"]),
+                    _fmt(v["boundary_offset_error_m"]["p95"])]  # fmt: skip
+        table.add_row(*row)
+    lines = []
+    if "coordination" in metrics:
+        c = metrics["coordination"]
+        rate = c["broadcast_rate_hz"]
+        lines.append(
+            f"team converged at {_fmt(c['convergence_time_s'], 1)} s; "
+            f"{sum(c['broadcasts'].values())} broadcasts ({_fmt(rate['first_third'])} Hz per "
+            f"vehicle in the first third, {_fmt(rate['last_third'])} Hz in the last), "
+            f"{c['bytes_sent']} bytes"
+        )
+    if encircling:
+        e, p = metrics["encircling"], metrics["planner"]
+        lines.append(
+            f"spill first seen at {_fmt(e['boundary_detected_at_s'], 0)} s; {e['laps']:.2f} laps, "
+            f"{100 * e['perimeter_covered_fraction']:.0f} % of the perimeter; {p['replans']} "
+            f"re-plans, planner {_fmt(p['latency_ms']['median'])} ms median, fit RMS "
+            f"{_fmt(p['fit_rms_m'], 3)} m"
         )
     rtf = metrics["real_time_factor"]
-    table.caption = f"{metrics['sim_time_s']:.0f} s simulated in {metrics['wall_time_s']:.1f} s" + (
-        f" ({rtf:.0f}x real time)" if rtf else ""
-    )
+    lines.append(f"{metrics['sim_time_s']:.0f} s simulated in {metrics['wall_time_s']:.1f} s"
+                 + (f" ({rtf:.0f}x real time)" if rtf else ""))  # fmt: skip
+    table.caption = "\n".join(lines)
     return table
 
 

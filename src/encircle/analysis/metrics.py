@@ -107,6 +107,51 @@ def coordination_metrics(result, pf_threshold: float) -> dict:
     }  # fmt: skip
 
 
+def encircling_metrics(result, settle_s: float = 60.0) -> tuple[dict, dict, dict]:
+    """``(encircling, planner, per-vehicle boundary figures)`` of an encircling run.
+
+    Boundary distances are horizontal distances to the true boundary (the iso-contour of the
+    spill field at the detection threshold), taken from first detection + ``settle_s``.
+    """
+    rec = result.encircling
+    t = next(iter(result.series.values()))["t"]
+    detected = rec.detected_at_s
+    window = t >= (detected + settle_s) if detected is not None else np.zeros(len(t), bool)
+    per_vehicle = {}
+    for name, d in rec.signed_distance.items():
+        d = np.asarray(d, dtype=float)
+        per_vehicle[name] = {
+            "boundary_distance_m": summary(d[window]),
+            "boundary_offset_error_m": summary((d - rec.desired_offset_m[name])[window]),
+            "desired_boundary_offset_m": rec.desired_offset_m[name],
+        }
+    done = [r for r in rec.replans if r.get("updated")]
+
+    def stat(key):
+        x = np.array([r[key] for r in done], dtype=float)
+        return {"median": float(np.median(x)), "p95": float(np.percentile(x, 95))} if len(x) else {
+            "median": None, "p95": None}  # fmt: skip
+
+    encircling = {
+        "boundary_detected_at_s": detected,
+        "laps": float(rec.laps),
+        "perimeter_covered_fraction": float(rec.covered_bins.mean()),
+        "path_messages": rec.path_messages,
+        "path_bytes": rec.path_bytes,
+        "path_gaps": rec.path_gaps,
+    }
+    planner = {
+        "replans": len(done),
+        "refused": len(rec.replans) - len(done),
+        "latency_ms": stat("latency_ms"),
+        "detection_ms": stat("detection_ms"),
+        "render_ms": stat("render_ms"),
+        "fit_rms_m": float(np.median([r["fit_rms_m"] for r in done])) if done else None,
+        "control_points_max": int(max(r["control_points"] for r in done)) if done else 0,
+    }
+    return encircling, planner, per_vehicle
+
+
 def mission_metrics(result, wall_time_s: float) -> dict:
     scenario = result.scenario
     threshold = scenario.simulation.convergence_threshold_m
@@ -127,4 +172,9 @@ def mission_metrics(result, wall_time_s: float) -> dict:
     }
     if result.coordination is not None:
         out["coordination"] = coordination_metrics(result, threshold)
+    if result.encircling is not None:
+        encircling, planner, per_vehicle = encircling_metrics(result)
+        out["encircling"], out["planner"] = encircling, planner
+        for name, figures in per_vehicle.items():
+            vehicles[name].update(figures)
     return out

@@ -3,7 +3,8 @@
 Each vehicle ``i`` runs estimators of its own and its in-neighbours' virtual targets, integrating
 the common speed profile between resets (eq. 44): ``gamma_hat' = v_L(gamma_hat)``. At the trigger
 rate it checks ``delta_i = |gamma_hat_i - gamma_i| - g(t)``, ``g(t) = c + b exp(-alpha t)``
-(eqs. 47-48); when ``delta_i >= 0`` it broadcasts ``gamma_i`` and resets its own estimator. A
+(eqs. 47-48), measured in metres of path (see :meth:`triggered`); when ``delta_i >= 0`` it
+broadcasts ``gamma_i`` and resets its own estimator. A
 received ``gamma_j`` resets ``gamma_hat_j`` (extrapolated over the message's age along ``v_L``).
 The coordination speed is eq. 43, ``v_coord = -k_eps sum_j a_ij (gamma_i - gamma_hat_j)``.
 
@@ -49,6 +50,13 @@ class ETCGains(BaseModel):
     max_correction_mps: float | None = Field(
         1.0, gt=0, description="bound of the coordination speed [m/s]; null: eq. 43 unsaturated"
     )
+    threshold_scale_m: float | None = Field(
+        60.0,
+        gt=0,
+        description="metres of path per unit of c and b: the trigger compares |gamma_tilde| |C'| "
+        "with g(t) times this, the same distance on any path (60 m: Table A1's lawn-mower leg);"
+        " null: g(t) in raw gamma units, as printed",
+    )
 
 
 @dataclass
@@ -91,8 +99,19 @@ class EventTriggeredCoordinator:
         self.v_coord = 0.0
 
     def threshold(self, t: float) -> float:
+        """``g(t) = c + b exp(-alpha t)`` (eq. 48), in gamma units (or metres, see below)."""
         g = self.gains
         return g.c + g.b * math.exp(-g.alpha * t)
+
+    def triggered(self, t: float, gamma: float) -> bool:
+        """``delta_i >= 0`` (eq. 47). With ``threshold_scale_m``, the estimation error and the
+        threshold are both measured in metres of path: a path cut into 4 m spline segments
+        would otherwise make c = 0.001 mean 4 mm and the trigger fire at every check."""
+        error = abs(self.own.value - gamma)
+        scale = self.gains.threshold_scale_m
+        if scale is None:
+            return error - self.threshold(t) >= 0.0
+        return error * float(self.tangent_norm(gamma)) - scale * self.threshold(t) >= 0.0
 
     def _advance(self, est: _Estimate, t: float, max_step: float = 0.1) -> None:
         """Integrate eq. 44 from the estimate's time to ``t`` (midpoint steps of <= max_step)."""
@@ -132,7 +151,7 @@ class EventTriggeredCoordinator:
         self._advance(self.own, t)
         for est in self.others.values():
             self._advance(est, t)
-        broadcast = self.continuous or abs(self.own.value - gamma) - self.threshold(t) >= 0.0
+        broadcast = self.continuous or self.triggered(t, gamma)
         if broadcast:
             self.own = _Estimate(float(gamma), t)
             self.broadcasts += 1

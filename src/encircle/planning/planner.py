@@ -165,8 +165,9 @@ class BoundaryPlanner:
             return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
         chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, cfg.spill_side)
         if self.spline is None and chain.link_m > cfg.acquisition_range_m:
-            return PlanResult(None, f"boundary seen {chain.link_m:.0f} m ahead; closer than "
-                              f"{cfg.acquisition_range_m:g} m needed to start", points=pts)  # fmt: skip
+            reason = (f"boundary seen {chain.link_m:.0f} m ahead; closer than "
+                      f"{cfg.acquisition_range_m:g} m needed to start")  # fmt: skip
+            return PlanResult(None, reason, points=pts)
         ordered = chain.points
         if len(ordered) - 1 < cfg.min_points:
             return PlanResult(None, f"ordered chain too short ({len(ordered) - 1} points)",

@@ -185,4 +185,18 @@ def load_scenario(
         data["seed"] = seed
     if duration_s is not None:
         data["duration_s"] = duration_s
-    return validate_scenario(data, source)
+    scenario = validate_scenario(data, source)
+    if scenario.spill is not None and scenario.spill.outline is not None:
+        from encircle.io.outline import OutlineError, read_outline
+
+        base = FsPath(name_or_path).parent if FsPath(name_or_path).exists() else FsPath(".")
+        outline = FsPath(scenario.spill.outline)
+        if not outline.is_absolute() and not outline.exists() and (base / outline).exists():
+            outline = base / outline  # a path relative to the scenario file
+        try:
+            origin = scenario.world.origin
+            read_outline(outline, (origin.lat, origin.lon) if origin else None)
+        except OutlineError as exc:
+            raise ScenarioError(f"spill.outline: {exc}") from None
+        scenario.spill.outline = str(outline)
+    return scenario

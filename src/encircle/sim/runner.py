@@ -47,6 +47,18 @@ def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[
     written.append(plot_errors(result, out / "errors.png"))
     if result.coordination is not None:
         written.append(plot_coordination(result, out / "coordination.png"))
+    if result.encircling is not None:
+        from encircle.analysis import encircling_plots as ep
+
+        written.append(ep.plot_encircling_xy(result, out / "encircling_xy.png"))
+        written.append(ep.plot_boundary_distances(result, out / "boundary_distances.png"))
+        written.append(ep.plot_point_clouds(result, out / "point_clouds.png"))
+        frame = ep.save_camera_frame(result, out / "camera_frame.png")
+        if frame is not None:
+            written.append(frame)
+        if result.scenario.outputs.animation:
+            written.append(ep.save_animation(result, out / "mission.gif",
+                                             result.scenario.outputs.animation_frames))  # fmt: skip
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")
     written.append(metrics_file)

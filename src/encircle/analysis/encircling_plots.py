@@ -1,0 +1,155 @@
+"""Figures of an encircling run, like the paper's 20-22, and an animated GIF of the mission."""
+
+from __future__ import annotations
+
+from pathlib import Path as FsPath
+
+import matplotlib
+
+matplotlib.use("Agg")
+import cv2
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+
+from encircle.analysis.plots import COLOURS
+
+
+def _boundaries(ax, rec, every: int = 1):
+    n = len(rec.boundaries)
+    for i, (tb, b) in enumerate(zip(rec.boundary_times, rec.boundaries, strict=True)):
+        if len(b) and (i % every == 0 or i == n - 1):
+            shade = 0.75 - 0.6 * i / max(n - 1, 1)
+            ax.plot(b[:, 0], b[:, 1], color=str(shade), lw=0.8,
+                    label="true boundary (every 60 s)" if i == 0 else None)  # fmt: skip
+
+
+def plot_encircling_xy(result, path: FsPath) -> FsPath:
+    rec = result.encircling
+    fig, ax = plt.subplots(figsize=(8, 7))
+    _boundaries(ax, rec)
+    ref = result.reference_samples
+    ax.plot(ref[:, 0], ref[:, 1], color="0.7", ls=":", lw=1.0, label="search pattern")
+    if rec.final_path is not None:
+        ax.plot(rec.final_path[:, 0], rec.final_path[:, 1], color="tab:red", lw=0.8, alpha=0.7,
+                label="planned path (kept part)")  # fmt: skip
+    t = next(iter(result.series.values()))["t"]
+    for i, (name, s) in enumerate(result.series.items()):
+        ax.plot(s["x"], s["y"], color=COLOURS[i % len(COLOURS)], lw=1.4, label=name)
+        if rec.detected_at_s is not None:
+            k = int(np.searchsorted(t, rec.detected_at_s))
+            ax.plot(s["x"][k], s["y"][k], "*", color=COLOURS[i % len(COLOURS)], ms=10)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(f"{result.scenario.name}: XY view (* first detection)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_boundary_distances(result, path: FsPath) -> FsPath:
+    rec = result.encircling
+    t = next(iter(result.series.values()))["t"]
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    for i, (name, d) in enumerate(rec.signed_distance.items()):
+        c = COLOURS[i % len(COLOURS)]
+        axes[0].plot(t, d, color=c, label=f"{name} (desired {rec.desired_offset_m[name]:g} m)")
+        axes[0].axhline(rec.desired_offset_m[name], color=c, lw=0.6, ls="--")
+        axes[1].plot(t, result.series[name]["pf_error"], color=c, label=name)
+        axes[2].plot(t, result.series[name]["along_track"], color=c, label=name)
+    for ax in axes:
+        if rec.detected_at_s is not None:
+            ax.axvline(rec.detected_at_s, color="k", lw=0.6)
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("signed distance to the\ntrue boundary [m] (> 0 outside)", fontsize=8)
+    axes[0].set_ylim(-10, 20)
+    axes[0].legend(fontsize=8)
+    axes[1].set_ylabel("path-following error [m]", fontsize=8)
+    axes[1].set_yscale("log")
+    axes[2].set_ylabel("along-track error [m]", fontsize=8)
+    axes[2].set_xlabel("time [s] (vertical line: first detection)")
+    fig.suptitle(f"{result.scenario.name}: errors and boundary distances")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_point_clouds(result, path: FsPath) -> FsPath:
+    rec = result.encircling
+    shots = rec.snapshots or []
+    fig, axes = plt.subplots(1, max(len(shots), 1), figsize=(6 * max(len(shots), 1), 5.5))
+    axes = np.atleast_1d(axes)
+    for ax, shot in zip(axes, shots, strict=False):
+        i = int(np.argmin(np.abs(np.asarray(rec.boundary_times) - shot["t"])))
+        b = rec.boundaries[i]
+        ax.plot(b[:, 0], b[:, 1], color="0.5", lw=0.8, label="true boundary")
+        ax.plot(shot["points"][:, 0], shot["points"][:, 1], ".", color="tab:green", ms=2,
+                label="point cloud")  # fmt: skip
+        ax.plot(shot["ordered"][:, 0], shot["ordered"][:, 1], "-", color="tab:olive", lw=0.6,
+                label="ordered chain (Alg. 3)")  # fmt: skip
+        ax.plot(shot["path"][:, 0], shot["path"][:, 1], color="tab:blue", lw=1.6,
+                label="planned B-spline")  # fmt: skip
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_title(f"t = {shot['t']:.0f} s")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{result.scenario.name}: point cloud and planned spline")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def save_camera_frame(result, path: FsPath) -> FsPath | None:
+    frame = result.encircling.frame
+    if frame is None:
+        return None
+    img = frame["image"].copy()
+    for x, y in np.round(frame["pixels"]).astype(int):
+        cv2.circle(img, (int(x), int(y)), 1, (0, 255, 255), -1)
+    cv2.putText(img, f"t = {frame['t']:.0f} s, {len(frame['pixels'])} boundary pixels", (8, 22),
+                cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)  # fmt: skip
+    cv2.imwrite(str(path), img)
+    return path
+
+
+def save_animation(result, path: FsPath, frames: int = 60) -> FsPath:
+    rec = result.encircling
+    names = list(result.series)
+    t = result.series[names[0]]["t"]
+    idx = np.linspace(0, len(t) - 1, frames).astype(int)
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    allx = np.concatenate([result.series[n]["x"] for n in names])
+    ally = np.concatenate([result.series[n]["y"] for n in names])
+    ax.set_xlim(allx.min() - 10, allx.max() + 10)
+    ax.set_ylim(ally.min() - 10, ally.max() + 10)
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    (boundary,) = ax.plot([], [], color="0.4", lw=1.0)
+    tracks = [ax.plot([], [], color=COLOURS[i % len(COLOURS)], lw=1.2, label=n)[0]
+              for i, n in enumerate(names)]  # fmt: skip
+    heads = [ax.plot([], [], "o", color=COLOURS[i % len(COLOURS)])[0] for i in range(len(names))]
+    title = ax.set_title("")
+    ax.legend(fontsize=7, loc="upper right")
+    times = np.asarray(rec.boundary_times)
+
+    def draw(k):
+        j = idx[k]
+        b = rec.boundaries[max(int(np.searchsorted(times, t[j], side="right")) - 1, 0)]
+        boundary.set_data(b[:, 0], b[:, 1])
+        for line, head, n in zip(tracks, heads, names, strict=True):
+            s = result.series[n]
+            line.set_data(s["x"][: j + 1], s["y"][: j + 1])
+            head.set_data([s["x"][j]], [s["y"][j]])
+        title.set_text(f"{result.scenario.name}  t = {t[j]:.0f} s")
+        return [boundary, *tracks, *heads, title]
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    anim.save(path, writer=PillowWriter(fps=10))
+    plt.close(fig)
+    return path

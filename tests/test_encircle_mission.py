@@ -1,0 +1,67 @@
+"""The encircling mission 8.3 end to end: the paper's bounds, files, determinism."""
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from encircle.analysis.metrics import mission_metrics
+from encircle.cli import app
+from encircle.sim.engine import Simulation
+from encircle.sim.loading import load_scenario
+from encircle.world.shapes import irregular_spill
+
+
+@pytest.fixture(scope="module")
+def full_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("encircle")
+    res = CliRunner().invoke(app, ["run", "paper-encircle", "--out", str(out), "-q"])
+    assert res.exit_code == 0, res.output
+    return out, json.loads((out / "metrics.json").read_text())
+
+
+def test_paper_encircle_meets_its_bounds(full_run):
+    _, m = full_run
+    e, v = m["encircling"], m["vehicles"]
+    assert e["boundary_detected_at_s"] is not None
+    assert e["laps"] >= 1.2 and e["perimeter_covered_fraction"] > 0.99
+    assert m["sim_time_s"] < 1200  # it ended on its laps, not on the time limit
+    assert v["iris"]["boundary_distance_m"]["p95"] <= 3.0  # the paper bounds it by 6 m
+    assert v["medusa"]["boundary_offset_error_m"]["p95"] <= 2.0
+    assert v["medusa"]["boundary_distance_m"]["mean"] > 3.0  # outside the spill, not on it
+    p = m["planner"]
+    assert p["replans"] > 100 and p["fit_rms_m"] < 0.3
+    assert p["latency_ms"]["median"] > 0
+    assert e["path_messages"] >= p["replans"] and e["path_gaps"] == 0
+
+
+def test_paper_encircle_writes_its_figures_and_animation(full_run):
+    out, _ = full_run
+    for name in ("encircling_xy.png", "boundary_distances.png", "point_clouds.png",
+                 "camera_frame.png", "mission.gif", "coordination.png", "metrics.json"):  # fmt: skip
+        assert (out / name).stat().st_size > 1000, name
+
+
+def test_short_mission_is_deterministic():
+    sc = load_scenario("paper-encircle", duration_s=120.0)
+    a = mission_metrics(Simulation(sc).run(), 1.0)
+    b = mission_metrics(Simulation(sc).run(), 1.0)
+    for m in (a, b):
+        m.pop("wall_time_s"), m.pop("real_time_factor"), m.pop("planner")
+    assert a == b
+    assert a["encircling"]["boundary_detected_at_s"] is not None
+
+
+def test_a_users_csv_outline_anywhere_in_the_frame(tmp_path):
+    outline = irregular_spill(70.0, 35.0, center=(300.0, -150.0), rotation=0.7)
+    path = tmp_path / "my_slick.csv"
+    path.write_text("x,y\n" + "\n".join(f"{x:.3f},{y:.3f}" for x, y in outline))
+    sc = load_scenario("paper-encircle", [f"spill.outline={path}", "world.current=[0.1,0]"],
+                       duration_s=200.0)  # fmt: skip
+    res = Simulation(sc).run()
+    e = res.encircling
+    assert e.detected_at_s is not None and e.detected_at_s < 120.0
+    d = np.abs(np.asarray(e.signed_distance["iris"]))
+    t = res.series["iris"]["t"]
+    assert np.percentile(d[t > e.detected_at_s + 60], 95) < 3.0
