@@ -38,8 +38,9 @@ def test_paper_encircle_meets_its_bounds(full_run):
 
 def test_paper_encircle_writes_its_figures_and_animation(full_run):
     out, _ = full_run
-    for name in ("encircling_xy.png", "boundary_distances.png", "point_clouds.png",
-                 "camera_frame.png", "mission.gif", "coordination.png", "metrics.json"):  # fmt: skip
+    names = ("encircling_xy.png", "boundary_distances.png", "point_clouds.png",
+             "camera_frame.png", "mission.gif", "coordination.png", "metrics.json")  # fmt: skip
+    for name in names:
         assert (out / name).stat().st_size > 1000, name
 
 

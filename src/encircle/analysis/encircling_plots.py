@@ -17,7 +17,7 @@ from encircle.analysis.plots import COLOURS
 
 def _boundaries(ax, rec, every: int = 1):
     n = len(rec.boundaries)
-    for i, (tb, b) in enumerate(zip(rec.boundary_times, rec.boundaries, strict=True)):
+    for i, b in enumerate(rec.boundaries):
         if len(b) and (i % every == 0 or i == n - 1):
             shade = 0.75 - 0.6 * i / max(n - 1, 1)
             ax.plot(b[:, 0], b[:, 1], color=str(shade), lw=0.8,
