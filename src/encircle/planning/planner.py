@@ -45,7 +45,7 @@ class PlannerConfig:
     held_control_points_extra: int = 3
     # First sight: start encircling only once the boundary is this close ahead of p_s, so that
     # the first path is not a long straight approach to a far edge seen at a grazing angle.
-    acquisition_range_m: float = 15.0
+    acquisition_range_m: float = 10.0
     # Speed the drone flies the path at [m/s]: with a drift estimate, a point seen s metres
     # ahead is moved by drift * s / speed, where the spill will be when the drone gets there.
     travel_speed_mps: float = 0.5

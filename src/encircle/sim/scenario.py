@@ -120,7 +120,7 @@ class PlannerSpec(_Model):
     )
     max_control_points: int = Field(60, ge=4, description="cap on N_C per fit")
     acquisition_range_m: float = Field(
-        15.0, gt=0, description="first sight: start once the boundary is this close ahead [m]"
+        10.0, gt=0, description="first sight: start once the boundary is this close ahead [m]"
     )
     drift_compensation: bool = Field(
         True,
