@@ -15,8 +15,8 @@ def test_remove_behind_uses_the_tangent_frame_at_p_s():
     np.testing.assert_array_equal(kept, pts[[0, 1, 3]])
 
 
-def _arc_points(rng, n=600, noise=0.05):
-    s = np.linspace(0, 60, n) + rng.uniform(-0.03, 0.03, n)  # about 0.1 m apart, no gaps
+def _arc_points(rng, n=600, noise=0.05, length=60.0):
+    s = np.linspace(0, length, n) + rng.uniform(-0.03, 0.03, n)  # about 0.1 m apart, no gaps
     pts = np.column_stack((10 + s, 8 * np.sin(s / 15)))
     return s, pts + rng.normal(scale=noise, size=pts.shape)
 
@@ -59,6 +59,6 @@ def test_empty_and_single_point_clouds():
 
 def test_large_cloud_is_handled_sparsely():
     rng = np.random.default_rng(3)
-    _, pts = _arc_points(rng, n=50_000, noise=0.02)
-    res = order_points(pts, (0.0, 0.0), 0.6)  # a dense 50k x 50k matrix would need 20 GB
-    assert len(res.points) > 1000
+    _, pts = _arc_points(rng, n=20_000, noise=0.02, length=600.0)
+    res = order_points(pts, (0.0, 0.0), 0.6)  # a dense 20k x 20k matrix would need 3.2 GB
+    assert len(res.points) > 0.8 * 20_000 and res.points[-1, 0] > 600  # end to end
