@@ -27,8 +27,10 @@ dt = 0.1  # [s] the law's rate: 10 Hz
 surge, sway = 0.0, 0.0  # what the DVL reports [m/s]
 for step in range(1200):
     observer.update((x, y), psi, (surge, sway), dt)  # GNSS fix, heading, DVL
-    ground = (math.cos(psi) * surge + observer.current[0],
-              math.sin(psi) * surge + observer.current[1])  # fmt: skip
+    ground = (
+        math.cos(psi) * surge + observer.current[0],
+        math.sin(psi) * surge + observer.current[1],
+    )
     estimate = position_filter.update((x, y), ground, dt)
     cmd = law.step(estimate, psi, (surge, sway), observer.current, dt)
     surge = min(max(cmd.surge_mps, -0.3), 0.7)  # what the inner loop would track
@@ -36,7 +38,9 @@ for step in range(1200):
     x += (math.cos(psi) * surge + current[0]) * dt
     y += (math.sin(psi) * surge + current[1]) * dt
     if step % 200 == 0:
-        print(f"t={step * dt:5.1f} s  |e|={float((law.error @ law.error) ** 0.5):6.3f} m  "
-              f"gamma={law.gamma:5.3f}  current estimate=({observer.current[0]:+.3f}, "
-              f"{observer.current[1]:+.3f}) m/s")  # fmt: skip
+        print(
+            f"t={step * dt:5.1f} s  |e|={float((law.error @ law.error) ** 0.5):6.3f} m  "
+            f"gamma={law.gamma:5.3f}  current estimate=({observer.current[0]:+.3f}, "
+            f"{observer.current[1]:+.3f}) m/s"
+        )
 print(f"final path-following error {float((law.error @ law.error) ** 0.5):.3f} m")

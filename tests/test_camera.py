@@ -50,9 +50,11 @@ def test_paper_geometry_nearest_and_farthest_visible_sea():
 
 
 @given(
-    roll=st.floats(-0.5, 0.5), pitch=st.floats(-0.5, 0.5), yaw=st.floats(-3.2, 3.2),
+    roll=st.floats(-0.5, 0.5),
+    pitch=st.floats(-0.5, 0.5),
+    yaw=st.floats(-3.2, 3.2),
     z=st.floats(1.0, 100.0),
-)  # fmt: skip
+)
 @settings(max_examples=200, deadline=None)
 def test_pixels_above_the_horizon_yield_no_points(roll, pitch, yaw, z):
     cam = Camera()
@@ -79,7 +81,8 @@ def test_camera_looking_at_the_sky_gives_nothing_and_bad_pixels_are_dropped():
     sky = CameraPose(position=(0, 0, 30), pitch=-1.2)  # nose up 69 deg: axis 24 deg above horizon
     pts, keep = cam.pixel_to_plane([[320.5, 100.0], [320.5, 240.5]], sky)
     assert not keep.any() and pts.shape == (0, 2)
-    pts, keep = cam.pixel_to_plane([[np.nan, 1.0], [np.inf, 3.0], [320.5, 400.0]],
-                                   CameraPose(position=(0, 0, 30)))  # fmt: skip
+    pts, keep = cam.pixel_to_plane(
+        [[np.nan, 1.0], [np.inf, 3.0], [320.5, 400.0]], CameraPose(position=(0, 0, 30))
+    )
     assert keep.tolist() == [False, False, True]
     assert np.all(np.isfinite(pts))

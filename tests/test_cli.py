@@ -127,10 +127,22 @@ def test_bad_files_are_refused_with_the_file_named(tmp_path):
 def test_invalid_input_exits_2_with_one_line_and_no_traceback(tmp_path):
     out = tmp_path / "never"
     proc = subprocess.run(
-        [sys.executable, "-m", "encircle.cli", "run", "paper-pf-asv", "--out", str(out),
-         "--set", "vehicles[0].gains.k_gamma=-1"],
-        capture_output=True, text=True, stdin=subprocess.DEVNULL, check=False,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "encircle.cli",
+            "run",
+            "paper-pf-asv",
+            "--out",
+            str(out),
+            "--set",
+            "vehicles[0].gains.k_gamma=-1",
+        ],
+        capture_output=True,
+        text=True,
+        stdin=subprocess.DEVNULL,
+        check=False,
+    )
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1, proc.stderr
@@ -145,8 +157,9 @@ def test_same_seed_same_metrics(tmp_path):
     metrics = []
     for k in range(2):
         out = tmp_path / f"r{k}"
-        res = runner.invoke(app, ["run", "paper-pf-asv", "--duration", "8", "--out", str(out),
-                                  "--seed", "3", "-q"])  # fmt: skip
+        res = runner.invoke(
+            app, ["run", "paper-pf-asv", "--duration", "8", "--out", str(out), "--seed", "3", "-q"]
+        )
         assert res.exit_code == 0
         m = json.loads((out / "metrics.json").read_text())
         for volatile in ("wall_time_s", "real_time_factor"):

@@ -28,8 +28,9 @@ def test_current_observer_converges_on_a_moving_vehicle():
     for k in range(1000):
         psi = 0.01 * k
         body = (0.5, 0.05)
-        ground = np.array([math.cos(psi) * 0.5 - math.sin(psi) * 0.05,
-                           math.sin(psi) * 0.5 + math.cos(psi) * 0.05])  # fmt: skip
+        ground = np.array(
+            [math.cos(psi) * 0.5 - math.sin(psi) * 0.05, math.sin(psi) * 0.5 + math.cos(psi) * 0.05]
+        )
         obs.update(p, psi, body, dt)
         p = p + dt * (ground + current)
     np.testing.assert_allclose(obs.current, current, atol=0.01 * 0.2)

@@ -155,16 +155,24 @@ def test_consensus_survives_packet_loss():
 
 
 def test_threshold_and_saturation():
-    c = EventTriggeredCoordinator({"b": 1.0}, lambda g: (0.0, 0.0), lambda g: 60.0,
-                                  ETCGains(k_eps=1.0, max_correction_mps=1.0))  # fmt: skip
+    c = EventTriggeredCoordinator(
+        {"b": 1.0},
+        lambda g: (0.0, 0.0),
+        lambda g: 60.0,
+        ETCGains(k_eps=1.0, max_correction_mps=1.0),
+    )
     assert c.threshold(0.0) == pytest.approx(5.001)
     assert c.threshold(10.0) == pytest.approx(0.001 + 5 * math.exp(-10))
     small = c.step(20.0, 1e-4)
     assert small.v_coord == pytest.approx(-1.0 * 1e-4, rel=1e-3)  # eq. 43 for small errors
     big = c.step(20.1, 1.0)  # 60 m ahead of the neighbour
     assert big.v_coord * 60.0 == pytest.approx(-1.0, rel=1e-6)  # bounded at 1 m/s
-    unsat = EventTriggeredCoordinator({"b": 1.0}, lambda g: (0.0, 0.0), lambda g: 60.0,
-                                      ETCGains(k_eps=1.0, max_correction_mps=None))  # fmt: skip
+    unsat = EventTriggeredCoordinator(
+        {"b": 1.0},
+        lambda g: (0.0, 0.0),
+        lambda g: 60.0,
+        ETCGains(k_eps=1.0, max_correction_mps=None),
+    )
     assert unsat.step(0.0, 1.0).v_coord == pytest.approx(-1.0)
 
 

@@ -19,8 +19,9 @@ def _models(name, model):
 
 
 # duration 110 s: the whole first 60 m leg, so "until the end" is a real test of staying converged
-@pytest.mark.parametrize(("name", "bound"), [("paper-lawnmower-2asv", 50.0),
-                                             ("paper-lawnmower-quad-2asv", 25.0)])  # fmt: skip
+@pytest.mark.parametrize(
+    ("name", "bound"), [("paper-lawnmower-2asv", 50.0), ("paper-lawnmower-quad-2asv", 25.0)]
+)
 @pytest.mark.parametrize("model", ["kinematic", "dynamic"])
 def test_missions_converge_within_the_papers_times(name, bound, model):
     m = _run(name, 110.0, _models(name, model))

@@ -38,8 +38,15 @@ def test_paper_encircle_meets_its_bounds(full_run):
 
 def test_paper_encircle_writes_its_figures_and_animation(full_run):
     out, _ = full_run
-    names = ("encircling_xy.png", "boundary_distances.png", "point_clouds.png",
-             "camera_frame.png", "mission.gif", "coordination.png", "metrics.json")  # fmt: skip
+    names = (
+        "encircling_xy.png",
+        "boundary_distances.png",
+        "point_clouds.png",
+        "camera_frame.png",
+        "mission.gif",
+        "coordination.png",
+        "metrics.json",
+    )
     for name in names:
         assert (out / name).stat().st_size > 1000, name
 
@@ -58,8 +65,9 @@ def test_a_users_csv_outline_anywhere_in_the_frame(tmp_path):
     outline = irregular_spill(70.0, 35.0, center=(300.0, -150.0), rotation=0.7)
     path = tmp_path / "my_slick.csv"
     path.write_text("x,y\n" + "\n".join(f"{x:.3f},{y:.3f}" for x, y in outline))
-    sc = load_scenario("paper-encircle", [f"spill.outline={path}", "world.current=[0.1,0]"],
-                       duration_s=200.0)  # fmt: skip
+    sc = load_scenario(
+        "paper-encircle", [f"spill.outline={path}", "world.current=[0.1,0]"], duration_s=200.0
+    )
     res = Simulation(sc).run()
     e = res.encircling
     assert e.detected_at_s is not None and e.detected_at_s < 120.0

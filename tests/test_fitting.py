@@ -60,8 +60,9 @@ def test_unconstrained_fit_equals_dense_normal_equations():
         + beta * (regularisation_matrix(12, 2).toarray())
     )
     dense = np.linalg.solve(a, b.T @ pts)
-    np.testing.assert_allclose(fit_bspline(pts, 12, lam, beta, gamma=gamma).control_points, dense,
-                               atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        fit_bspline(pts, 12, lam, beta, gamma=gamma).control_points, dense, atol=1e-9
+    )
 
 
 def test_chord_parameters_and_number_of_control_points():

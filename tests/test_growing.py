@@ -11,8 +11,11 @@ from encircle.planning.growing import GrowingSpline
 def _one_sided(points, k, side, der):
     """Value or derivative at knot k from the segment on its left (t = 1) or right (t = 0)."""
     i, t = (k - 1, 1.0) if side == "left" else (k, 0.0)
-    mono = [np.array([t**3, t**2, t, 1.0]), np.array([3 * t**2, 2 * t, 1.0, 0.0]),
-            np.array([6 * t, 2.0, 0.0, 0.0])][der]  # fmt: skip
+    mono = [
+        np.array([t**3, t**2, t, 1.0]),
+        np.array([3 * t**2, 2 * t, 1.0, 0.0]),
+        np.array([6 * t, 2.0, 0.0, 0.0]),
+    ][der]
     return (mono @ BASIS_MATRIX) @ points[i : i + 4]
 
 

@@ -39,8 +39,12 @@ def test_geojson_square_is_converted_to_metres(tmp_path):
 
 def test_lonlat_to_enu_against_the_haversine_distance():
     pts = lonlat_to_enu([LON + 0.01], [LAT + 0.01], LAT, LON)
-    a = math.sin(math.radians(0.01) / 2) ** 2 + math.cos(math.radians(LAT)) * math.cos(
-        math.radians(LAT + 0.01)) * math.sin(math.radians(0.01) / 2) ** 2  # fmt: skip
+    a = (
+        math.sin(math.radians(0.01) / 2) ** 2
+        + math.cos(math.radians(LAT))
+        * math.cos(math.radians(LAT + 0.01))
+        * math.sin(math.radians(0.01) / 2) ** 2
+    )
     haversine = 2 * 6_371_000 * math.asin(math.sqrt(a))
     assert float(np.hypot(*pts[0])) == pytest.approx(haversine, rel=3e-3)
 
@@ -95,10 +99,13 @@ def test_scenario_refuses_a_bad_outline_with_exit_code_2(tmp_path):
     bad.write_text("0,0\n10,10\n10,0\n0,10\n")
     with pytest.raises(ScenarioError, match=r"spill\.outline: .*intersects itself"):
         load_scenario("paper-encircle", [f"spill.outline={bad}"])
-    res = CliRunner().invoke(app, ["run", "paper-encircle", "--set", f"spill.outline={bad}",
-                                   "--out", str(tmp_path / "o")])  # fmt: skip
+    res = CliRunner().invoke(
+        app,
+        ["run", "paper-encircle", "--set", f"spill.outline={bad}", "--out", str(tmp_path / "o")],
+    )
     assert res.exit_code == 2
     assert not (tmp_path / "o").exists()
-    missing = CliRunner().invoke(app, ["validate", "paper-encircle", "--set",
-                                       "spill.outline=/nope.geojson"])  # fmt: skip
+    missing = CliRunner().invoke(
+        app, ["validate", "paper-encircle", "--set", "spill.outline=/nope.geojson"]
+    )
     assert missing.exit_code == 2

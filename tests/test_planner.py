@@ -104,9 +104,11 @@ def test_nothing_to_see_gives_a_reason_not_an_exception():
     planner = BoundaryPlanner(camera=cam)
     current = Line((0, 0), (10, 0))
     pose = CameraPose(position=(0.0, 0.0, 30.0))
-    for det in (Detection.empty(),
-                Detection(np.full((50, 2), np.nan), None, 0),
-                Detection(np.full((50, 2), 100.0), None, 0)):  # fmt: skip
+    for det in (
+        Detection.empty(),
+        Detection(np.full((50, 2), np.nan), None, 0),
+        Detection(np.full((50, 2), 100.0), None, 0),
+    ):
         res = planner.update(det, pose, current, 0.0)
         assert not res.updated and res.reason
     sky = CameraPose(position=(0.0, 0.0, 30.0), pitch=-1.3)

@@ -19,8 +19,9 @@ def test_initial_boundary_is_the_outline():
 
 
 def test_uniform_drift_moves_the_boundary_exactly():
-    field = SpillField(OUTLINE, SpillConfig(diffusivity_m2ps=0.0), current=(0.05, -0.02),
-                       wind=(5.0, 0.0))  # fmt: skip
+    field = SpillField(
+        OUTLINE, SpillConfig(diffusivity_m2ps=0.0), current=(0.05, -0.02), wind=(5.0, 0.0)
+    )
     c0 = np.array(shapely.Polygon(field.boundary()[0]).centroid.coords[0])
     for _ in range(100):
         field.step(1.0)

@@ -53,8 +53,9 @@ def bench_fit(n_control: int = 100, n_points: int = 1500, slsqp_repeat: int = 3)
     ours = fit_bspline(pts, n_control, fixed=fixed, gamma=gamma)
     t_closed = _median_time(lambda: fit_bspline(pts, n_control, fixed=fixed, gamma=gamma), 200)
     ref = fit_bspline_slsqp(pts, gamma, n_control, fixed=fixed)
-    t_slsqp = _median_time(lambda: fit_bspline_slsqp(pts, gamma, n_control, fixed=fixed),
-                           slsqp_repeat)  # fmt: skip
+    t_slsqp = _median_time(
+        lambda: fit_bspline_slsqp(pts, gamma, n_control, fixed=fixed), slsqp_repeat
+    )
     return {
         "n_control": n_control,
         "n_points": n_points,

@@ -21,8 +21,11 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help texts hold units in brackets, e.g. [s], not markup
 )
-scenarios_app = typer.Typer(help="List the built-in scenarios, or show one as complete YAML.")
+scenarios_app = typer.Typer(
+    help="List the built-in scenarios, or show one as complete YAML.", rich_markup_mode=None
+)
 app.add_typer(scenarios_app, name="scenarios")
 
 err_console = Console(stderr=True)
@@ -44,8 +47,13 @@ def _summary_table(metrics: dict) -> Table:
     """The end-of-run table: one row per vehicle, then the team's figures in the caption."""
     encircling = "encircling" in metrics
     table = Table(title=f"{metrics['scenario']} (seed {metrics['seed']})")
-    columns = ["vehicle", "converged at [s]", "cross-track p95 [m]", "along-track p95 [m]",
-               "speed error p95 [m/s]"]  # fmt: skip
+    columns = [
+        "vehicle",
+        "converged at [s]",
+        "cross-track p95 [m]",
+        "along-track p95 [m]",
+        "speed error p95 [m/s]",
+    ]
     if encircling:
         columns += ["boundary distance p95 [m]", "boundary offset error p95 [m]"]
     for col in columns:
@@ -60,8 +68,10 @@ def _summary_table(metrics: dict) -> Table:
             _fmt(v["speed_error"]["p95"], 3),
         ]
         if encircling:
-            row += [_fmt(v["boundary_distance_m"]["p95"]),
-                    _fmt(v["boundary_offset_error_m"]["p95"])]  # fmt: skip
+            row += [
+                _fmt(v["boundary_distance_m"]["p95"]),
+                _fmt(v["boundary_offset_error_m"]["p95"]),
+            ]
         table.add_row(*row)
     lines = []
     if "coordination" in metrics:
@@ -82,8 +92,10 @@ def _summary_table(metrics: dict) -> Table:
             f"{_fmt(p['fit_rms_m'], 3)} m"
         )
     rtf = metrics["real_time_factor"]
-    lines.append(f"{metrics['sim_time_s']:.0f} s simulated in {metrics['wall_time_s']:.1f} s"
-                 + (f" ({rtf:.0f}x real time)" if rtf else ""))  # fmt: skip
+    lines.append(
+        f"{metrics['sim_time_s']:.0f} s simulated in {metrics['wall_time_s']:.1f} s"
+        + (f" ({rtf:.0f}x real time)" if rtf else "")
+    )
     table.caption = "\n".join(lines)
     return table
 
@@ -122,19 +134,27 @@ def run(
         out = FsPath("runs") / f"{sc.name}-{stamp}"
     if out.exists() and not out.is_dir():
         _fail(f"--out {out}: exists and is not a folder")
-    if quiet:
-        _, metrics = run_scenario(sc, out)
-    else:
-        with Progress(
-            TextColumn("[bold]{task.description}"),
-            BarColumn(),
-            TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
-            TimeRemainingColumn(),
-            console=err_console,
-            transient=True,
-        ) as bar:
-            task = bar.add_task(sc.name, total=sc.duration_s)
-            _, metrics = run_scenario(sc, out, progress=lambda t: bar.update(task, completed=t))
+    try:
+        if quiet:
+            _, metrics = run_scenario(sc, out)
+        else:
+            with Progress(
+                TextColumn("[bold]{task.description}"),
+                BarColumn(),
+                TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
+                TimeRemainingColumn(),
+                console=err_console,
+                transient=True,
+            ) as bar:
+                task = bar.add_task(sc.name, total=sc.duration_s)
+                _, metrics = run_scenario(sc, out, progress=lambda t: bar.update(task, completed=t))
+    except KeyboardInterrupt:
+        err_console.print(
+            f"interrupted: {out / 'run.mcap'} holds the run so far; no metrics were written",
+            highlight=False,
+        )
+        raise typer.Exit(code=130) from None
+    if not quiet:
         out_console.print(_summary_table(metrics))
         log.info("outputs in %s", out)
 
@@ -178,6 +198,48 @@ def validate(
 
 
 @app.command()
+def report(
+    folder: Annotated[FsPath, typer.Argument(help="a run folder (holding metrics.json)")],
+) -> None:
+    """Write FOLDER/report.html: one self-contained page with the metrics, figures, scenario."""
+    from encircle.analysis.report import ReportError, write_report
+
+    try:
+        out = write_report(folder)
+    except ReportError as exc:
+        _fail(str(exc))
+    out_console.print(f"wrote {out}")
+
+
+@app.command()
+def compare(
+    folders: Annotated[list[FsPath], typer.Argument(help="two or more run folders")],
+    csv_file: Annotated[
+        FsPath | None, typer.Option("--csv", help="also write the table as CSV")
+    ] = None,
+) -> None:
+    """Tabulate the metrics of several runs side by side."""
+    import csv
+
+    from encircle.analysis.report import ReportError
+    from encircle.analysis.report import compare as compare_runs
+
+    try:
+        header, rows = compare_runs(folders)
+    except ReportError as exc:
+        _fail(str(exc))
+    table = Table()
+    for h in header:
+        table.add_column(h, justify="left" if h == "metric" else "right")
+    for row in rows:
+        table.add_row(*row)
+    out_console.print(table)
+    if csv_file is not None:
+        with csv_file.open("w", newline="") as fh:
+            csv.writer(fh).writerows([header, *rows])
+
+
+@app.command()
 def bench(
     what: Annotated[str, typer.Argument(help="which benchmark: planner or all")] = "all",
     json_file: Annotated[
@@ -196,18 +258,22 @@ def bench(
     table = Table(title="planner benchmark")
     table.add_column("measure")
     table.add_column("value", justify="right")
-    table.add_row(f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form [ms]",
-                  f"{fit['closed_form_ms']:.3f}")  # fmt: skip
+    table.add_row(
+        f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form [ms]",
+        f"{fit['closed_form_ms']:.3f}",
+    )
     table.add_row("fit: SLSQP reference [ms]", f"{fit['slsqp_ms']:.1f}")
     table.add_row("fit: speed-up (SLSQP / closed form)", f"{fit['speedup']:.0f}x")
-    table.add_row("fit: max control-point difference [m]",
-                  f"{fit['max_control_point_difference_m']:.2e}")  # fmt: skip
+    table.add_row(
+        "fit: max control-point difference [m]", f"{fit['max_control_point_difference_m']:.2e}"
+    )
     table.add_row(
         "planner step, pixels to path: median / p95 [ms]",
         f"{step['planner_step_ms']['median']:.2f} / {step['planner_step_ms']['p95']:.2f}",
     )
-    table.add_row("detection (threshold + Canny): median [ms]",
-                  f"{step['detection_ms']['median']:.2f}")  # fmt: skip
+    table.add_row(
+        "detection (threshold + Canny): median [ms]", f"{step['detection_ms']['median']:.2f}"
+    )
     table.add_row(
         "frames updated / boundary pixels (median)",
         f"{step['updated']}/{step['frames']} / {step['boundary_pixels_median']:.0f}",

@@ -31,8 +31,9 @@ def plot_coordination(result, path: FsPath, snapshots: int = 8) -> FsPath:
         for a, b in rec.edges:
             ia, ib = names.index(a), names.index(b)
             ax_xy.plot([xs[ia], xs[ib]], [ys[ia], ys[ib]], color="k", lw=0.8, alpha=0.6)
-        ax_xy.scatter(xs, ys, c=[COLOURS[i % len(COLOURS)] for i in range(len(names))], s=14,
-                      zorder=3)  # fmt: skip
+        ax_xy.scatter(
+            xs, ys, c=[COLOURS[i % len(COLOURS)] for i in range(len(names))], s=14, zorder=3
+        )
     ax_xy.set_aspect("equal", adjustable="datalim")
     ax_xy.set_xlabel("east [m]")
     ax_xy.set_ylabel("north [m]")

@@ -20,8 +20,13 @@ def _boundaries(ax, rec, every: int = 1):
     for i, b in enumerate(rec.boundaries):
         if len(b) and (i % every == 0 or i == n - 1):
             shade = 0.75 - 0.6 * i / max(n - 1, 1)
-            ax.plot(b[:, 0], b[:, 1], color=str(shade), lw=0.8,
-                    label="true boundary (every 60 s)" if i == 0 else None)  # fmt: skip
+            ax.plot(
+                b[:, 0],
+                b[:, 1],
+                color=str(shade),
+                lw=0.8,
+                label="true boundary (every 60 s)" if i == 0 else None,
+            )
 
 
 def plot_encircling_xy(result, path: FsPath) -> FsPath:
@@ -31,8 +36,14 @@ def plot_encircling_xy(result, path: FsPath) -> FsPath:
     ref = result.reference_samples
     ax.plot(ref[:, 0], ref[:, 1], color="0.7", ls=":", lw=1.0, label="search pattern")
     if rec.final_path is not None:
-        ax.plot(rec.final_path[:, 0], rec.final_path[:, 1], color="tab:red", lw=0.8, alpha=0.7,
-                label="planned path (kept part)")  # fmt: skip
+        ax.plot(
+            rec.final_path[:, 0],
+            rec.final_path[:, 1],
+            color="tab:red",
+            lw=0.8,
+            alpha=0.7,
+            label="planned path (kept part)",
+        )
     t = next(iter(result.series.values()))["t"]
     for i, (name, s) in enumerate(result.series.items()):
         ax.plot(s["x"], s["y"], color=COLOURS[i % len(COLOURS)], lw=1.4, label=name)
@@ -88,12 +99,29 @@ def plot_point_clouds(result, path: FsPath) -> FsPath:
         i = int(np.argmin(np.abs(np.asarray(rec.boundary_times) - shot["t"])))
         b = rec.boundaries[i]
         ax.plot(b[:, 0], b[:, 1], color="0.5", lw=0.8, label="true boundary")
-        ax.plot(shot["points"][:, 0], shot["points"][:, 1], ".", color="tab:green", ms=2,
-                label="point cloud")  # fmt: skip
-        ax.plot(shot["ordered"][:, 0], shot["ordered"][:, 1], "-", color="tab:olive", lw=0.6,
-                label="ordered chain (Alg. 3)")  # fmt: skip
-        ax.plot(shot["path"][:, 0], shot["path"][:, 1], color="tab:blue", lw=1.6,
-                label="planned B-spline")  # fmt: skip
+        ax.plot(
+            shot["points"][:, 0],
+            shot["points"][:, 1],
+            ".",
+            color="tab:green",
+            ms=2,
+            label="point cloud",
+        )
+        ax.plot(
+            shot["ordered"][:, 0],
+            shot["ordered"][:, 1],
+            "-",
+            color="tab:olive",
+            lw=0.6,
+            label="ordered chain (Alg. 3)",
+        )
+        ax.plot(
+            shot["path"][:, 0],
+            shot["path"][:, 1],
+            color="tab:blue",
+            lw=1.6,
+            label="planned B-spline",
+        )
         ax.set_aspect("equal", adjustable="datalim")
         ax.set_title(f"t = {shot['t']:.0f} s")
         ax.grid(alpha=0.3)
@@ -112,8 +140,16 @@ def save_camera_frame(result, path: FsPath) -> FsPath | None:
     img = frame["image"].copy()
     for x, y in np.round(frame["pixels"]).astype(int):
         cv2.circle(img, (int(x), int(y)), 1, (0, 255, 255), -1)
-    cv2.putText(img, f"t = {frame['t']:.0f} s, {len(frame['pixels'])} boundary pixels", (8, 22),
-                cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)  # fmt: skip
+    cv2.putText(
+        img,
+        f"t = {frame['t']:.0f} s, {len(frame['pixels'])} boundary pixels",
+        (8, 22),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.6,
+        (255, 255, 255),
+        1,
+        cv2.LINE_AA,
+    )
     cv2.imwrite(str(path), img)
     return path
 
@@ -131,8 +167,10 @@ def save_animation(result, path: FsPath, frames: int = 60) -> FsPath:
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
     (boundary,) = ax.plot([], [], color="0.4", lw=1.0)
-    tracks = [ax.plot([], [], color=COLOURS[i % len(COLOURS)], lw=1.2, label=n)[0]
-              for i, n in enumerate(names)]  # fmt: skip
+    tracks = [
+        ax.plot([], [], color=COLOURS[i % len(COLOURS)], lw=1.2, label=n)[0]
+        for i, n in enumerate(names)
+    ]
     heads = [ax.plot([], [], "o", color=COLOURS[i % len(COLOURS)])[0] for i in range(len(names))]
     title = ax.set_title("")
     ax.legend(fontsize=7, loc="upper right")

@@ -88,8 +88,10 @@ def coordination_metrics(result, pf_threshold: float) -> dict:
     third = duration / 3.0
 
     def rate(lo, hi):
-        count = sum(((np.asarray(v) >= lo) & (np.asarray(v) < hi)).sum()
-                    for v in rec.broadcast_times.values())  # fmt: skip
+        count = sum(
+            ((np.asarray(v) >= lo) & (np.asarray(v) < hi)).sum()
+            for v in rec.broadcast_times.values()
+        )
         return float(count) / len(names) / (hi - lo) if hi > lo else None
 
     return {
@@ -98,13 +100,15 @@ def coordination_metrics(result, pf_threshold: float) -> dict:
         "final_error_m": float(np.max(sep[-1])) if len(sep) else None,
         "separation_error_m": summary(sep[t >= (t_conv if t_conv is not None else t[0])].ravel()),
         "broadcasts": {n: len(v) for n, v in rec.broadcast_times.items()},
-        "broadcast_rate_hz": {"first_third": rate(0.0, third),
-                              "last_third": rate(duration - third, duration + 1e-9)},
+        "broadcast_rate_hz": {
+            "first_third": rate(0.0, third),
+            "last_third": rate(duration - third, duration + 1e-9),
+        },
         "messages_sent": int(sum(s["sent"] for s in rec.link_stats.values())),
         "messages_delivered": int(sum(s["delivered"] for s in rec.link_stats.values())),
         "bytes_sent": int(sum(s["bytes_sent"] for s in rec.link_stats.values())),
         "links": rec.link_stats,
-    }  # fmt: skip
+    }
 
 
 def encircling_metrics(result, settle_s: float = 60.0) -> tuple[dict, dict, dict]:
@@ -129,8 +133,11 @@ def encircling_metrics(result, settle_s: float = 60.0) -> tuple[dict, dict, dict
 
     def stat(key):
         x = np.array([r[key] for r in done], dtype=float)
-        return {"median": float(np.median(x)), "p95": float(np.percentile(x, 95))} if len(x) else {
-            "median": None, "p95": None}  # fmt: skip
+        return (
+            {"median": float(np.median(x)), "p95": float(np.percentile(x, 95))}
+            if len(x)
+            else {"median": None, "p95": None}
+        )
 
     encircling = {
         "boundary_detected_at_s": detected,

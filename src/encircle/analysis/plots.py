@@ -42,8 +42,9 @@ def plot_errors(result, path: FsPath) -> FsPath:
         axes[0].plot(s["t"], s["cross_track"], color=c, label=name)
         axes[1].plot(s["t"], s["along_track"], color=c, label=name)
         axes[2].plot(s["t"], s["speed_error"], color=c, label=name)
-        axes[3].plot(s["t"], np.hypot(s["est_x"], np.hypot(s["est_y"], s["est_z"])), color=c,
-                     label=name)  # fmt: skip
+        axes[3].plot(
+            s["t"], np.hypot(s["est_x"], np.hypot(s["est_y"], s["est_z"])), color=c, label=name
+        )
     labels = [
         "cross-track [m]",
         "along-track [m]",

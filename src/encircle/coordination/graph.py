@@ -40,8 +40,10 @@ class CommunicationGraph:
             w = float(edge[2]) if len(edge) == 3 else 1.0
             for name in (u, v):
                 if name not in index:
-                    raise GraphError(f"graph.edges[{k}]: unknown vehicle {name!r} (vehicles: "
-                                     f"{', '.join(self.names)})")  # fmt: skip
+                    raise GraphError(
+                        f"graph.edges[{k}]: unknown vehicle {name!r} (vehicles: "
+                        f"{', '.join(self.names)})"
+                    )
             if u == v:
                 raise GraphError(f"graph.edges[{k}]: a vehicle cannot link to itself ({u!r})")
             if not (w > 0 and np.isfinite(w)):
@@ -59,8 +61,9 @@ class CommunicationGraph:
             count, labels = connected_components(a > 0, directed=False)
             if count > 1:
                 cut = [self.names[i] for i in np.flatnonzero(labels != labels[0])]
-                raise GraphError(f"graph: not connected: {', '.join(cut)} cannot reach "
-                                 f"{self.names[0]}")  # fmt: skip
+                raise GraphError(
+                    f"graph: not connected: {', '.join(cut)} cannot reach {self.names[0]}"
+                )
 
     @property
     def degree(self) -> np.ndarray:
@@ -78,8 +81,12 @@ class CommunicationGraph:
     @property
     def edges(self) -> list[tuple[str, str, float]]:
         n = len(self.names)
-        return [(self.names[i], self.names[j], float(self.adjacency[i, j]))
-                for i in range(n) for j in range(i + 1, n) if self.adjacency[i, j] > 0]  # fmt: skip
+        return [
+            (self.names[i], self.names[j], float(self.adjacency[i, j]))
+            for i in range(n)
+            for j in range(i + 1, n)
+            if self.adjacency[i, j] > 0
+        ]
 
     @classmethod
     def line(cls, names: Sequence[str]) -> CommunicationGraph:

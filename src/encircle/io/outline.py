@@ -43,8 +43,12 @@ def _polygon_from_geojson(data, source: str) -> np.ndarray:
     kind = data["type"]
     if kind == "FeatureCollection":
         features = data.get("features") or []
-        polys = [f for f in features if isinstance(f, dict) and (f.get("geometry") or {}).get(
-            "type") in ("Polygon", "MultiPolygon")]  # fmt: skip
+        polys = [
+            f
+            for f in features
+            if isinstance(f, dict)
+            and (f.get("geometry") or {}).get("type") in ("Polygon", "MultiPolygon")
+        ]
         if len(polys) != 1:
             raise OutlineError(
                 f"{source}: expected exactly one Polygon feature, found {len(polys)}"
@@ -55,8 +59,9 @@ def _polygon_from_geojson(data, source: str) -> np.ndarray:
     if kind == "MultiPolygon":
         coords = data.get("coordinates") or []
         if len(coords) != 1:
-            raise OutlineError(f"{source}: a MultiPolygon must hold exactly one polygon, "
-                               f"found {len(coords)}")  # fmt: skip
+            raise OutlineError(
+                f"{source}: a MultiPolygon must hold exactly one polygon, found {len(coords)}"
+            )
         return _polygon_from_geojson({"type": "Polygon", "coordinates": coords[0]}, source)
     if kind != "Polygon":
         raise OutlineError(f"{source}: geometry type {kind!r} is not a Polygon")
@@ -94,8 +99,10 @@ def validate_outline(points: np.ndarray, source: str) -> np.ndarray:
     if len(pts) > 1 and np.allclose(pts[0], pts[-1]):
         pts = pts[:-1]
     if len(np.unique(pts, axis=0)) < 3:
-        raise OutlineError(f"{source}: an outline needs at least 3 distinct points, got "
-                           f"{len(np.unique(pts, axis=0))}")  # fmt: skip
+        raise OutlineError(
+            f"{source}: an outline needs at least 3 distinct points, got "
+            f"{len(np.unique(pts, axis=0))}"
+        )
     ring = shapely.LinearRing(pts)
     if not ring.is_simple:
         raise OutlineError(f"{source}: the outline intersects itself")

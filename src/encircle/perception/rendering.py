@@ -102,9 +102,13 @@ class FrameRenderer:
         w, h = self.camera.intrinsics.width_px, self.camera.intrinsics.height_px
         warp = self.camera.plane_homography(pose) @ grid_to_world
         seen = cv2.warpPerspective(
-            np.ascontiguousarray(concentration, dtype=np.float32), warp, (w, h),
-            flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0,
-        )  # fmt: skip
+            np.ascontiguousarray(concentration, dtype=np.float32),
+            warp,
+            (w, h),
+            flags=cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_CONSTANT,
+            borderValue=0.0,
+        )
         img = self._base()
         img[seen > threshold] = SPILL_BGR
         return self._finish(img, pose)
@@ -119,8 +123,7 @@ class FrameRenderer:
                 continue
             pix = cv2.perspectiveTransform(front[None].astype(np.float64), hom)[0]
             pix = np.clip(pix, -1e5, 1e5)
-            cv2.fillPoly(img, [np.round(pix * 16).astype(np.int32)], SPILL_BGR, cv2.LINE_8,
-                         shift=4)  # fmt: skip
+            cv2.fillPoly(img, [np.round(pix * 16).astype(np.int32)], SPILL_BGR, cv2.LINE_8, shift=4)
         return self._finish(img, pose)
 
 

@@ -51,8 +51,13 @@ class PlannerConfig:
     travel_speed_mps: float = 0.5
 
     def __post_init__(self) -> None:
-        for name in ("neighbour_radius_m", "rho_m", "rate_hz", "max_range_m",
-                     "max_curvature_per_m"):  # fmt: skip
+        for name in (
+            "neighbour_radius_m",
+            "rho_m",
+            "rate_hz",
+            "max_range_m",
+            "max_curvature_per_m",
+        ):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
                 raise ValueError(f"planner.{name}: must be > 0, got {value!r}")
@@ -114,11 +119,13 @@ class BoundaryPlanner:
         points, _ = self.camera.pixel_to_plane(pixels, pose, self.config.max_range_m)
         inside = None
         if detection.region_centroid is not None:
-            c, ok = self.camera.pixel_to_plane(np.asarray(detection.region_centroid)[None], pose,
-                                               10 * self.config.max_range_m)  # fmt: skip
+            c, ok = self.camera.pixel_to_plane(
+                np.asarray(detection.region_centroid)[None], pose, 10 * self.config.max_range_m
+            )
             inside = c[0] if ok[0] else None
-        return self.update_from_points(points, current_path, gamma_drone, inside, t, first_gamma,
-                                       drift_mps)  # fmt: skip
+        return self.update_from_points(
+            points, current_path, gamma_drone, inside, t, first_gamma, drift_mps
+        )
 
     def update_from_points(
         self,
@@ -165,13 +172,19 @@ class BoundaryPlanner:
             return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
         chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, cfg.spill_side)
         if self.spline is None and chain.link_m > cfg.acquisition_range_m:
-            reason = (f"boundary seen {chain.link_m:.0f} m ahead; closer than "
-                      f"{cfg.acquisition_range_m:g} m needed to start")  # fmt: skip
+            reason = (
+                f"boundary seen {chain.link_m:.0f} m ahead; closer than "
+                f"{cfg.acquisition_range_m:g} m needed to start"
+            )
             return PlanResult(None, reason, points=pts)
         ordered = chain.points
         if len(ordered) - 1 < cfg.min_points:
-            return PlanResult(None, f"ordered chain too short ({len(ordered) - 1} points)",
-                              points=pts, ordered=ordered)  # fmt: skip
+            return PlanResult(
+                None,
+                f"ordered chain too short ({len(ordered) - 1} points)",
+                points=pts,
+                ordered=ordered,
+            )
         if drift_mps is not None and np.all(np.isfinite(drift_mps)):
             ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
             lead_s = ahead_m / cfg.travel_speed_mps
@@ -182,8 +195,14 @@ class BoundaryPlanner:
             + cfg.held_control_points_extra,
             cfg.max_control_points,
         )
-        fit = fit_bspline(ordered, n_control, cfg.lam, cfg.beta, fixed=fixed,
-                          gamma=chord_parameters(ordered, n_control))  # fmt: skip
+        fit = fit_bspline(
+            ordered,
+            n_control,
+            cfg.lam,
+            cfg.beta,
+            fixed=fixed,
+            gamma=chord_parameters(ordered, n_control),
+        )
         control = fit.control_points
         if not np.all(np.isfinite(control)):
             return PlanResult(None, "fit is not finite", points=pts, ordered=ordered)

@@ -12,8 +12,11 @@ from encircle.geometry.bspline import basis_matrix, regularisation_matrix
 def fit_bspline_slsqp(points, gamma, n_control, lam=0.05, beta=0.01, fixed=None, x0=None):
     pts = np.asarray(points, dtype=float)
     b = basis_matrix(gamma, n_control)
-    q = (b.T @ b + lam * regularisation_matrix(n_control, 1)
-         + beta * regularisation_matrix(n_control, 2)).toarray()  # fmt: skip
+    q = (
+        b.T @ b
+        + lam * regularisation_matrix(n_control, 1)
+        + beta * regularisation_matrix(n_control, 2)
+    ).toarray()
     bx = b.T @ pts  # (n, 2)
     const = float(np.sum(pts**2))
 
@@ -37,6 +40,12 @@ def fit_bspline_slsqp(points, gamma, n_control, lam=0.05, beta=0.01, fixed=None,
         constraints.append({"type": "eq", "fun": lambda x: sel @ x - target, "jac": lambda x: sel})
     if x0 is None:
         x0 = np.zeros(2 * n_control)
-    res = minimize(fun, x0, jac=jac, constraints=constraints, method="SLSQP",
-                   options={"maxiter": 2000, "ftol": 1e-14})  # fmt: skip
+    res = minimize(
+        fun,
+        x0,
+        jac=jac,
+        constraints=constraints,
+        method="SLSQP",
+        options={"maxiter": 2000, "ftol": 1e-14},
+    )
     return res.x.reshape(2, n_control).T, float(res.fun), res

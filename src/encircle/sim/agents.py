@@ -190,8 +190,10 @@ class ASVAgent:
             self.observer.update(self.fix, self.heading, self.dvl, self.dt_ctrl)
             c, s_ = math.cos(self.heading), math.sin(self.heading)
             u, v = float(self.dvl[0]), float(self.dvl[1])
-            ground = (c * u - s_ * v + self.observer.current[0],
-                      s_ * u + c * v + self.observer.current[1])  # fmt: skip
+            ground = (
+                c * u - s_ * v + self.observer.current[0],
+                s_ * u + c * v + self.observer.current[1],
+            )
             position = self.position_filter.update(self.fix, ground, self.dt_ctrl)
             cmd = self.law.step(
                 position,
@@ -230,11 +232,29 @@ class ASVAgent:
         speed = math.hypot(vx, vy)
         est = self.observer.current
         return (
-            t, s.x, s.y, 0.0, s.psi, speed, gamma, self.law.gamma_dot, v_d,
-            float(p_d[0]), float(p_d[1]), cross, along, float(np.hypot(*err)),
-            speed - tangent_norm * v_d, self.law.e_gamma, float(est[0]), float(est[1]), 0.0,
-            self.command[0], self.command[1], self.v_coord,
-        )  # fmt: skip
+            t,
+            s.x,
+            s.y,
+            0.0,
+            s.psi,
+            speed,
+            gamma,
+            self.law.gamma_dot,
+            v_d,
+            float(p_d[0]),
+            float(p_d[1]),
+            cross,
+            along,
+            float(np.hypot(*err)),
+            speed - tangent_norm * v_d,
+            self.law.e_gamma,
+            float(est[0]),
+            float(est[1]),
+            0.0,
+            self.command[0],
+            self.command[1],
+            self.v_coord,
+        )
 
     def coordinate(self, t: float):
         """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
@@ -342,11 +362,28 @@ class QuadrotorAgent:
         speed = float(np.linalg.norm(s.velocity))
         est = self.law.disturbance_estimate
         return (
-            t, float(s.position[0]), float(s.position[1]), float(s.position[2]), s.yaw, speed,
-            gamma, self.law.gamma_dot, v_d, float(p_d[0]), float(p_d[1]), cross, along,
-            float(np.linalg.norm(err)), speed - tangent_norm * v_d, self.law.e_gamma,
-            float(est[0]), float(est[1]), float(est[2]), self.command[0], self.command[1],
+            t,
+            float(s.position[0]),
+            float(s.position[1]),
+            float(s.position[2]),
+            s.yaw,
+            speed,
+            gamma,
+            self.law.gamma_dot,
+            v_d,
+            float(p_d[0]),
+            float(p_d[1]),
+            cross,
+            along,
+            float(np.linalg.norm(err)),
+            speed - tangent_norm * v_d,
+            self.law.e_gamma,
+            float(est[0]),
+            float(est[1]),
+            float(est[2]),
+            self.command[0],
+            self.command[1],
             self.v_coord,
-        )  # fmt: skip
+        )
 
     coordinate = ASVAgent.coordinate

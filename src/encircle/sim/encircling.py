@@ -41,9 +41,13 @@ def spill_outline(scenario: Scenario) -> tuple[np.ndarray, tuple[float, float] |
     if spill.outline is not None:
         given = (origin.lat, origin.lon) if origin is not None else None
         return read_outline(spill.outline, given)
-    outline = irregular_spill(spill.length_m, spill.width_m, spill.center,
-                              crease_depth=spill.crease_depth,
-                              rotation=math.radians(spill.rotation_deg))  # fmt: skip
+    outline = irregular_spill(
+        spill.length_m,
+        spill.width_m,
+        spill.center,
+        crease_depth=spill.crease_depth,
+        rotation=math.radians(spill.rotation_deg),
+    )
     return outline, (origin.lat, origin.lon) if origin is not None else None
 
 
@@ -102,11 +106,12 @@ class EncirclingMission:
         sp = sc.spill
         self.field = SpillField(
             outline,
-            SpillConfig(sp.resolution_m, 30.0, sp.threshold, sp.diffusivity_m2ps,
-                        sp.wind_drift_factor),
+            SpillConfig(
+                sp.resolution_m, 30.0, sp.threshold, sp.diffusivity_m2ps, sp.wind_drift_factor
+            ),
             current=tuple(sc.world.current),
             wind=tuple(sc.world.wind),
-        )  # fmt: skip
+        )
         self.drone = next(a for a in sim.agents if a.kind == "quadrotor")
         self.camera = camera_of(self.drone.spec)
         seed = np.random.SeedSequence([sc.seed, 7919])
@@ -114,12 +119,23 @@ class EncirclingMission:
         self.detector = RedThresholdCanny()
         p = sc.planner
         self.planner = BoundaryPlanner(
-            PlannerConfig(p.neighbour_radius_m, p.lam, p.beta, p.rho_m, p.rate_hz, p.min_points,
-                          p.max_range_m, p.max_curvature_per_m, sc.mission.spill_side,
-                          p.max_control_points, p.held_control_points_extra,
-                          p.acquisition_range_m, sc.mission.speed_mps),
+            PlannerConfig(
+                p.neighbour_radius_m,
+                p.lam,
+                p.beta,
+                p.rho_m,
+                p.rate_hz,
+                p.min_points,
+                p.max_range_m,
+                p.max_curvature_per_m,
+                sc.mission.spill_side,
+                p.max_control_points,
+                p.held_control_points_extra,
+                p.acquisition_range_m,
+                sc.mission.speed_mps,
+            ),
             self.camera,
-        )  # fmt: skip
+        )
         hz = sim.physics_hz
         self.p_field = max(1, round(hz / sp.update_hz))
         self.p_plan = max(1, round(hz / p.rate_hz))
@@ -132,12 +148,16 @@ class EncirclingMission:
             self.record.signed_distance[a.name] = []
             self.record.desired_offset_m[a.name] = side * float(a.spec.mu[1])
         self._last_angle = None
+        self.boundary_version = 0
+        self.path_version = 0
+        self.last_frame: dict | None = None  # the latest camera frame (for the log)
         self._update_boundary(0.0)
 
     # -- the world -------------------------------------------------------------------------
     def _update_boundary(self, t: float) -> None:
         lines = self.field.boundary()
         self.boundary = lines[0] if lines else np.zeros((0, 2))
+        self.boundary_version = getattr(self, "boundary_version", 0) + 1
         if len(self.boundary) >= 4:
             self.ring = shapely.LinearRing(self.boundary)
             self.polygon = shapely.Polygon(self.boundary)
@@ -165,25 +185,29 @@ class EncirclingMission:
         s = drone.state
         true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
         t0 = time.perf_counter()
-        frame = self.renderer.render_field(true_pose, self.field.c, self.field.grid_to_world(),
-                                           self.field.config.threshold)  # fmt: skip
+        frame = self.renderer.render_field(
+            true_pose, self.field.c, self.field.grid_to_world(), self.field.config.threshold
+        )
         t1 = time.perf_counter()
         detection = self.detector.detect(frame)
         t2 = time.perf_counter()
+        self.last_frame = {"t": t, "image": frame, "pixels": detection.pixels}
         position, attitude = drone.estimated_pose()
         est_pose = CameraPose(position, *attitude)
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None
         old_reference = drone.reference
         drift = drone.current_estimate() if self.scenario.planner.drift_compensation else None
-        result = self.planner.update(detection, est_pose, old_reference, gamma_d, t=t,
-                                     drift_mps=drift)  # fmt: skip
+        result = self.planner.update(
+            detection, est_pose, old_reference, gamma_d, t=t, drift_mps=drift
+        )
         t3 = time.perf_counter()
         if not result.updated:
             if not first:
                 rec.replans.append({"t": t, "updated": False, "reason": result.reason})
             return
         spline = self.planner.spline
+        self.path_version += 1
         if first:
             scale = drone.tangent_norm(gamma_d) / max(
                 float(np.hypot(*result.path.first_derivative(float(result.gamma_s)))), 1e-9
@@ -198,24 +222,34 @@ class EncirclingMission:
             points = spline.control_points[result.gamma_s - spline.gamma_offset :].copy()
         self.seq += 1
         self.seen_seq[drone.name] = self.seq
-        msg = PathUpdate(self.sim.ids[drone.name], t, self.seq, int(result.gamma_s), points,
-                         rebase)  # fmt: skip
+        msg = PathUpdate(self.sim.ids[drone.name], t, self.seq, int(result.gamma_s), points, rebase)
         self._send(drone.name, msg, exclude=None, t=t)
         self._drop_passed(drone, spline)
-        rec.replans.append({
-            "t": t, "updated": True, "latency_ms": 1e3 * (t3 - t2),
-            "detection_ms": 1e3 * (t2 - t1), "render_ms": 1e3 * (t1 - t0),
-            "fit_rms_m": result.fit_rms_m, "points": len(result.points),
-            "control_points": len(spline.control_points), "gamma_offset": spline.gamma_offset,
-        })  # fmt: skip
+        rec.replans.append(
+            {
+                "t": t,
+                "updated": True,
+                "latency_ms": 1e3 * (t3 - t2),
+                "detection_ms": 1e3 * (t2 - t1),
+                "render_ms": 1e3 * (t1 - t0),
+                "fit_rms_m": result.fit_rms_m,
+                "points": len(result.points),
+                "control_points": len(spline.control_points),
+                "gamma_offset": spline.gamma_offset,
+            }
+        )
         since = t - rec.detected_at_s
         if (len(rec.snapshots) == 0 and since >= 30.0) or (
             len(rec.snapshots) == 1 and since >= 150.0
         ):
-            rec.snapshots.append({"t": t, "points": result.points.copy(),
-                                  "ordered": result.ordered.copy(),
-                                  "path": result.path.position(np.linspace(
-                                      *result.seen_span, 200))})  # fmt: skip
+            rec.snapshots.append(
+                {
+                    "t": t,
+                    "points": result.points.copy(),
+                    "ordered": result.ordered.copy(),
+                    "path": result.path.position(np.linspace(*result.seen_span, 200)),
+                }
+            )
         if rec.frame is None and since >= 20.0:
             rec.frame = {"t": t, "image": frame, "pixels": detection.pixels.copy()}
 

@@ -64,9 +64,15 @@ class Simulation:
         for spec, seed in zip(scenario.vehicles, seeds, strict=False):
             cls = ASVAgent if isinstance(spec, ASVSpec) else QuadrotorAgent
             self.agents.append(
-                cls(spec, self.reference, self.profile, self.physics_hz,
-                    np.random.default_rng(seed), sim.sensor_noise)
-            )  # fmt: skip
+                cls(
+                    spec,
+                    self.reference,
+                    self.profile,
+                    self.physics_hz,
+                    np.random.default_rng(seed),
+                    sim.sensor_noise,
+                )
+            )
         self.by_name = {a.name: a for a in self.agents}
         self.ids = {a.name: i for i, a in enumerate(self.agents)}
         self.record_period = max(1, round(sim.physics_hz / sim.record_hz))
@@ -109,13 +115,18 @@ class Simulation:
         return out
 
     def run(
-        self, duration_s: float | None = None, progress: Callable[[float], None] | None = None
+        self,
+        duration_s: float | None = None,
+        progress: Callable[[float], None] | None = None,
+        on_record: Callable[[float, dict], None] | None = None,
     ) -> SimulationResult:
+        """Simulate; ``on_record(t, rows)`` is called at every record tick (e.g. a log)."""
         duration = self.scenario.duration_s if duration_s is None else duration_s
         n_steps = round(duration * self.physics_hz)
         rows: dict[str, list[tuple[float, ...]]] = {a.name: [] for a in self.agents}
         separations: list[list[float]] = []
         broadcasts: dict[str, list[float]] = {a.name: [] for a in self.agents}
+        self.broadcast_times = broadcasts
         progress_every = max(1, n_steps // 200)
         net, mission = self.network, self.mission
         last = n_steps
@@ -124,6 +135,8 @@ class Simulation:
             if k % self.record_period == 0:
                 for agent in self.agents:
                     rows[agent.name].append(agent.record(t, self.current))
+                if on_record is not None:
+                    on_record(t, {name: r[-1] for name, r in rows.items()})
                 if self.edges:
                     separations.append(self._separations())
                 if mission is not None:
@@ -149,8 +162,13 @@ class Simulation:
                 for agent in self.agents:
                     out = agent.coordinate(t)
                     if out.broadcast:
-                        msg = GammaBroadcast(self.ids[agent.name], t, out.gamma, agent.epoch,
-                                             agent.current_estimate())  # fmt: skip
+                        msg = GammaBroadcast(
+                            self.ids[agent.name],
+                            t,
+                            out.gamma,
+                            agent.epoch,
+                            agent.current_estimate(),
+                        )
                         net.broadcast(agent.name, msg.encode(), t)
                         broadcasts[agent.name].append(t)
             for agent in self.agents:
@@ -184,6 +202,10 @@ class Simulation:
                 )
                 encircling.final_path = path.position(gg)
         return SimulationResult(
-            self.scenario, series, n_steps * self.dt, self.reference.position(g)[:, :2],
-            coordination, encircling,
-        )  # fmt: skip
+            self.scenario,
+            series,
+            n_steps * self.dt,
+            self.reference.position(g)[:, :2],
+            coordination,
+            encircling,
+        )

@@ -39,8 +39,9 @@ def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[
         csv = out / f"timeseries_{name}.csv"
         table = np.column_stack([series[f] for f in RECORD_FIELDS])
         tmp = csv.with_name(csv.name + ".tmp")
-        np.savetxt(tmp, table, delimiter=",", header=",".join(RECORD_FIELDS), comments="",
-                   fmt="%.9g")  # fmt: skip
+        np.savetxt(
+            tmp, table, delimiter=",", header=",".join(RECORD_FIELDS), comments="", fmt="%.9g"
+        )
         os.replace(tmp, csv)
         written.append(csv)
     written.append(plot_xy(result, out / "xy.png"))
@@ -57,8 +58,11 @@ def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[
         if frame is not None:
             written.append(frame)
         if result.scenario.outputs.animation:
-            written.append(ep.save_animation(result, out / "mission.gif",
-                                             result.scenario.outputs.animation_frames))  # fmt: skip
+            written.append(
+                ep.save_animation(
+                    result, out / "mission.gif", result.scenario.outputs.animation_frames
+                )
+            )
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")
     written.append(metrics_file)
@@ -70,9 +74,24 @@ def run_scenario(
     out: FsPath | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> tuple[SimulationResult, dict]:
-    """Simulate ``scenario``; when ``out`` is given, write every output there."""
+    """Simulate ``scenario``; when ``out`` is given, write every output there.
+
+    The MCAP log is written as the run goes and closed whatever happens (Ctrl-C, an error), so
+    it stays a valid file; the metrics are written only for a finished run.
+    """
     start = time.perf_counter()
-    result = Simulation(scenario).run(progress=progress)
+    sim = Simulation(scenario)
+    log = None
+    if out is not None and scenario.outputs.mcap:
+        from encircle.io.mcap_log import McapLog
+
+        out.mkdir(parents=True, exist_ok=True)
+        log = McapLog(out / "run.mcap", sim, scenario.outputs.log_image_every_s)
+    try:
+        result = sim.run(progress=progress, on_record=log.on_record if log else None)
+    finally:
+        if log is not None:
+            log.close()
     wall = time.perf_counter() - start
     metrics = mission_metrics(result, wall)
     if out is not None:

@@ -130,6 +130,10 @@ class PlannerSpec(_Model):
 
 
 class OutputsSpec(_Model):
+    mcap: bool = Field(True, description="write the run's log as run.mcap (Foxglove schemas)")
+    log_image_every_s: float = Field(
+        5.0, gt=0, description="period of the camera images in the log [s]"
+    )
     animation: bool = Field(True, description="write an animated GIF of the mission")
     animation_frames: int = Field(60, ge=2, description="frames of the GIF")
 

@@ -33,8 +33,9 @@ def crescent(radius_m: float = 40.0, bay_depth: float = 0.6, center=(0.0, 0.0), 
     import shapely
 
     outer = shapely.Point(center).buffer(radius_m, quad_segs=64)
-    bite = shapely.Point(center[0] + radius_m * (1.0 - bay_depth) + 0.55 * radius_m,
-                         center[1]).buffer(0.75 * radius_m, quad_segs=64)  # fmt: skip
+    bite = shapely.Point(
+        center[0] + radius_m * (1.0 - bay_depth) + 0.55 * radius_m, center[1]
+    ).buffer(0.75 * radius_m, quad_segs=64)
     shape = outer.difference(bite)
     ring = shapely.geometry.polygon.orient(shape, 1.0).exterior
     pts = np.asarray(ring.coords)[:-1]

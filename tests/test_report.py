@@ -1,0 +1,69 @@
+"""The HTML report is one file with its images embedded; compare tabulates runs side by side."""
+
+import re
+
+from typer.testing import CliRunner
+
+from encircle.cli import app
+
+runner = CliRunner()
+
+
+def test_report_and_compare(tmp_path):
+    for seed in (1, 2):
+        res = runner.invoke(
+            app,
+            [
+                "run",
+                "paper-lawnmower-2asv",
+                "--duration",
+                "15",
+                "--seed",
+                str(seed),
+                "--out",
+                str(tmp_path / f"r{seed}"),
+                "-q",
+            ],
+        )
+        assert res.exit_code == 0, res.output
+    res = runner.invoke(app, ["report", str(tmp_path / "r1")])
+    assert res.exit_code == 0, res.output
+    page = (tmp_path / "r1" / "report.html").read_text()
+    sources = re.findall(r'src="([^"]+)"', page)
+    assert len(sources) >= 3 and all(s.startswith("data:image/") for s in sources)
+    assert "coordination.convergence_time_s" in page and "paper-lawnmower-2asv" in page
+    assert "<pre>" in page and "k_eps" in page  # the scenario is in the page
+    csv_path = tmp_path / "cmp.csv"
+    res = runner.invoke(
+        app, ["compare", str(tmp_path / "r1"), str(tmp_path / "r2"), "--csv", str(csv_path)]
+    )
+    assert res.exit_code == 0, res.output
+    lines = csv_path.read_text().splitlines()
+    assert lines[0] == "metric,r1,r2"
+    seed_row = next(line for line in lines if line.startswith("seed,"))
+    assert seed_row == "seed,1,2"
+
+
+def test_report_of_a_folder_without_metrics_exits_2(tmp_path):
+    res = runner.invoke(app, ["report", str(tmp_path)])
+    assert res.exit_code == 2
+    res = runner.invoke(app, ["compare", str(tmp_path), str(tmp_path)])
+    assert res.exit_code == 2
+
+
+def test_every_command_has_help():
+    for args in (
+        ["--help"],
+        ["run", "--help"],
+        ["scenarios", "--help"],
+        ["scenarios", "show", "--help"],
+        ["validate", "--help"],
+        ["report", "--help"],
+        ["compare", "--help"],
+        ["bench", "--help"],
+    ):
+        res = runner.invoke(app, args)
+        assert res.exit_code == 0 and "Usage" in res.output, args
+    top = runner.invoke(app, ["--help"]).output
+    for command in ("run", "scenarios", "validate", "report", "compare", "bench"):
+        assert command in top
