@@ -74,3 +74,16 @@ def test_a_users_csv_outline_anywhere_in_the_frame(tmp_path):
     d = np.abs(np.asarray(e.signed_distance["iris"]))
     t = res.series["iris"]["t"]
     assert np.percentile(d[t > e.detected_at_s + 60], 95) < 3.0
+
+
+def test_spatially_varying_current_reaches_the_spill_and_the_vessels():
+    sc = load_scenario(
+        "paper-encircle", ["world.current_gradient=[[0,-0.002],[0.002,0]]"], duration_s=5.0
+    )
+    sim = Simulation(sc)
+    asv = sim.by_name["medusa"]
+    x, y = asv.state.x, asv.state.y
+    u, v = sim.current_at(asv)
+    assert (u, v) == pytest.approx((0.05 - 0.002 * y, 0.002 * x))
+    assert sim.mission.field.current_fn is not None  # the spill is advected by the field
+    sim.run()

@@ -109,7 +109,7 @@ class EncirclingMission:
             SpillConfig(
                 sp.resolution_m, 30.0, sp.threshold, sp.diffusivity_m2ps, sp.wind_drift_factor
             ),
-            current=tuple(sc.world.current),
+            current=tuple(sc.world.current) if sim.uniform_current else sim.current_field,
             wind=tuple(sc.world.wind),
         )
         self.drone = next(a for a in sim.agents if a.kind == "quadrotor")

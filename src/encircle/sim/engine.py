@@ -59,6 +59,8 @@ class Simulation:
             self.reference = scenario.mission.path.build()
         self.profile = SpeedProfile(self.reference, scenario.mission.speed_mps)
         self.current = tuple(float(c) for c in scenario.world.current)
+        self.current_gradient = np.asarray(scenario.world.current_gradient, dtype=float)
+        self.uniform_current = not np.any(self.current_gradient)
         seeds = np.random.SeedSequence(scenario.seed).spawn(len(scenario.vehicles) + 1)
         self.agents = []
         for spec, seed in zip(scenario.vehicles, seeds, strict=False):
@@ -102,9 +104,22 @@ class Simulation:
 
             self.mission = EncirclingMission(self)
 
-    def _tangent_norm(self, gamma: float) -> float:
-        d1 = self.reference.first_derivative(gamma)
-        return float(np.hypot(d1[0], d1[1]))
+    def current_at(self, agent) -> tuple[float, float]:
+        """The ocean current where ``agent`` is (uniform unless world.current_gradient is set)."""
+        if self.uniform_current:
+            return self.current
+        s = agent.state
+        xy = s.position[:2] if agent.kind == "quadrotor" else (s.x, s.y)
+        u, v = self.current + self.current_gradient @ np.asarray(xy, dtype=float)
+        return float(u), float(v)
+
+    def current_field(self, x, y, t):
+        """The current over arrays of positions (for the spill field)."""
+        g = self.current_gradient
+        return (
+            self.current[0] + g[0, 0] * x + g[0, 1] * y,
+            self.current[1] + g[1, 0] * x + g[1, 1] * y,
+        )
 
     def _separations(self) -> list[float]:
         out = []
@@ -134,7 +149,7 @@ class Simulation:
             t = self._t = k * self.dt
             if k % self.record_period == 0:
                 for agent in self.agents:
-                    rows[agent.name].append(agent.record(t, self.current))
+                    rows[agent.name].append(agent.record(t, self.current_at(agent)))
                 if on_record is not None:
                     on_record(t, {name: r[-1] for name, r in rows.items()})
                 if self.edges:
@@ -174,7 +189,7 @@ class Simulation:
             for agent in self.agents:
                 agent.on_tick(k, t)
             for agent in self.agents:
-                agent.physics(self.dt, self.current)
+                agent.physics(self.dt, self.current_at(agent))
             if progress is not None and k % progress_every == 0:
                 progress(t)
         series = {

@@ -47,6 +47,11 @@ class OriginSpec(_Model):
 
 class WorldSpec(_Model):
     current: Vec2 = Field((0.0, 0.0), description="ocean current [east, north] [m/s]")
+    current_gradient: tuple[Vec2, Vec2] = Field(
+        ((0.0, 0.0), (0.0, 0.0)),
+        description="spatially varying current: [[du/dx, du/dy], [dv/dx, dv/dy]] [1/s]; the "
+        "current at (x, y) is current + gradient . (x, y); it moves the spill and the vessels",
+    )
     wind: Vec2 = Field((0.0, 0.0), description="wind at 10 m [east, north] [m/s]")
     origin: OriginSpec | None = Field(
         None, description="WGS84 origin of the ENU frame; null: the outline file's centroid"
