@@ -53,3 +53,17 @@ def test_an_interrupted_run_leaves_a_readable_log_and_no_metrics(tmp_path):
     assert 90 <= counts["/tf"] <= 120  # about ten seconds at 10 Hz
     assert not (tmp_path / "metrics.json").exists()
     assert not list(tmp_path.glob("*.tmp"))
+
+
+def test_a_run_that_fails_mid_way_still_closes_its_log(tmp_path):
+    sc = load_scenario("paper-pf-asv", duration_s=30.0)
+
+    def fail(t):
+        if t > 5.0:
+            raise RuntimeError("a failure mid-way")
+
+    with pytest.raises(RuntimeError, match="mid-way"):
+        run_scenario(sc, tmp_path, progress=fail)
+    counts, _, _ = _summary(tmp_path / "run.mcap")
+    assert counts["/tf"] >= 50
+    assert not (tmp_path / "metrics.json").exists()
