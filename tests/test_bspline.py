@@ -89,3 +89,14 @@ def test_rejects_too_few_or_non_finite_points():
     bad[2, 1] = np.nan
     with pytest.raises(ValueError, match="finite"):
         UniformCubicBSpline(bad)
+
+
+def test_scalar_fast_path_equals_the_vector_path():
+    rng = np.random.default_rng(4)
+    spline = UniformCubicBSpline(rng.normal(size=(12, 2)))
+    for g in np.concatenate((rng.uniform(-1, 10, 50), [0.0, 9.0, 3.0])):
+        rows = spline.evaluate_orders(g, 3)
+        for der in range(4):
+            np.testing.assert_allclose(
+                rows[der], spline.evaluate(np.array([g]), der)[0], atol=1e-12
+            )

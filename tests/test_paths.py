@@ -148,3 +148,14 @@ def test_invalid_paths_are_refused():
         lawn_mower(leg_length_m=[10, 20], n_legs=3)
     with pytest.raises(ValueError, match="mu"):
         FormationPath(Line((0, 0), (1, 0)), (np.nan, 0, 0))
+
+
+@pytest.mark.parametrize("name", ["bspline", "lawn_mower", "lemniscate"])
+def test_formation_scalar_fast_path_equals_the_vector_path(name):
+    path = FormationPath(PATHS[name](), (-5.0, 5.0, 0.0))
+    g = _interior_gammas(path.reference, 15)
+    vec = path.derivatives(g, 2)
+    for k, gk in enumerate(g):
+        one = path.derivatives(float(gk), 2)
+        for order in range(3):
+            np.testing.assert_allclose(one[order], vec[order][k], atol=1e-9)

@@ -181,6 +181,30 @@ def combine(first: np.ndarray, vt: np.ndarray, control_points: np.ndarray) -> np
     return out
 
 
+def scalar_basis(t: float, order: int) -> np.ndarray:
+    """Rows ``d^k/dt^k [B_i .. B_i+3]`` for ``k = 0..order`` at one local parameter (eq. 6).
+
+    The per-call fast path of the controllers, which evaluate one gamma at a time.
+    """
+    u = 1.0 - t
+    t2 = t * t
+    rows = [
+        [
+            u * u * u / 6.0,
+            0.5 * t2 * t - t2 + 2.0 / 3.0,
+            (-3.0 * t2 * t + 3.0 * t2 + 3.0 * t + 1.0) / 6.0,
+            t2 * t / 6.0,
+        ]
+    ]
+    if order >= 1:
+        rows.append([-0.5 * u * u, 1.5 * t2 - 2.0 * t, -1.5 * t2 + t + 0.5, 0.5 * t2])
+    if order >= 2:
+        rows.append([u, 3.0 * t - 2.0, 1.0 - 3.0 * t, t])
+    if order >= 3:
+        rows.append([-1.0, 3.0, -3.0, 1.0])
+    return np.array(rows)
+
+
 class UniformCubicBSpline:
     """A uniform cubic B-spline curve in R^d defined by its control points (eq. 2, 6).
 
@@ -204,6 +228,12 @@ class UniformCubicBSpline:
     @property
     def gamma_max(self) -> float:
         return float(n_segments(self.n_control_points))
+
+    def evaluate_orders(self, gamma: float, order: int) -> np.ndarray:
+        """``[C, C', ..., C^(order)]`` at one scalar gamma, shape ``(order + 1, d)``."""
+        last = self.n_control_points - 4
+        i = min(max(int(np.floor(gamma)), 0), last)
+        return scalar_basis(float(gamma) - i, order) @ self.control_points[i : i + 4]
 
     def evaluate(self, gamma, der: int = 0) -> np.ndarray:
         """``C^(der)(gamma)``: shape ``(q, d)`` for an array, ``(d,)`` for a scalar."""

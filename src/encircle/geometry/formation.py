@@ -12,6 +12,8 @@ All vehicles share the speed profile of the *reference* curve, ``v_L(gamma) = V 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from encircle.geometry.paths import Path
@@ -48,6 +50,8 @@ class FormationPath(Path):
         if order > 2:
             raise NotImplementedError("a formation path provides derivatives up to order 2")
         ref = self.reference._eval(gamma, order + 1)
+        if gamma.size == 1 and self.dim == 2:
+            return self._eval_one(ref, order)
         c = [arr[:, :2] for arr in ref]
         d1 = c[1]
         speed = np.maximum(np.linalg.norm(d1, axis=1), _EPS)
@@ -84,6 +88,38 @@ class FormationPath(Path):
             out = full
         return out
 
+    def _eval_one(self, ref, order):
+        """The same formulas in plain floats for one gamma (the controllers' per-step call)."""
+        (px, py), (x1, y1) = ref[0][0, :2], ref[1][0, :2]
+        x1, y1, px, py = float(x1), float(y1), float(px), float(py)
+        speed = max(math.hypot(x1, y1), _EPS)
+        tx, ty = x1 / speed, y1 / speed
+        nx, ny = -ty, tx
+        mx, my = float(self.mu[0]), float(self.mu[1])
+        out = [np.array([[px + mx * tx + my * nx, py + mx * ty + my * ny]])]
+        if order >= 1:
+            x2, y2 = float(ref[2][0, 0]), float(ref[2][0, 1])
+            s2 = speed * speed
+            w = (x1 * y2 - y1 * x2) / s2
+            out.append(np.array([[x1 + w * (mx * nx - my * tx), y1 + w * (mx * ny - my * ty)]]))
+            if order >= 2:
+                x3, y3 = float(ref[3][0, 0]), float(ref[3][0, 1])
+                dw = (x1 * y3 - y1 * x3) / s2 - 2.0 * (x1 * y2 - y1 * x2) * (x1 * x2 + y1 * y2) / (
+                    s2 * s2
+                )
+                w2 = w * w
+                out.append(
+                    np.array(
+                        [
+                            [
+                                x2 + mx * (dw * nx - w2 * tx) - my * (dw * tx + w2 * nx),
+                                y2 + mx * (dw * ny - w2 * ty) - my * (dw * ty + w2 * ny),
+                            ]
+                        ]
+                    )
+                )
+        return out
+
 
 class SpeedProfile:
     """``v_L(gamma) = V / |C'(gamma)|`` (eq. 70) and ``dv_L/dgamma``, from the reference curve.
@@ -101,6 +137,10 @@ class SpeedProfile:
     def __call__(self, gamma):
         """``(v_L, dv_L/dgamma)`` at gamma."""
         _, d1, d2 = self.reference.derivatives(gamma, 2)
+        if np.ndim(gamma) == 0:  # one gamma: plain floats
+            x1, y1, x2, y2 = float(d1[0]), float(d1[1]), float(d2[0]), float(d2[1])
+            norm = max(math.hypot(x1, y1), _EPS)
+            return self.speed_mps / norm, -self.speed_mps * (x1 * x2 + y1 * y2) / norm**3
         d1, d2 = d1[..., :2], d2[..., :2]
         norm = np.maximum(np.linalg.norm(d1, axis=-1), _EPS)
         v = self.speed_mps / norm

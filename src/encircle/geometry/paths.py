@@ -15,6 +15,7 @@ Outside its domain a path continues its end sections' formulas, so evaluation ne
 
 from __future__ import annotations
 
+import bisect
 import math
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
@@ -235,6 +236,9 @@ class BSplinePath(Path):
 
     def _eval(self, gamma, order):
         local = gamma - self.gamma_offset
+        if local.size == 1:  # one gamma: the controllers' per-step call
+            rows = self.spline.evaluate_orders(float(local[0]), order)
+            return [rows[k : k + 1] for k in range(order + 1)]
         return [self.spline.evaluate(local, der=k) for k in range(order + 1)]
 
 
@@ -252,6 +256,7 @@ class PathSequence(Path):
         self.dim = dims.pop()
         spans = [s.gamma_max - s.gamma_min for s in self.sections]
         self.breaks = np.concatenate(([0.0], np.cumsum(spans)))
+        self._break_list = [float(b) for b in self.breaks]
         self.gamma_max = float(self.breaks[-1])
         self.periodic = periodic
 
@@ -266,6 +271,11 @@ class PathSequence(Path):
     def _eval(self, gamma, order):
         if self.periodic:
             gamma = np.mod(gamma, self.gamma_max)
+        if gamma.size == 1:  # one gamma: find its section without array bookkeeping
+            g = float(gamma[0])
+            k = min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
+            section = self.sections[k]
+            return section._eval(gamma - self.breaks[k] + section.gamma_min, order)
         idx = self.section_at(gamma)
         out = [np.empty((gamma.size, self.dim)) for _ in range(order + 1)]
         for k in np.unique(idx):
