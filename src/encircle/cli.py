@@ -240,6 +240,72 @@ def compare(
 
 
 @app.command()
+def sweep(
+    scenario: Annotated[str, typer.Argument(help="built-in scenario name or a YAML file")],
+    param: Annotated[
+        list[str] | None,
+        typer.Option("--param", help="path.to.field=v1,v2,... (YAML values); repeat for a grid"),
+    ] = None,
+    seeds: Annotated[int, typer.Option(help="Monte-Carlo seeds per grid point")] = 1,
+    first_seed: Annotated[int, typer.Option(help="the first seed")] = 0,
+    backend: Annotated[str, typer.Option(help="local (process pool), dask or ray")] = "local",
+    address: Annotated[
+        str | None, typer.Option(help="Dask scheduler or Ray cluster address (default: local)")
+    ] = None,
+    workers: Annotated[int | None, typer.Option(help="local processes (default: cores)")] = None,
+    duration: Annotated[
+        float | None, typer.Option(help="simulated time of each mission [s]")
+    ] = None,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="an override for every mission")
+    ] = None,
+    out: Annotated[
+        FsPath | None, typer.Option(help="output folder [default: runs/sweep-<ts>]")
+    ] = None,
+    fmt: Annotated[str, typer.Option("--format", help="csv or parquet")] = "csv",
+) -> None:
+    """Run a grid (and seeds) of missions in parallel; write one table and summary plots."""
+    from encircle import sweep as sw
+
+    if seeds < 1:
+        _fail("--seeds: must be >= 1")
+    if fmt not in ("csv", "parquet"):
+        _fail(f"--format: expected csv or parquet, got {fmt!r}")
+    try:
+        jobs = sw.make_jobs(scenario, param or [], seeds, set_ or [], duration, first_seed)
+        # validate one job up front: a typo in --param or --set is input, not a mission failure
+        load_scenario(scenario, list(jobs[0].overrides), duration_s=duration)
+    except (sw.SweepError, ScenarioError) as exc:
+        _fail(str(exc))
+    if out is None:
+        out = FsPath("runs") / f"sweep-{_dt.datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    out.mkdir(parents=True, exist_ok=True)
+    with Progress(
+        TextColumn("[bold]sweep"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("sweep", total=len(jobs))
+        try:
+            rows = sw.run_sweep(jobs, backend, address, workers, lambda: bar.advance(task))
+        except sw.SweepError as exc:
+            _fail(str(exc))
+    try:
+        table_path = sw.write_table(rows, out, fmt)
+    except sw.SweepError as exc:
+        _fail(str(exc))
+    plots = sw.plot_summary(rows, out)
+    failed = sum(r["status"] != "ok" for r in rows)
+    out_console.print(
+        f"{len(rows)} missions ({failed} failed) -> {table_path}"
+        + (f", {len(plots)} plot(s)" if plots else "")
+    )
+
+
+@app.command()
 def bench(
     what: Annotated[str, typer.Argument(help="which benchmark: planner or all")] = "all",
     json_file: Annotated[
