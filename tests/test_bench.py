@@ -21,3 +21,12 @@ def test_planner_step_benchmark_updates_on_rendered_frames():
 
 def test_bench_rejects_unknown_names():
     assert CliRunner().invoke(app, ["bench", "nonsense"]).exit_code == 2
+
+
+def test_ordering_benchmark_and_convoy_scenario_run():
+    res = bench.bench_ordering(repeat=2)
+    assert res["points"] == 1500 and res["sparse_ms"] > 0 and res["dense_ms"] > 0
+    sc = bench.convoy_scenario(3, 2.0)
+    assert len(sc.vehicles) == 4 and len(sc.coordination.edges) == 3
+    scaling = bench.bench_scaling(sizes=(1, 2), duration_s=1.0)
+    assert [r["asvs"] for r in scaling["sizes"]] == [1, 2]

@@ -114,10 +114,162 @@ def bench_planner_step(frames: int = 40, seed: int = 0) -> dict:
     }
 
 
+BENCHMARKS = ("planner", "sim", "scaling", "laps", "all")
+
+
 def run(what: str) -> dict:
-    if what not in ("planner", "all"):
-        raise ValueError(f"unknown benchmark {what!r} (known: planner, all)")
+    if what not in BENCHMARKS:
+        raise ValueError(f"unknown benchmark {what!r} (known: {', '.join(BENCHMARKS)})")
+    out: dict = {"machine": _machine()}
+    if what in ("planner", "all"):
+        out["planner"] = {
+            "fit": bench_fit(),
+            "ordering": bench_ordering(),
+            "step": bench_planner_step(),
+        }
+    if what in ("sim", "all"):
+        out["sim"] = bench_sim()
+    if what in ("scaling", "all"):
+        out["scaling"] = bench_scaling()
+    if what in ("laps", "all"):
+        out["laps"] = bench_laps()
+    return out
+
+
+def bench_ordering(repeat: int = 20) -> dict:
+    """Algorithm 3 (KD-tree radius graph, sparse MST) against a dense O(K^2) baseline."""
+    from scipy.sparse.csgraph import breadth_first_order, minimum_spanning_tree
+    from scipy.spatial import distance_matrix
+
+    from encircle.planning.pointcloud import order_points
+
+    rng = np.random.default_rng(1)
+    k = 1500
+    s = np.linspace(0.0, 60.0, k)
+    pts = np.column_stack((10 + s, 8 * np.sin(s / 15))) + rng.normal(scale=0.05, size=(k, 2))
+
+    def dense():
+        nodes = np.vstack(([0.0, 0.0], pts))
+        d = distance_matrix(nodes, nodes)
+        d[d > 0.6] = 0.0
+        d[0, 1 + int(np.argmin(np.hypot(*pts.T)))] = 10.0
+        mst = minimum_spanning_tree(d)
+        return breadth_first_order(mst, 0, directed=False)
+
+    t_sparse = _median_time(lambda: order_points(pts, (0.0, 0.0), 0.6), repeat)
+    t_dense = _median_time(dense, max(3, repeat // 4))
     return {
-        "machine": _machine(),
-        "planner": {"fit": bench_fit(), "step": bench_planner_step()},
+        "points": k,
+        "sparse_ms": 1e3 * t_sparse,
+        "dense_ms": 1e3 * t_dense,
+        "speedup": t_dense / t_sparse,
     }
+
+
+def bench_sim(duration_s: float = 300.0) -> dict:
+    """Real-time factor of paper-encircle (no output files), one run."""
+    from encircle.sim.engine import Simulation
+    from encircle.sim.loading import load_scenario
+
+    sc = load_scenario("paper-encircle", duration_s=duration_s)
+    t0 = time.perf_counter()
+    res = Simulation(sc).run()
+    wall = time.perf_counter() - t0
+    return {
+        "scenario": "paper-encircle",
+        "sim_time_s": res.sim_time_s,
+        "wall_s": wall,
+        "real_time_factor": res.sim_time_s / wall,
+    }
+
+
+def convoy_scenario(n_asv: int, duration_s: float):
+    """A quadrotor leading ``n_asv`` Medusa vessels (8 m apart, 5 m outside) round a 200 m
+    circle, a stand-in for a large spill; a chain graph carries the coordination."""
+    from encircle.sim.paths_spec import CircleSpec
+    from encircle.sim.scenario import (
+        ASVSpec,
+        CoordinationSpec,
+        InitialSpec,
+        MissionSpec,
+        QuadrotorSpec,
+        Scenario,
+    )
+
+    names = ["iris"] + [f"asv{i}" for i in range(1, n_asv + 1)]
+    vehicles = [QuadrotorSpec(name="iris", initial=InitialSpec(gamma=0.1))]
+    vehicles += [
+        ASVSpec(name=n, mu=(-8.0 * i, 5.0, 0.0), initial=InitialSpec(gamma=0.1))
+        for i, n in enumerate(names[1:], start=1)
+    ]
+    edges = [(names[i], names[i + 1]) for i in range(len(names) - 1)]
+    return Scenario(
+        name=f"convoy-{n_asv}",
+        duration_s=duration_s,
+        mission=MissionSpec(path=CircleSpec(center=(0.0, 0.0), radius_m=200.0, clockwise=True)),
+        vehicles=vehicles,
+        coordination=CoordinationSpec(edges=edges),
+    )
+
+
+def bench_scaling(sizes=(1, 4, 16, 64), duration_s: float = 20.0) -> dict:
+    """Cost per simulated second against the number of vessels (should be at most linear)."""
+    from encircle.sim.engine import Simulation
+
+    rows = []
+    for n in sizes:
+        sim = Simulation(convoy_scenario(n, duration_s))
+        t0 = time.perf_counter()
+        sim.run()
+        wall = time.perf_counter() - t0
+        rows.append(
+            {
+                "asvs": n,
+                "vehicles": n + 1,
+                "wall_per_sim_s_ms": 1e3 * wall / duration_s,
+                "per_vehicle_ms": 1e3 * wall / duration_s / (n + 1),
+            }
+        )
+    first, last = rows[0], rows[-1]
+    growth = (last["wall_per_sim_s_ms"] / first["wall_per_sim_s_ms"]) / (
+        last["vehicles"] / first["vehicles"]
+    )
+    return {"sizes": rows, "cost_growth_vs_linear": growth}
+
+
+def bench_laps(laps: float = 10.0) -> dict:
+    """Control points held and planner latency lap after lap on a small spill (10 laps)."""
+    from encircle.sim.engine import Simulation
+    from encircle.sim.loading import load_scenario
+
+    sc = load_scenario(
+        "paper-encircle",
+        [
+            f"mission.laps={laps}",
+            "spill.length_m=40",
+            "spill.width_m=28",
+            "world.current=[0.0,0.0]",
+            "outputs.animation=false",
+        ],
+        duration_s=20000.0,
+    )
+    t0 = time.perf_counter()
+    res = Simulation(sc).run()
+    wall = time.perf_counter() - t0
+    rec = res.encircling
+    done = [r for r in rec.replans if r.get("updated")]
+    per_lap = []
+    if done:
+        span = (done[-1]["t"] - done[0]["t"]) / max(rec.laps, 1e-9)
+        for lap in range(int(rec.laps)):
+            lo, hi = done[0]["t"] + lap * span, done[0]["t"] + (lap + 1) * span
+            sel = [r for r in done if lo <= r["t"] < hi]
+            if sel:
+                per_lap.append(
+                    {
+                        "lap": lap + 1,
+                        "control_points_max": max(r["control_points"] for r in sel),
+                        "latency_ms_median": float(np.median([r["latency_ms"] for r in sel])),
+                    }
+                )
+    return {"laps": rec.laps, "sim_time_s": res.sim_time_s, "wall_s": wall, "per_lap": per_lap}

@@ -307,7 +307,9 @@ def sweep(
 
 @app.command()
 def bench(
-    what: Annotated[str, typer.Argument(help="which benchmark: planner or all")] = "all",
+    what: Annotated[
+        str, typer.Argument(help="planner, sim, scaling, laps or all (laps takes minutes)")
+    ] = "all",
     json_file: Annotated[
         FsPath | None, typer.Option("--json", help="also write the figures to this JSON file")
     ] = None,
@@ -317,33 +319,58 @@ def bench(
 
     from encircle import bench as benchmarks
 
-    if what not in ("planner", "all"):
-        _fail(f"bench: unknown benchmark {what!r} (known: planner, all)")
+    if what not in benchmarks.BENCHMARKS:
+        _fail(f"bench: unknown benchmark {what!r} (known: {', '.join(benchmarks.BENCHMARKS)})")
     results = benchmarks.run(what)
-    fit, step = results["planner"]["fit"], results["planner"]["step"]
-    table = Table(title="planner benchmark")
+    table = Table(title=f"encircle bench {what}")
     table.add_column("measure")
     table.add_column("value", justify="right")
-    table.add_row(
-        f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form [ms]",
-        f"{fit['closed_form_ms']:.3f}",
-    )
-    table.add_row("fit: SLSQP reference [ms]", f"{fit['slsqp_ms']:.1f}")
-    table.add_row("fit: speed-up (SLSQP / closed form)", f"{fit['speedup']:.0f}x")
-    table.add_row(
-        "fit: max control-point difference [m]", f"{fit['max_control_point_difference_m']:.2e}"
-    )
-    table.add_row(
-        "planner step, pixels to path: median / p95 [ms]",
-        f"{step['planner_step_ms']['median']:.2f} / {step['planner_step_ms']['p95']:.2f}",
-    )
-    table.add_row(
-        "detection (threshold + Canny): median [ms]", f"{step['detection_ms']['median']:.2f}"
-    )
-    table.add_row(
-        "frames updated / boundary pixels (median)",
-        f"{step['updated']}/{step['frames']} / {step['boundary_pixels_median']:.0f}",
-    )
+    if "planner" in results:
+        fit, step = results["planner"]["fit"], results["planner"]["step"]
+        order = results["planner"]["ordering"]
+        table.add_row(
+            f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form / SLSQP [ms]",
+            f"{fit['closed_form_ms']:.3f} / {fit['slsqp_ms']:.1f}",
+        )
+        table.add_row("fit: speed-up (SLSQP / closed form)", f"{fit['speedup']:.0f}x")
+        table.add_row(
+            "fit: max control-point difference [m]", f"{fit['max_control_point_difference_m']:.1e}"
+        )
+        table.add_row(
+            f"ordering K={order['points']}: sparse / dense O(K^2) [ms]",
+            f"{order['sparse_ms']:.2f} / {order['dense_ms']:.1f} ({order['speedup']:.0f}x)",
+        )
+        ms = step["planner_step_ms"]
+        table.add_row(
+            "planner step, pixels to path: median / p95 [ms]",
+            f"{ms['median']:.2f} / {ms['p95']:.2f}",
+        )
+        table.add_row(
+            "detection (threshold + Canny): median [ms]", f"{step['detection_ms']['median']:.2f}"
+        )
+    if "sim" in results:
+        sim = results["sim"]
+        table.add_row(
+            f"paper-encircle real-time factor ({sim['sim_time_s']:.0f} s)",
+            f"{sim['real_time_factor']:.1f}x",
+        )
+    if "scaling" in results:
+        for row in results["scaling"]["sizes"]:
+            table.add_row(
+                f"{row['asvs']} ASVs + 1 quadrotor: wall per simulated s [ms]",
+                f"{row['wall_per_sim_s_ms']:.1f} ({row['per_vehicle_ms']:.1f}/vehicle)",
+            )
+        table.add_row(
+            "cost growth against linear (1 = linear)",
+            f"{results['scaling']['cost_growth_vs_linear']:.2f}",
+        )
+    if "laps" in results:
+        laps = results["laps"]
+        for row in laps["per_lap"]:
+            table.add_row(
+                f"lap {row['lap']}: control points held (max) / planner median [ms]",
+                f"{row['control_points_max']} / {row['latency_ms_median']:.2f}",
+            )
     m = results["machine"]
     table.caption = f"{m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}"
     out_console.print(table)
