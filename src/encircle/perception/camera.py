@@ -120,7 +120,8 @@ class Camera:
         ``max_range_m`` of it; pixels at or above the horizon, and non-finite ones, are dropped.
         """
         pix = np.atleast_2d(np.asarray(pixels, dtype=float)).reshape(-1, 2)
-        h = self.plane_homography(pose)
+        with np.errstate(over="ignore", invalid="ignore"):
+            h = self.plane_homography(pose)
         try:
             h_inv = np.linalg.inv(h)
         except np.linalg.LinAlgError:  # the camera centre lies on the plane
@@ -128,8 +129,12 @@ class Camera:
         if not np.all(np.isfinite(h_inv)):
             return np.zeros((0, 2)), np.zeros(len(pix), dtype=bool)
         finite = np.isfinite(pix).all(axis=1)
-        hom = h_inv @ np.column_stack((np.where(finite[:, None], pix, 0.0), np.ones(len(pix)))).T
-        inv_depth = hom[2]
-        keep = finite & (inv_depth > 1.0 / max_range_m)
-        xy = (hom[:2, keep] / inv_depth[keep]).T
-        return xy, keep
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+            hom = (
+                h_inv @ np.column_stack((np.where(finite[:, None], pix, 0.0), np.ones(len(pix)))).T
+            )
+            inv_depth = hom[2]
+            keep = finite & (inv_depth > 1.0 / max_range_m)
+            xy = hom[:2] / np.where(keep, inv_depth, 1.0)
+        keep &= np.isfinite(xy).all(axis=0)  # a pixel far outside the image can overflow
+        return xy[:, keep].T, keep

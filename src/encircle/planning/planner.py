@@ -167,7 +167,11 @@ class BoundaryPlanner:
             p_s, heading = p[:2], math.atan2(d1[1], d1[0])
         if not (np.all(np.isfinite(fixed)) and math.isfinite(heading)):
             return PlanResult(None, "the re-planning point is not finite", points=pts)
-        ahead = remove_behind(pts, p_s, heading)
+        # only points the camera could have seen from near p_s (this also keeps absurd
+        # coordinates out of the KD-tree)
+        with np.errstate(over="ignore", invalid="ignore"):
+            near = np.hypot(pts[:, 0] - p_s[0], pts[:, 1] - p_s[1]) <= cfg.max_range_m + 50.0
+        ahead = remove_behind(pts[near], p_s, heading)
         if len(ahead) < cfg.min_points:
             return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
         chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, cfg.spill_side)

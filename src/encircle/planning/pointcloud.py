@@ -68,8 +68,13 @@ def order_points(
     pairs = tree.query_pairs(radius_m, output_type="ndarray")
     k = min(link_k, len(pts))
     link_d, nearest = tree.query(p_s, k=k)
-    nearest = np.atleast_1d(nearest)
-    link_m = float(np.atleast_1d(link_d)[0])
+    link_d, nearest = np.atleast_1d(link_d), np.atleast_1d(nearest)
+    found = (nearest < len(pts)) & np.isfinite(link_d)  # the tree pads missing neighbours
+    if not found.any():
+        return OrderedPoints(p_s[None, :].copy(), len(pts), math.inf)
+    link_d, nearest = link_d[found], nearest[found]
+    k = len(nearest)
+    link_m = float(link_d[0])
     n = len(pts) + 1  # node 0 is p_s, node j + 1 is pts[j]
     i = np.concatenate((np.zeros(k, dtype=np.intp), pairs[:, 0] + 1))
     j = np.concatenate((nearest + 1, pairs[:, 1] + 1))
