@@ -120,11 +120,15 @@ def run(
         ),
     ] = None,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", help="no progress bar or table")] = False,
+    faults: Annotated[
+        list[str] | None,
+        typer.Option("--faults", help="inject faults: a preset name or a YAML file; repeatable"),
+    ] = None,
 ) -> None:
     """Run a mission and write metrics.json, the scenario, time series (CSV) and figures."""
     logging.basicConfig(level=logging.WARNING if quiet else logging.INFO, format="%(message)s")
     try:
-        sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration)
+        sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration, faults=faults)
     except ScenarioError as exc:
         _fail(str(exc))
     from encircle.sim.runner import run_scenario

@@ -179,6 +179,8 @@ def mission_metrics(result, wall_time_s: float) -> dict:
     }
     if result.coordination is not None:
         out["coordination"] = coordination_metrics(result, threshold)
+    if getattr(result, "faults", None) is not None:
+        out["faults"] = result.faults
     if result.encircling is not None:
         encircling, planner, per_vehicle = encircling_metrics(result)
         out["encircling"], out["planner"] = encircling, planner

@@ -50,6 +50,18 @@ class ETCGains(BaseModel):
     max_correction_mps: float | None = Field(
         1.0, gt=0, description="bound of the coordination speed [m/s]; null: eq. 43 unsaturated"
     )
+    heartbeat_s: float | None = Field(
+        10.0,
+        gt=0,
+        description="broadcast at least this often even when not triggered [s], so "
+        "that a silent neighbour can be told from a quiet one; null: never (Algorithm 1 only)",
+    )
+    neighbour_timeout_s: float | None = Field(
+        25.0,
+        gt=0,
+        description="a neighbour not heard from for this long is left out of eq. 43 "
+        "until it is heard again [s]; null: never",
+    )
     threshold_scale_m: float | None = Field(
         60.0,
         gt=0,
@@ -97,6 +109,8 @@ class EventTriggeredCoordinator:
         self.others = {j: _Estimate(float(gamma0), t0) for j in self.neighbours}
         self.broadcasts = 0
         self.v_coord = 0.0
+        self.last_heard = {j: t0 for j in self.neighbours}  # a neighbour starts as present
+        self._last_broadcast = t0
 
     def threshold(self, t: float) -> float:
         """``g(t) = c + b exp(-alpha t)`` (eq. 48), in gamma units (or metres, see below)."""
@@ -133,6 +147,14 @@ class EventTriggeredCoordinator:
         est = _Estimate(float(gamma), min(send_time, now))
         self._advance(est, now)  # the message is ``now - send_time`` old
         self.others[sender] = est
+        self.last_heard[sender] = now
+
+    def active_neighbours(self, t: float) -> dict[str, float]:
+        """The in-neighbours heard from within the timeout (all of them without one)."""
+        timeout = self.gains.neighbour_timeout_s
+        if timeout is None:
+            return self.neighbours
+        return {j: w for j, w in self.neighbours.items() if t - self.last_heard[j] <= timeout}
 
     def rebase(self, old_gamma: float, new_gamma: float, scale: float) -> None:
         """Map every estimate to a new path's gamma: ``new + (gamma - old) * scale``.
@@ -151,14 +173,21 @@ class EventTriggeredCoordinator:
         self._advance(self.own, t)
         for est in self.others.values():
             self._advance(est, t)
-        broadcast = self.continuous or self.triggered(t, gamma)
+        heartbeat = self.gains.heartbeat_s
+        broadcast = (
+            self.continuous
+            or self.triggered(t, gamma)
+            or (heartbeat is not None and t - self._last_broadcast >= heartbeat)
+        )
         if broadcast:
             self.own = _Estimate(float(gamma), t)
             self.broadcasts += 1
-        e = sum(w * (gamma - self.others[j].value) for j, w in self.neighbours.items())
+            self._last_broadcast = t
+        active = self.active_neighbours(t)
+        e = sum(w * (gamma - self.others[j].value) for j, w in active.items())
         e_dot = sum(
             w * (gamma_dot - float(self.speed_profile(self.others[j].value)[0]))
-            for j, w in self.neighbours.items()
+            for j, w in active.items()
         )
         k, v_max = self.gains.k_eps, self.gains.max_correction_mps
         if v_max is None:

@@ -31,17 +31,27 @@ class Detector(Protocol):
     def detect(self, image: np.ndarray) -> Detection: ...
 
 
-def _edges_of_mask(mask: np.ndarray, min_area_px: int) -> Detection:
+def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True) -> Detection:
+    """Edges of a binary mask. Specks below ``min_area_px`` go; with ``largest_only`` only the
+    largest region is kept: the spill is what the drone follows, and a smaller red patch in view
+    (a buoy, a false blob, a detached droplet) must not pull the boundary towards it."""
     mask = (mask > 0).astype(np.uint8)
-    if min_area_px > 1:  # drop specks: connected components smaller than the minimum
+    if min_area_px > 1 or largest_only:
         _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        small = np.flatnonzero(stats[:, cv2.CC_STAT_AREA] < min_area_px)
-        small = small[small != 0]
-        if small.size:
-            mask[np.isin(labels, small)] = 0
+        area = stats[:, cv2.CC_STAT_AREA].copy()
+        area[0] = 0  # the background
+        drop = np.flatnonzero(area < min_area_px)
+        if largest_only and len(area) > 2:
+            drop = np.union1d(drop, np.setdiff1d(np.arange(1, len(area)), [int(np.argmax(area))]))
+        drop = drop[drop != 0]
+        if drop.size:
+            mask[np.isin(labels, drop)] = 0
     area = int(mask.sum())
     if area == 0:
         return Detection.empty()
+    # fill holes (glare, foam or a boat inside the slick): only the outer boundary is wanted
+    contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    mask = cv2.drawContours(np.zeros_like(mask), contours, -1, 1, thickness=cv2.FILLED)
     edges = cv2.Canny(mask * 255, 50, 150)
     rows, cols = np.nonzero(edges)
     # edges along the image border are the frame, not the spill's boundary
@@ -61,6 +71,7 @@ class RedThresholdCanny:
     min_value: int = 60
     hue_width: int = 10  # red is hue < width or hue > 180 - width (OpenCV hue is 0..180)
     min_area_px: int = 30
+    largest_only: bool = True
 
     def mask(self, image_bgr: np.ndarray) -> np.ndarray:
         if image_bgr.ndim != 3 or image_bgr.shape[2] != 3:
@@ -75,7 +86,7 @@ class RedThresholdCanny:
         return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
 
     def detect(self, image_bgr: np.ndarray) -> Detection:
-        return _edges_of_mask(self.mask(image_bgr), self.min_area_px)
+        return _edges_of_mask(self.mask(image_bgr), self.min_area_px, self.largest_only)
 
 
 @dataclass
@@ -83,9 +94,10 @@ class MaskDetector:
     """Boundary of a user's binary segmentation mask (non-zero = spill)."""
 
     min_area_px: int = 30
+    largest_only: bool = True
 
     def detect(self, mask: np.ndarray) -> Detection:
         mask = np.asarray(mask)
         if mask.ndim != 2:
             raise ValueError(f"expected a 2-D mask, got shape {mask.shape}")
-        return _edges_of_mask(mask, self.min_area_px)
+        return _edges_of_mask(mask, self.min_area_px, self.largest_only)

@@ -46,6 +46,9 @@ class PlannerConfig:
     # First sight: start encircling only once the boundary is this close ahead of p_s, so that
     # the first path is not a long straight approach to a far edge seen at a grazing angle.
     acquisition_range_m: float = 10.0
+    # First sight: the detected region must cover at least this much sea [m^2]; a buoy or a
+    # small red patch is not the spill to encircle.
+    acquisition_min_area_m2: float = 50.0
     # Speed the drone flies the path at [m/s]: with a drift estimate, a point seen s metres
     # ahead is moved by drift * s / speed, where the spill will be when the drone gets there.
     travel_speed_mps: float = 0.5
@@ -116,6 +119,10 @@ class BoundaryPlanner:
         ``drift_mps`` (east, north), when known (e.g. the team's current estimate), predicts
         where the boundary will be when the drone reaches each point (beyond the paper)."""
         pixels = np.asarray(detection.pixels, dtype=float).reshape(-1, 2)
+        if self.spline is None and detection.region_centroid is not None:
+            area = self._ground_area(detection, pose)
+            if not area >= self.config.acquisition_min_area_m2:
+                return PlanResult(None, f"region of {area:.0f} m^2 too small to be the spill")
         points, _ = self.camera.pixel_to_plane(pixels, pose, self.config.max_range_m)
         inside = None
         if detection.region_centroid is not None:
@@ -126,6 +133,17 @@ class BoundaryPlanner:
         return self.update_from_points(
             points, current_path, gamma_drone, inside, t, first_gamma, drift_mps
         )
+
+    def _ground_area(self, detection: Detection, pose: CameraPose) -> float:
+        """Sea area of the detected region: its pixels times the ground area of one pixel at
+        its centroid (the plane homography's local Jacobian)."""
+        c = np.asarray(detection.region_centroid, dtype=float)
+        probe = c[None, :] + np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+        pts, keep = self.camera.pixel_to_plane(probe, pose, 10 * self.config.max_range_m)
+        if not keep.all():
+            return math.inf  # the centroid is far away: area unknown, do not refuse on it
+        du, dv = pts[1] - pts[0], pts[2] - pts[0]
+        return float(detection.region_area_px * abs(du[0] * dv[1] - du[1] * dv[0]))
 
     def update_from_points(
         self,

@@ -114,6 +114,8 @@ class ASVAgent:
         self.p_ahrs = _period(physics_hz, spec.sensors.ahrs.rate_hz)
         self.dt_ctrl = self.p_ctrl * dt
         self.dt_inner = self.p_inner * dt
+        self.dt = dt
+        self.faults = None  # a FaultInjector, when the scenario has faults
         self._sample_sensors(0)
         self.observer = CurrentObserver(spec.observer, self.fix)
         self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
@@ -179,6 +181,9 @@ class ASVAgent:
         s, cfg = self.model.state, self.spec.sensors
         if k % self.p_gnss == 0:
             self.fix = noisy((s.x, s.y), cfg.gnss.position_std_m, self.rng, self.noise)
+            if self.faults is not None:  # an outage leaves no fix: the filters dead-reckon
+                fix = self.faults.gnss(self.name, k * self.dt, self.fix)
+                self.fix = np.full(2, np.nan) if fix is None else fix
         if k % self.p_dvl == 0:
             self.dvl = noisy((s.u, s.v), cfg.dvl.velocity_std_mps, self.rng, self.noise)
         if k % self.p_ahrs == 0:
@@ -304,6 +309,7 @@ class QuadrotorAgent:
         )
         self._gamma_time = 0.0
         self.coordinator = None
+        self.faults = None
         self.v_coord = 0.0
         self.v_coord_dot = 0.0
         self.command = (0.0, 0.0)
@@ -334,10 +340,12 @@ class QuadrotorAgent:
             accel = noisy(self.model.acceleration(), cfg.imu.accel_std_mps2, self.rng, self.noise)
             self.nav.predict(accel, self.dt_ctrl)
         if k % self.p_gnss == 0:
-            self.nav.correct(
-                noisy(s.position, cfg.gnss.position_std_m, self.rng, self.noise),
-                noisy(s.velocity, cfg.gnss.velocity_std_mps, self.rng, self.noise),
-            )
+            fix = noisy(s.position, cfg.gnss.position_std_m, self.rng, self.noise)
+            vel = noisy(s.velocity, cfg.gnss.velocity_std_mps, self.rng, self.noise)
+            if self.faults is not None:
+                fix = self.faults.gnss(self.name, t, fix)
+                vel = None if fix is None else vel
+            self.nav.correct(fix, vel)
         if k % self.p_ctrl == 0:
             cmd = self.law.step(
                 self.nav.position, self.nav.velocity, self.dt_ctrl, self.v_coord, self.v_coord_dot

@@ -132,6 +132,7 @@ class EncirclingMission:
                 p.max_control_points,
                 p.held_control_points_extra,
                 p.acquisition_range_m,
+                p.acquisition_min_area_m2,
                 sc.mission.speed_mps,
             ),
             self.camera,
@@ -188,6 +189,8 @@ class EncirclingMission:
         frame = self.renderer.render_field(
             true_pose, self.field.c, self.field.grid_to_world(), self.field.config.threshold
         )
+        if self.sim.faults is not None:
+            frame = self.sim.faults.spoil_frame(frame, t, self.camera, true_pose)
         t1 = time.perf_counter()
         detection = self.detector.detect(frame)
         t2 = time.perf_counter()

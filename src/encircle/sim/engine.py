@@ -42,6 +42,7 @@ class SimulationResult:
     reference_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     coordination: CoordinationRecord | None = None
     encircling: object | None = None  # sim.encircling.EncirclingRecord
+    faults: dict | None = None  # what was injected and what it did
 
 
 class Simulation:
@@ -99,6 +100,13 @@ class Simulation:
                 )
             self.coord_period = max(1, round(sim.physics_hz / coord.trigger_rate_hz))
         self._t = 0.0
+        self.faults = None
+        if scenario.faults:
+            from encircle.sim.faults import FaultInjector
+
+            self.faults = FaultInjector(scenario.faults, self)
+            for agent in self.agents:
+                agent.faults = self.faults
         if scenario.mission.kind == "encircle":
             from encircle.sim.encircling import EncirclingMission
 
@@ -161,6 +169,8 @@ class Simulation:
                         break
             if k == n_steps:
                 break
+            if self.faults is not None:
+                self.faults.apply_network(t)
             if net is not None:
                 for src, dst, data in net.deliver(t):
                     msg = decode(data)
@@ -223,4 +233,5 @@ class Simulation:
             self.reference.position(g)[:, :2],
             coordination,
             encircling,
+            self.faults.report() if self.faults is not None else None,
         )

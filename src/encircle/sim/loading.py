@@ -174,13 +174,25 @@ def load_scenario(
     overrides: list[str] | None = None,
     seed: int | None = None,
     duration_s: float | None = None,
+    faults: list[str] | None = None,
 ) -> Scenario:
+    """A validated scenario: built-in or file, then ``--set`` overrides, seed, duration and
+    ``--faults`` (preset names or YAML files) added to its ``faults``."""
     data, source = load_scenario_data(name_or_path)
     if overrides:
         # validate first so that override paths can rely on every default being present
         data = validate_scenario(data, source).model_dump(mode="json")
         for assignment in overrides:
             apply_override(data, assignment)
+    if faults:
+        from encircle.sim.faults import FaultError, load_faults
+
+        data = validate_scenario(data, source).model_dump(mode="json")
+        for item in faults:
+            try:
+                data["faults"] = list(data.get("faults") or []) + load_faults(item)
+            except FaultError as exc:
+                raise ScenarioError(str(exc)) from None
     if seed is not None:
         data["seed"] = seed
     if duration_s is not None:

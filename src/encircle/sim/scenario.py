@@ -18,6 +18,7 @@ from encircle.control.gains import (
 )
 from encircle.coordination.event_triggered import ETCGains
 from encircle.coordination.graph import CommunicationGraph, GraphError
+from encircle.sim.faults import FaultSpec
 from encircle.sim.paths_spec import LawnMowerSpec, PathSpec
 from encircle.vehicles.asv import ASVLimits, MedusaParams
 from encircle.vehicles.quadrotor import QuadrotorParams
@@ -126,6 +127,9 @@ class PlannerSpec(_Model):
     max_control_points: int = Field(60, ge=4, description="cap on N_C per fit")
     acquisition_range_m: float = Field(
         10.0, gt=0, description="first sight: start once the boundary is this close ahead [m]"
+    )
+    acquisition_min_area_m2: float = Field(
+        50.0, ge=0, description="first sight: the red region must cover this much sea [m^2]"
     )
     drift_compensation: bool = Field(
         True,
@@ -303,6 +307,9 @@ class Scenario(_Model):
     spill: SpillSpec | None = Field(None, description="the spill; needed by encircling missions")
     planner: PlannerSpec = Field(default_factory=PlannerSpec)
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
+    faults: list[FaultSpec] = Field(
+        default_factory=list, description="faults injected during the run (see --faults)"
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -325,6 +332,12 @@ class Scenario(_Model):
                 rates["sensors.dvl.rate_hz"] = v.sensors.dvl.rate_hz
             for key, rate in rates.items():
                 _check_rate(phys, rate, f"vehicles[{i}].{key}")
+        for k, fault in enumerate(self.faults):
+            for name in (getattr(fault, "vehicle", None), *(getattr(fault, "between", None) or ())):
+                if name is not None and name not in names:
+                    raise ValueError(
+                        f"faults[{k}]: unknown vehicle {name!r} (vehicles: {', '.join(names)})"
+                    )
         if self.mission.kind == "encircle":
             if self.spill is None:
                 raise ValueError("spill: an encircling mission needs a spill")
