@@ -127,6 +127,8 @@ def run(
 ) -> None:
     """Run a mission and write metrics.json, the scenario, time series (CSV) and figures."""
     logging.basicConfig(level=logging.WARNING if quiet else logging.INFO, format="%(message)s")
+    for noisy_library in ("matplotlib", "PIL"):
+        logging.getLogger(noisy_library).setLevel(logging.WARNING)
     try:
         sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration, faults=faults)
     except ScenarioError as exc:
