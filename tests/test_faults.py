@@ -55,6 +55,17 @@ def test_a_silent_vehicle_is_aged_out_and_readmitted():
     assert abs(sep[-1]) < 1.0
 
 
+def test_the_team_carries_on_when_a_vessel_drops_out():
+    res, _ = _metrics("paper-lawnmower-quad-2asv", 120.0, faults=["dropout"])
+    sep = res.coordination.separation_m
+    assert abs(sep["iris-medusa1"][-1]) < 1.0  # the others stay coordinated
+    left = res.series["medusa2"]
+    assert left["pf_error"][-1] > 10.0  # the one that dropped out stopped and was left behind
+    assert left["speed"][-1] < 0.3
+    s = res.series["medusa1"]
+    assert np.max(s["pf_error"][s["t"] > 60.0]) < 1.0
+
+
 def test_vessel_dead_reckons_through_a_gnss_outage_and_recovers_from_a_jump():
     base = ["mission.path={type: line, start: [0, 0], end: [200, 0]}"]
     outage = [{"kind": "gnss_outage", "vehicle": "medusa", "start_s": 60.0, "duration_s": 10.0}]
@@ -109,6 +120,14 @@ def test_encircling_with_glare_and_noisy_pixels(encircle_with):
     assert m["encircling"]["laps"] >= 1.0
     assert m["faults"]["effects"]["glare_frames"] > 100
     assert m["vehicles"]["iris"]["boundary_distance_m"]["p95"] <= 3.0
+
+
+def test_encircling_ignores_false_red_blobs(encircle_with):
+    _, m = encircle_with(["false-blobs"])
+    assert m["encircling"]["laps"] >= 1.0
+    assert m["faults"]["effects"]["false_blobs"] > 300
+    assert m["vehicles"]["iris"]["boundary_distance_m"]["p95"] <= 3.0
+    assert m["vehicles"]["medusa"]["boundary_offset_error_m"]["p95"] <= 2.5
 
 
 def test_a_small_red_patch_alone_is_not_taken_for_the_spill():

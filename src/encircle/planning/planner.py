@@ -49,6 +49,9 @@ class PlannerConfig:
     # First sight: the detected region must cover at least this much sea [m^2]; a buoy or a
     # small red patch is not the spill to encircle.
     acquisition_min_area_m2: float = 50.0
+    # While encircling, a new chain must agree with the last plan where they overlap (median
+    # distance below this [m]): a jump means another red patch, not the spill's boundary moved.
+    consistency_m: float = 3.0
     # Speed the drone flies the path at [m/s]: with a drift estimate, a point seen s metres
     # ahead is moved by drift * s / speed, where the spill will be when the drone gets there.
     travel_speed_mps: float = 0.5
@@ -134,6 +137,24 @@ class BoundaryPlanner:
             points, current_path, gamma_drone, inside, t, first_gamma, drift_mps
         )
 
+    def _jump_from_last_plan(self, chain: np.ndarray, gamma_s: int) -> float:
+        """Median distance from the chain's points to the last plan ahead of ``gamma_s``, over
+        the part of the chain the last plan covers (0 when they do not overlap)."""
+        from scipy.spatial import cKDTree
+
+        path = self.spline.path()
+        if path.gamma_max - gamma_s < 1.0:
+            return 0.0
+        g = np.linspace(gamma_s, path.gamma_max, int(20 * (path.gamma_max - gamma_s)) + 2)
+        old = path.position(g)
+        d, _ = cKDTree(old).query(chain)
+        covered = d < 10.0 * self.config.consistency_m  # farther: beyond what was planned
+        reach = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(old, axis=0).T))))[-1]
+        along = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(chain, axis=0).T))))
+        near = along <= reach
+        sel = d[near] if near.any() else d[:1]
+        return float(np.median(sel)) if covered.any() or near.any() else 0.0
+
     def _ground_area(self, detection: Detection, pose: CameraPose) -> float:
         """Sea area of the detected region: its pixels times the ground area of one pixel at
         its centroid (the plane homography's local Jacobian)."""
@@ -200,6 +221,15 @@ class BoundaryPlanner:
             )
             return PlanResult(None, reason, points=pts)
         ordered = chain.points
+        if self.spline is not None and len(ordered) > 2:
+            jump = self._jump_from_last_plan(ordered[1:], gamma_s)
+            if jump > cfg.consistency_m:
+                return PlanResult(
+                    None,
+                    f"boundary {jump:.1f} m from the last plan: not the same region",
+                    points=pts,
+                    ordered=ordered,
+                )
         if len(ordered) - 1 < cfg.min_points:
             return PlanResult(
                 None,

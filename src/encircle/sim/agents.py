@@ -261,6 +261,11 @@ class ASVAgent:
             self.v_coord,
         )
 
+    def stop(self) -> None:
+        """Dropped out: no more commands; the inner loops hold zero speed and turn rate."""
+        self.model.set_reference(0.0, 0.0)
+        self.model.inner_loop(self.dt_inner)
+
     def coordinate(self, t: float):
         """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
         out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
@@ -395,3 +400,7 @@ class QuadrotorAgent:
         )
 
     coordinate = ASVAgent.coordinate
+
+    def stop(self) -> None:
+        """Dropped out: the inner loop holds a hover where the drone is."""
+        self.model.set_reference(-self.model.state.velocity, self.model.state.yaw)

@@ -133,6 +133,7 @@ class EncirclingMission:
                 p.held_control_points_extra,
                 p.acquisition_range_m,
                 p.acquisition_min_area_m2,
+                p.consistency_m,
                 sc.mission.speed_mps,
             ),
             self.camera,

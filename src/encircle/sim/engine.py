@@ -183,8 +183,15 @@ class Simulation:
                         receiver.report_current(src, msg.current)
             if mission is not None:
                 mission.tick(k, t)
+            dropped = set()
+            if self.faults is not None:
+                dropped = {a.name for a in self.agents if self.faults.dropped(a.name, t)}
+                for name in dropped:
+                    self.by_name[name].stop()
             if net is not None and k % self.coord_period == 0:
                 for agent in self.agents:
+                    if agent.name in dropped:
+                        continue
                     out = agent.coordinate(t)
                     if out.broadcast:
                         msg = GammaBroadcast(
@@ -197,7 +204,8 @@ class Simulation:
                         net.broadcast(agent.name, msg.encode(), t)
                         broadcasts[agent.name].append(t)
             for agent in self.agents:
-                agent.on_tick(k, t)
+                if agent.name not in dropped:
+                    agent.on_tick(k, t)
             for agent in self.agents:
                 agent.physics(self.dt, self.current_at(agent))
             if progress is not None and k % progress_every == 0:

@@ -59,6 +59,11 @@ class SilenceFault(_Fault):
     vehicle: str = Field(description="this vehicle's radio is off (it neither sends nor hears)")
 
 
+class DropoutFault(_Fault):
+    kind: Literal["dropout"] = "dropout"
+    vehicle: str = Field(description="this vehicle drops out: radio off, controllers stopped")
+
+
 class DetectionDropoutFault(_Fault):
     kind: Literal["detection_dropout"] = "detection_dropout"
 
@@ -95,6 +100,7 @@ FaultSpec = Annotated[
     | LossFault
     | LatencyFault
     | SilenceFault
+    | DropoutFault
     | DetectionDropoutFault
     | FalseBlobsFault
     | GlareFault
@@ -112,6 +118,7 @@ PRESETS: dict[str, list[dict]] = {
     "link-cut-30s": [
         {"kind": "partition", "between": ["iris", "medusa"], "start_s": 150.0, "duration_s": 30.0}
     ],
+    "dropout": [{"kind": "dropout", "vehicle": "medusa2", "start_s": 30.0}],
     "silent-30s": [{"kind": "silence", "vehicle": "medusa", "start_s": 150.0, "duration_s": 30.0}],
     "detection-dropout-20s": [{"kind": "detection_dropout", "start_s": 150.0, "duration_s": 20.0}],
     "noisy-frames": [{"kind": "glare"}, {"kind": "pixel_noise", "fraction": 0.005}],
@@ -203,7 +210,7 @@ class FaultInjector:
                 on_link = getattr(f, "between", None) is None or set(f.between) == set(key)
                 if f.kind == "partition" and set(f.between) == set(key):
                     up = False
-                elif f.kind == "silence" and f.vehicle in key:
+                elif f.kind in ("silence", "dropout") and f.vehicle in key:
                     up = False
                 elif f.kind == "loss" and on_link:
                     config = replace(
@@ -216,6 +223,9 @@ class FaultInjector:
                 elif f.kind == "latency" and on_link:
                     config = replace(config, latency_s=f.latency_s, jitter_s=f.jitter_s)
             link.config, link.up = config, up
+
+    def dropped(self, vehicle: str, t: float) -> bool:
+        return bool(self.active("dropout", t, vehicle))
 
     # -- navigation ------------------------------------------------------------------------
     def gnss(self, vehicle: str, t: float, fix):

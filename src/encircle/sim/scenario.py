@@ -131,6 +131,12 @@ class PlannerSpec(_Model):
     acquisition_min_area_m2: float = Field(
         50.0, ge=0, description="first sight: the red region must cover this much sea [m^2]"
     )
+    consistency_m: float = Field(
+        3.0,
+        gt=0,
+        description="encircling: a new boundary farther than this from the last plan "
+        "(median, where they overlap) is another red patch and is refused [m]",
+    )
     drift_compensation: bool = Field(
         True,
         description="move each boundary point by the team's current estimate times the time "
