@@ -21,6 +21,7 @@ class Detection:
     pixels: np.ndarray  # (N, 2) float, (x = column, y = row)
     region_centroid: np.ndarray | None  # (2,) pixel, or None when nothing was detected
     region_area_px: int
+    regions: int = 1  # red regions in the frame (above the minimum area) before any was dropped
 
     @classmethod
     def empty(cls) -> Detection:
@@ -36,10 +37,12 @@ def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True
     largest region is kept: the spill is what the drone follows, and a smaller red patch in view
     (a buoy, a false blob, a detached droplet) must not pull the boundary towards it."""
     mask = (mask > 0).astype(np.uint8)
+    regions = 1
     if min_area_px > 1 or largest_only:
         _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         area = stats[:, cv2.CC_STAT_AREA].copy()
         area[0] = 0  # the background
+        regions = int(np.count_nonzero(area >= max(min_area_px, 1)))
         drop = np.flatnonzero(area < min_area_px)
         if largest_only and len(area) > 2:
             drop = np.union1d(drop, np.setdiff1d(np.arange(1, len(area)), [int(np.argmax(area))]))
@@ -60,7 +63,7 @@ def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True
     pixels = np.column_stack((cols[inside], rows[inside])).astype(float)
     m = cv2.moments(mask, binaryImage=True)
     centroid = np.array([m["m10"] / m["m00"], m["m01"] / m["m00"]])
-    return Detection(pixels, centroid, area)
+    return Detection(pixels, centroid, area, regions)
 
 
 @dataclass

@@ -52,6 +52,7 @@ class PlannerConfig:
     # While encircling, a new chain must agree with the last plan where they overlap (median
     # distance below this [m]): a jump means another red patch, not the spill's boundary moved.
     consistency_m: float = 3.0
+    consistency_span_m: float = 20.0  # compared over the chain's first metres
     # Speed the drone flies the path at [m/s]: with a drift estimate, a point seen s metres
     # ahead is moved by drift * s / speed, where the spill will be when the drone gets there.
     travel_speed_mps: float = 0.5
@@ -134,7 +135,14 @@ class BoundaryPlanner:
             )
             inside = c[0] if ok[0] else None
         return self.update_from_points(
-            points, current_path, gamma_drone, inside, t, first_gamma, drift_mps
+            points,
+            current_path,
+            gamma_drone,
+            inside,
+            t,
+            first_gamma,
+            drift_mps,
+            check_consistency=detection.regions > 1,
         )
 
     def _jump_from_last_plan(self, chain: np.ndarray, gamma_s: int) -> float:
@@ -151,7 +159,9 @@ class BoundaryPlanner:
         covered = d < 10.0 * self.config.consistency_m  # farther: beyond what was planned
         reach = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(old, axis=0).T))))[-1]
         along = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(chain, axis=0).T))))
-        near = along <= reach
+        # only the chain's first metres: a wrong start is what a stray patch causes, and far
+        # points move with the drift prediction, whose lead time amplifies the current's noise
+        near = along <= min(reach, self.config.consistency_span_m)
         sel = d[near] if near.any() else d[:1]
         return float(np.median(sel)) if covered.any() or near.any() else 0.0
 
@@ -175,8 +185,12 @@ class BoundaryPlanner:
         t: float | None = None,
         first_gamma: int = 0,
         drift_mps=None,
+        check_consistency: bool = True,
     ) -> PlanResult:
         """Re-plan from boundary points on the sea surface (world, metres).
+
+        ``check_consistency``: refuse a chain that starts far from the last plan (another red
+        patch); :meth:`update` asks for it only when the frame held more than one red region.
 
         ``current_path`` and ``gamma_drone`` locate the drone's virtual target; before the first
         plan they give the start point and heading (first acquisition), and the first spline
@@ -221,7 +235,7 @@ class BoundaryPlanner:
             )
             return PlanResult(None, reason, points=pts)
         ordered = chain.points
-        if self.spline is not None and len(ordered) > 2:
+        if check_consistency and self.spline is not None and len(ordered) > 2:
             jump = self._jump_from_last_plan(ordered[1:], gamma_s)
             if jump > cfg.consistency_m:
                 return PlanResult(

@@ -14,6 +14,7 @@ from encircle.sim.scenario import (
     SpillSpec,
     WorldSpec,
 )
+from encircle.vehicles.asv import ASVLimits
 
 # The lab's lawn-mower (facts.md): 4 legs of 60 m, 26.5 m apart, half circles of 13.25 m,
 # 365 m in all: 730 s at 0.5 m/s.
@@ -126,7 +127,16 @@ def paper_encircle() -> Scenario:
         spill=SpillSpec(),
         vehicles=[
             QuadrotorSpec(name="iris", altitude_m=30.0),
-            ASVSpec(name="medusa", model="dynamic", mu=(-5.0, 5.0, 0.0)),
+            # 5 m outside the drone's track the vessel must outrun it round convex bends (by
+            # (R + 5) / R): the lab's 0.7 m/s surge cap made it lag at creases and crescent tips
+            # (offset error p95 2.09 m against 1.67 m on the crescent); 1.0 m/s is well within
+            # the Medusa's 1.62 m/s top speed.
+            ASVSpec(
+                name="medusa",
+                model="dynamic",
+                mu=(-5.0, 5.0, 0.0),
+                limits=ASVLimits(surge_max_mps=1.0),
+            ),
         ],
         coordination=CoordinationSpec(edges=[("iris", "medusa")]),
     )

@@ -116,7 +116,9 @@ class EncirclingMission:
         self.camera = camera_of(self.drone.spec)
         seed = np.random.SeedSequence([sc.seed, 7919])
         self.renderer = FrameRenderer(self.camera, np.random.default_rng(seed))
-        self.detector = RedThresholdCanny()
+        # every red region goes to the planner: a concave spill can show as several (a crescent's
+        # horns); Algorithm 3 and the consistency check keep the boundary joined to the path
+        self.detector = RedThresholdCanny(largest_only=False)
         p = sc.planner
         self.planner = BoundaryPlanner(
             PlannerConfig(
