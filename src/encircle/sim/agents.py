@@ -79,58 +79,32 @@ def _frame_errors(path: Path, gamma: float, error_world: np.ndarray):
     return along, cross, float(np.linalg.norm(d1))
 
 
-class ASVAgent:
-    """An ASV: kinematic or Medusa dynamics, GNSS/DVL/AHRS, eq. 19 observer and eqs. 21-22 law."""
+class VehicleAgent:
+    """What every agent shares: its reference and own path, the switch between paths, what it
+    hears from the team, the coordination step and the gamma of its virtual target."""
 
-    kind = "asv"
+    kind = "vehicle"
 
-    def __init__(
-        self,
-        spec: ASVSpec,
-        reference: Path,
-        profile: SpeedProfile,
-        physics_hz: float,
-        rng: np.random.Generator,
-        noise: bool,
-    ) -> None:
+    def _init_common(self, spec, reference: Path, profile: SpeedProfile, rng, noise) -> None:
         self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
         self.reference, self.profile = reference, profile
         self.path = self._own_path(reference)
         self.epoch = 0  # path switches so far (see set_reference)
         self.rebases: list[tuple[float, float, float]] = []
         self.team_current: dict[str, tuple[float, float]] = {}
-        pos, psi = initial_pose(self.path, spec.initial)
-        state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
-        dt = 1.0 / physics_hz
-        if spec.model == "kinematic":
-            self.model = ASVKinematic(state, spec.limits)
-        else:
-            self.model = MedusaDynamic(state, spec.medusa, spec.limits, physics_dt=dt)
-        self.law = ASVPathFollowing(self.path, profile, spec.gains, spec.initial.gamma)
-        self.p_ctrl = _period(physics_hz, spec.rates.control_hz)
-        self.p_inner = _period(physics_hz, spec.rates.inner_loop_hz)
-        self.p_gnss = _period(physics_hz, spec.sensors.gnss.rate_hz)
-        self.p_dvl = _period(physics_hz, spec.sensors.dvl.rate_hz)
-        self.p_ahrs = _period(physics_hz, spec.sensors.ahrs.rate_hz)
-        self.dt_ctrl = self.p_ctrl * dt
-        self.dt_inner = self.p_inner * dt
-        self.dt = dt
+        self.coordinator = None  # an EventTriggeredCoordinator, in a team
         self.faults = None  # a FaultInjector, when the scenario has faults
-        self._sample_sensors(0)
-        self.observer = CurrentObserver(spec.observer, self.fix)
-        self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
         self._gamma_time = 0.0
-        self.coordinator = None
         self.v_coord = 0.0
         self.v_coord_dot = 0.0
         self.command = (0.0, 0.0)
 
-    @property
-    def state(self) -> ASVState:
-        return self.model.state
-
     def _own_path(self, reference: Path) -> Path:
-        return FormationPath(reference, self.spec.mu)
+        raise NotImplementedError
+
+    @property
+    def state(self):
+        return self.model.state
 
     def tangent_norm(self, gamma: float) -> float:
         d1 = self.reference.first_derivative(gamma)
@@ -177,6 +151,55 @@ class ASVAgent:
         values = np.array(list(self.team_current.values()))
         return float(values[:, 0].mean()), float(values[:, 1].mean())
 
+    def gamma_at(self, t: float) -> float:
+        """The virtual target's gamma at time ``t`` (the law holds it for its next step)."""
+        return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
+
+    def coordinate(self, t: float):
+        """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
+        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
+        self.v_coord, self.v_coord_dot = out.v_coord, out.v_coord_dot
+        return out
+
+
+class ASVAgent(VehicleAgent):
+    """An ASV: kinematic or Medusa dynamics, GNSS/DVL/AHRS, eq. 19 observer and eqs. 21-22 law."""
+
+    kind = "asv"
+
+    def __init__(
+        self,
+        spec: ASVSpec,
+        reference: Path,
+        profile: SpeedProfile,
+        physics_hz: float,
+        rng: np.random.Generator,
+        noise: bool,
+    ) -> None:
+        self._init_common(spec, reference, profile, rng, noise)
+        pos, psi = initial_pose(self.path, spec.initial)
+        state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
+        dt = 1.0 / physics_hz
+        if spec.model == "kinematic":
+            self.model = ASVKinematic(state, spec.limits)
+        else:
+            self.model = MedusaDynamic(state, spec.medusa, spec.limits, physics_dt=dt)
+        self.law = ASVPathFollowing(self.path, profile, spec.gains, spec.initial.gamma)
+        self.p_ctrl = _period(physics_hz, spec.rates.control_hz)
+        self.p_inner = _period(physics_hz, spec.rates.inner_loop_hz)
+        self.p_gnss = _period(physics_hz, spec.sensors.gnss.rate_hz)
+        self.p_dvl = _period(physics_hz, spec.sensors.dvl.rate_hz)
+        self.p_ahrs = _period(physics_hz, spec.sensors.ahrs.rate_hz)
+        self.dt_ctrl = self.p_ctrl * dt
+        self.dt_inner = self.p_inner * dt
+        self.dt = dt
+        self._sample_sensors(0)
+        self.observer = CurrentObserver(spec.observer, self.fix)
+        self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
+
+    def _own_path(self, reference: Path) -> Path:
+        return FormationPath(reference, self.spec.mu)
+
     def _sample_sensors(self, k: int) -> None:
         s, cfg = self.model.state, self.spec.sensors
         if k % self.p_gnss == 0:
@@ -218,10 +241,6 @@ class ASVAgent:
 
     def physics(self, dt: float, current: tuple[float, float]) -> None:
         self.model.step(dt, current)
-
-    def gamma_at(self, t: float) -> float:
-        """The virtual target's gamma at time ``t`` (the law holds it for its next step)."""
-        return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
 
     def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
         s = self.model.state
@@ -266,14 +285,8 @@ class ASVAgent:
         self.model.set_reference(0.0, 0.0)
         self.model.inner_loop(self.dt_inner)
 
-    def coordinate(self, t: float):
-        """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
-        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
-        self.v_coord, self.v_coord_dot = out.v_coord, out.v_coord_dot
-        return out
 
-
-class QuadrotorAgent:
+class QuadrotorAgent(VehicleAgent):
     """A quadrotor: eq. 10 with a PX4-like inner loop, GNSS + IMU navigation filter, eqs. 23-38."""
 
     kind = "quadrotor"
@@ -287,12 +300,7 @@ class QuadrotorAgent:
         rng: np.random.Generator,
         noise: bool,
     ) -> None:
-        self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
-        self.reference, self.profile = reference, profile
-        self.path = self._own_path(reference)
-        self.epoch = 0
-        self.rebases: list[tuple[float, float, float]] = []
-        self.team_current: dict[str, tuple[float, float]] = {}
+        self._init_common(spec, reference, profile, rng, noise)
         pos, psi = initial_pose(self.path.planar, spec.initial)
         state = QuadrotorState(position=np.array([pos[0], pos[1], self.path.altitude]), yaw=psi)
         self.model = Quadrotor(state, spec.params)
@@ -312,26 +320,10 @@ class QuadrotorAgent:
             gnss.position_std_m,
             gnss.velocity_std_mps,
         )
-        self._gamma_time = 0.0
-        self.coordinator = None
-        self.faults = None
-        self.v_coord = 0.0
-        self.v_coord_dot = 0.0
-        self.command = (0.0, 0.0)
-
-    @property
-    def state(self) -> QuadrotorState:
-        return self.model.state
 
     def _own_path(self, reference: Path) -> Path:
         planar = FormationPath(reference, (self.spec.mu[0], self.spec.mu[1], 0.0))
         return Elevated(planar, self.spec.altitude_m + self.spec.mu[2])
-
-    tangent_norm = ASVAgent.tangent_norm
-    set_reference = ASVAgent.set_reference
-    receive_gamma = ASVAgent.receive_gamma
-    report_current = ASVAgent.report_current
-    current_estimate = ASVAgent.current_estimate
 
     def estimated_pose(self):
         """The pose the drone's navigation gives: filtered position, AHRS attitude (noisy)."""
@@ -361,9 +353,6 @@ class QuadrotorAgent:
 
     def physics(self, dt: float, current: tuple[float, float]) -> None:
         self.model.step(dt)
-
-    def gamma_at(self, t: float) -> float:
-        return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
 
     def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
         s = self.model.state
@@ -398,8 +387,6 @@ class QuadrotorAgent:
             self.command[1],
             self.v_coord,
         )
-
-    coordinate = ASVAgent.coordinate
 
     def stop(self) -> None:
         """Dropped out: the inner loop holds a hover where the drone is."""
