@@ -155,6 +155,33 @@ class VehicleAgent:
         """The virtual target's gamma at time ``t`` (the law holds it for its next step)."""
         return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
 
+    def _row(self, t, xyz, yaw, speed, gamma, p_d, err_xy, err_norm, estimate):
+        """One recorded row (RECORD_FIELDS) from the vehicle-specific measurements."""
+        along, cross, tangent_norm = _frame_errors(self.path, gamma, err_xy)
+        v_d = float(self.profile(gamma)[0]) + self.v_coord
+        return (
+            t,
+            float(xyz[0]),
+            float(xyz[1]),
+            float(xyz[2]),
+            yaw,
+            speed,
+            gamma,
+            self.law.gamma_dot,
+            v_d,
+            float(p_d[0]),
+            float(p_d[1]),
+            cross,
+            along,
+            err_norm,
+            speed - tangent_norm * v_d,
+            self.law.e_gamma,
+            *estimate,
+            self.command[0],
+            self.command[1],
+            self.v_coord,
+        )
+
     def coordinate(self, t: float):
         """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
         out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
@@ -242,6 +269,10 @@ class ASVAgent(VehicleAgent):
     def physics(self, dt: float, current: tuple[float, float]) -> None:
         self.model.step(dt, current)
 
+    @property
+    def position_xy(self) -> tuple[float, float]:
+        return self.model.state.x, self.model.state.y
+
     def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
         s = self.model.state
         gamma = self.gamma_at(t)
@@ -250,34 +281,18 @@ class ASVAgent(VehicleAgent):
         delta = self.spec.gains.delta_m
         target = p_d + delta * np.array([math.cos(s.psi), math.sin(s.psi)])
         err = np.array([s.x, s.y]) - target
-        along, cross, tangent_norm = _frame_errors(self.path, gamma, err)
-        v_d = float(self.profile(gamma)[0]) + self.v_coord
         vx, vy = s.ground_velocity(current)
-        speed = math.hypot(vx, vy)
         est = self.observer.current
-        return (
+        return self._row(
             t,
-            s.x,
-            s.y,
-            0.0,
+            (s.x, s.y, 0.0),
             s.psi,
-            speed,
+            math.hypot(vx, vy),
             gamma,
-            self.law.gamma_dot,
-            v_d,
-            float(p_d[0]),
-            float(p_d[1]),
-            cross,
-            along,
+            p_d,
+            err,
             float(np.hypot(*err)),
-            speed - tangent_norm * v_d,
-            self.law.e_gamma,
-            float(est[0]),
-            float(est[1]),
-            0.0,
-            self.command[0],
-            self.command[1],
-            self.v_coord,
+            (float(est[0]), float(est[1]), 0.0),
         )
 
     def stop(self) -> None:
@@ -354,38 +369,26 @@ class QuadrotorAgent(VehicleAgent):
     def physics(self, dt: float, current: tuple[float, float]) -> None:
         self.model.step(dt)
 
+    @property
+    def position_xy(self) -> tuple[float, float]:
+        return float(self.model.state.position[0]), float(self.model.state.position[1])
+
     def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
         s = self.model.state
         gamma = self.gamma_at(t)
         p_d = self.path.position(gamma)
         err = s.position - p_d
-        along, cross, tangent_norm = _frame_errors(self.path, gamma, err[:2])
-        v_d = float(self.profile(gamma)[0]) + self.v_coord
-        speed = float(np.linalg.norm(s.velocity))
         est = self.law.disturbance_estimate
-        return (
+        return self._row(
             t,
-            float(s.position[0]),
-            float(s.position[1]),
-            float(s.position[2]),
+            tuple(float(v) for v in s.position),
             s.yaw,
-            speed,
+            float(np.linalg.norm(s.velocity)),
             gamma,
-            self.law.gamma_dot,
-            v_d,
-            float(p_d[0]),
-            float(p_d[1]),
-            cross,
-            along,
+            p_d,
+            err[:2],
             float(np.linalg.norm(err)),
-            speed - tangent_norm * v_d,
-            self.law.e_gamma,
-            float(est[0]),
-            float(est[1]),
-            float(est[2]),
-            self.command[0],
-            self.command[1],
-            self.v_coord,
+            tuple(float(v) for v in est),
         )
 
     def stop(self) -> None:

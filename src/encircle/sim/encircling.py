@@ -304,8 +304,7 @@ class EncirclingMission:
     def on_record(self, t: float) -> None:
         rec = self.record
         for a in self.sim.agents:
-            xy = a.state.position[:2] if a.kind == "quadrotor" else (a.state.x, a.state.y)
-            rec.signed_distance[a.name].append(self.signed_distance(xy))
+            rec.signed_distance[a.name].append(self.signed_distance(a.position_xy))
         if rec.detected_at_s is None:
             return
         p = self.drone.state.position[:2] - self.centroid

@@ -116,9 +116,7 @@ class Simulation:
         """The ocean current where ``agent`` is (uniform unless world.current_gradient is set)."""
         if self.uniform_current:
             return self.current
-        s = agent.state
-        xy = s.position[:2] if agent.kind == "quadrotor" else (s.x, s.y)
-        u, v = self.current + self.current_gradient @ np.asarray(xy, dtype=float)
+        u, v = self.current + self.current_gradient @ np.asarray(agent.position_xy, dtype=float)
         return float(u), float(v)
 
     def current_field(self, x, y, t):
