@@ -87,3 +87,14 @@ def test_spatially_varying_current_reaches_the_spill_and_the_vessels():
     assert (u, v) == pytest.approx((0.05 - 0.002 * y, 0.002 * x))
     assert sim.mission.field.current_fn is not None  # the spill is advected by the field
     sim.run()
+
+
+def test_planner_settings_reach_the_planner_by_name():
+    """Regression: positional arguments put mission.speed_mps into consistency_span_m."""
+    sc = load_scenario(
+        "paper-encircle", ["mission.speed_mps=0.8", "planner.consistency_m=4.5"], duration_s=5.0
+    )
+    cfg = Simulation(sc).mission.planner.config
+    assert cfg.travel_speed_mps == 0.8
+    assert cfg.consistency_span_m == 20.0
+    assert cfg.consistency_m == 4.5
