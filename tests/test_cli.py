@@ -9,8 +9,8 @@ import yaml
 from typer.testing import CliRunner
 
 from encircle.cli import app
-from encircle.sim.builtins import BUILTINS
-from encircle.sim.loading import ScenarioError, load_scenario
+from encircle.config.builtins import BUILTINS
+from encircle.config.loading import ScenarioError, load_scenario
 
 runner = CliRunner()
 
@@ -59,7 +59,7 @@ def test_show_round_trips_through_run(name, tmp_path):
     assert "gains" in data["vehicles"][0] and "sensors" in data["vehicles"][0]
     path = tmp_path / f"{name}.yaml"
     path.write_text(res.output)
-    assert load_scenario(str(path)) == BUILTINS[name]()
+    assert load_scenario(str(path)) == load_scenario(name)
     run = runner.invoke(app, ["run", str(path), "--duration", "2", "--out", str(tmp_path / "o")])
     assert run.exit_code == 0, run.output
     assert runner.invoke(app, ["validate", str(path)]).exit_code == 0
@@ -78,7 +78,7 @@ def test_set_overrides_fields_by_index_and_by_name():
         duration_s=12,
     )
     assert sc.vehicles[0].gains.k_gamma == 0.4
-    assert sc.vehicles[0].model == "kinematic"
+    assert sc.vehicles[0].model.type == "kinematic"
     assert sc.world.current == (0.1, -0.05)
     assert sc.mission.path.type == "circle"
     assert sc.seed == 7 and sc.duration_s == 12
@@ -89,7 +89,7 @@ def test_set_overrides_fields_by_index_and_by_name():
     [
         ("vehicles[0].gains.k_gamma=-1", "vehicles[0].gains.k_gamma: must be > 0, got -1"),
         ("vehicles[0].gains.kp.x=-2", "vehicles[0].gains.kp.x: must be >= 0, got -2"),
-        ("vehicles[0].model=boat", "vehicles[0].model: must be one of"),
+        ("vehicles[0].model=boat", "vehicles[0].model: 'boat' is not a known vessel model"),
         ("vehicles[3].model=dynamic", "has no item '3'"),
         ("world.currents=[0,0]", "world has no field 'currents'"),
         ("simulation.record_hz=7", "simulation.record_hz: must divide simulation.physics_hz"),

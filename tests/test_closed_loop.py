@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from encircle.sim.builtins import paper_pf_asv, paper_pf_quad
+from encircle.config.builtins import paper_pf_asv, paper_pf_quad
 from encircle.sim.engine import Simulation
 
 

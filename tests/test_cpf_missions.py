@@ -3,8 +3,8 @@
 import pytest
 
 from encircle.analysis.metrics import mission_metrics
+from encircle.config.loading import load_scenario
 from encircle.sim.engine import Simulation
-from encircle.sim.loading import load_scenario
 
 
 def _run(name, duration, sets=()):
@@ -57,7 +57,7 @@ def test_continuous_mode_sends_at_the_trigger_rate():
 
 
 def test_graph_errors_are_reported_with_the_field():
-    from encircle.sim.loading import ScenarioError
+    from encircle.config.loading import ScenarioError
 
     with pytest.raises(ScenarioError, match=r"coordination.edges: graph.edges\[0\]: unknown"):
         load_scenario("paper-lawnmower-2asv", ["coordination.edges=[[medusa2, nobody]]"])

@@ -8,8 +8,8 @@ from typer.testing import CliRunner
 
 from encircle.analysis.metrics import mission_metrics
 from encircle.cli import app
+from encircle.config.loading import load_scenario
 from encircle.sim.engine import Simulation
-from encircle.sim.loading import load_scenario
 from encircle.world.shapes import irregular_spill
 
 
@@ -83,9 +83,9 @@ def test_spatially_varying_current_reaches_the_spill_and_the_vessels():
     sim = Simulation(sc)
     asv = sim.by_name["medusa"]
     x, y = asv.state.x, asv.state.y
-    u, v = sim.current_at(asv)
+    u, v = sim.environment.current_at(asv.position_xy)
     assert (u, v) == pytest.approx((0.05 - 0.002 * y, 0.002 * x))
-    assert sim.mission.field.current_fn is not None  # the spill is advected by the field
+    assert sim.mission.spill.current_fn is not None  # the spill is advected by the field
     sim.run()
 
 
@@ -94,7 +94,8 @@ def test_planner_settings_reach_the_planner_by_name():
     sc = load_scenario(
         "paper-encircle", ["mission.speed_mps=0.8", "planner.consistency_m=4.5"], duration_s=5.0
     )
-    cfg = Simulation(sc).mission.planner.config
-    assert cfg.travel_speed_mps == 0.8
+    planner = Simulation(sc).mission.follower.planner
+    cfg = planner.config
+    assert planner.travel_speed_mps == 0.8
     assert cfg.consistency_span_m == 20.0
     assert cfg.consistency_m == 4.5

@@ -6,8 +6,8 @@ from typer.testing import CliRunner
 
 from encircle.analysis.metrics import mission_metrics
 from encircle.cli import app
+from encircle.config.loading import ScenarioError, load_scenario
 from encircle.sim.engine import Simulation
-from encircle.sim.loading import ScenarioError, load_scenario
 
 
 def _metrics(name, duration, sets=(), faults=()):
@@ -42,13 +42,18 @@ def test_a_silent_vehicle_is_aged_out_and_readmitted():
     sim = Simulation(type(sc).model_validate(data))
     seen = {}
 
-    def watch(t, rows):
-        if abs(t - 65.0) < 1e-6:
-            seen["during"] = set(sim.by_name["iris"].coordinator.active_neighbours(t))
-        if abs(t - 105.0) < 1e-6:
-            seen["after"] = set(sim.by_name["iris"].coordinator.active_neighbours(t))
+    class Watch:
+        def on_record(self, event):
+            t = event.t
+            if abs(t - 65.0) < 1e-6:
+                seen["during"] = set(sim.by_name["iris"].coordinator.active_neighbours(t))
+            if abs(t - 105.0) < 1e-6:
+                seen["after"] = set(sim.by_name["iris"].coordinator.active_neighbours(t))
 
-    result = sim.run(on_record=watch)
+        def close(self):
+            pass
+
+    result = sim.run(recorders=[Watch()])
     assert seen["during"] == {"medusa2"}  # aged out after 25 s without a word
     assert seen["after"] == {"medusa1", "medusa2"}  # readmitted when it speaks again
     sep = result.coordination.separation_m["iris-medusa1"]

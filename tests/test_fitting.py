@@ -44,8 +44,21 @@ def test_closed_form_equals_slsqp(seed, n_control, k, lam, beta, constrained):
     assert res.success, res.message
     ref_cost = objective(ref_p, gamma, pts, lam, beta)
     assert ours.cost <= ref_cost * (1 + 1e-6) + 1e-9  # never worse than the reference
-    assert abs(ours.cost - ref_cost) <= 1e-6 * max(1.0, ref_cost)
-    np.testing.assert_allclose(ours.control_points, ref_p, atol=1e-4)
+    cost_tol = 1e-6 * max(1.0, ref_cost)
+    assert abs(ours.cost - ref_cost) <= cost_tol
+    # equal costs pin the control points down as far as the problem's curvature allows: for a
+    # quadratic, |dP|^2 <= 2 dcost / lambda_min of its Hessian over the free points (SLSQP
+    # stops within its own tolerance on the shallow valleys of lambda = 0)
+    b = basis_matrix(gamma, n_control).toarray()
+    hessian = 2 * (
+        b.T @ b
+        + lam * regularisation_matrix(n_control, 1).toarray()
+        + beta * regularisation_matrix(n_control, 2).toarray()
+    )
+    free = slice(3, None) if constrained else slice(None)
+    lam_min = float(np.linalg.eigvalsh(hessian[free, free])[0])
+    tol = max(1e-4, float(np.sqrt(2.0 * cost_tol / max(lam_min, 1e-12))))
+    np.testing.assert_allclose(ours.control_points, ref_p, atol=tol)
     if constrained:
         np.testing.assert_array_equal(ours.control_points[:3], fixed)
 

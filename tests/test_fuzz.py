@@ -11,13 +11,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from encircle.config.builtins import paper_encircle
+from encircle.config.loading import ScenarioError, validate_scenario
 from encircle.geometry.paths import Line
 from encircle.io.outline import OutlineError, read_outline
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.detection import Detection, MaskDetector, RedThresholdCanny
 from encircle.planning.planner import BoundaryPlanner
-from encircle.sim.builtins import paper_encircle
-from encircle.sim.loading import ScenarioError, validate_scenario
 
 FUZZ = settings(
     max_examples=500,

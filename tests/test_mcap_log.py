@@ -3,8 +3,8 @@
 import pytest
 from mcap.reader import make_reader
 
-from encircle.sim.loading import load_scenario
-from encircle.sim.runner import run_scenario
+from encircle.config.loading import load_scenario
+from encircle.runner import run_scenario
 
 
 def _summary(path):

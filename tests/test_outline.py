@@ -9,8 +9,8 @@ import shapely
 from typer.testing import CliRunner
 
 from encircle.cli import app
+from encircle.config.loading import ScenarioError, load_scenario
 from encircle.io.outline import OutlineError, lonlat_to_enu, read_outline
-from encircle.sim.loading import ScenarioError, load_scenario
 
 LAT, LON = 38.765824, -9.092815
 

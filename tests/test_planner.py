@@ -125,7 +125,7 @@ def test_mask_detector_and_config_validation():
     det = MaskDetector().detect(mask)
     assert len(det.pixels) > 700
     np.testing.assert_allclose(det.region_centroid, (249.5, 249.5), atol=0.6)
-    with pytest.raises(ValueError, match=r"planner\.rho_m"):
+    with pytest.raises(ValueError, match=r"rho_m\n  Input should be greater than 0"):
         PlannerConfig(rho_m=-1)
     with pytest.raises(ValueError, match="BGR"):
         RedThresholdCanny().detect(mask)

@@ -7,7 +7,7 @@ from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.detection import RedThresholdCanny
 from encircle.perception.rendering import FrameRenderer
 from encircle.world.shapes import irregular_spill
-from encircle.world.spill import SpillConfig, SpillField
+from encircle.world.spill import SpillField, SpillFieldConfig
 
 OUTLINE = irregular_spill(60.0, 40.0)
 
@@ -20,7 +20,7 @@ def test_initial_boundary_is_the_outline():
 
 def test_uniform_drift_moves_the_boundary_exactly():
     field = SpillField(
-        OUTLINE, SpillConfig(diffusivity_m2ps=0.0), current=(0.05, -0.02), wind=(5.0, 0.0)
+        OUTLINE, SpillFieldConfig(diffusivity_m2ps=0.0), current=(0.05, -0.02), wind=(5.0, 0.0)
     )
     c0 = np.array(shapely.Polygon(field.boundary()[0]).centroid.coords[0])
     for _ in range(100):
@@ -30,7 +30,7 @@ def test_uniform_drift_moves_the_boundary_exactly():
 
 
 def test_diffusion_conserves_mass_and_is_stable_at_huge_steps():
-    field = SpillField(OUTLINE, SpillConfig(diffusivity_m2ps=0.01))
+    field = SpillField(OUTLINE, SpillFieldConfig(diffusivity_m2ps=0.01))
     mass = field.c.sum()
     field.step(1e4)  # sigma of 14 m in one step: still a valid field
     assert np.all(np.isfinite(field.c)) and field.c.max() <= 1.0 + 1e-6 and field.c.min() >= 0
@@ -41,7 +41,7 @@ def test_spatially_varying_current_rotates_the_spill():
     def vortex(x, y, t):
         return -0.01 * y, 0.01 * x  # solid rotation at 0.01 rad/s about the origin
 
-    field = SpillField(OUTLINE, SpillConfig(diffusivity_m2ps=0.0), current=vortex)
+    field = SpillField(OUTLINE, SpillFieldConfig(diffusivity_m2ps=0.0), current=vortex)
     for _ in range(30):
         field.step(5.0)  # 150 s: 1.5 rad
     b = field.boundary()[0]

@@ -7,9 +7,9 @@ import pytest
 
 from encircle.geometry.frames import GRAVITY, euler_zyx, rot_zyx
 from encircle.vehicles.asv import ASVKinematic, ASVLimits, ASVState, MedusaDynamic
+from encircle.vehicles.params.iris import IRIS
 from encircle.vehicles.quadrotor import (
     Quadrotor,
-    QuadrotorParams,
     QuadrotorState,
     attitude_setpoint,
 )
@@ -90,7 +90,7 @@ def test_rotation_convention_round_trip():
 
 
 def test_attitude_setpoint_delivers_the_desired_acceleration():
-    params = QuadrotorParams()
+    params = IRIS
     for accel, yaw in (((1.0, -0.5, 0.3), 0.7), ((0.0, 0.0, 0.0), -2.0), ((2.0, 2.0, -1.0), 3.0)):
         thrust, roll, pitch, yaw_sp = attitude_setpoint(np.array(accel), yaw, params)
         produced = rot_zyx(roll, pitch, yaw_sp)[:, 2] * thrust / params.mass_kg
@@ -100,7 +100,7 @@ def test_attitude_setpoint_delivers_the_desired_acceleration():
 
 
 def test_attitude_setpoint_limits_tilt_and_keeps_altitude_authority():
-    params = QuadrotorParams()
+    params = IRIS
     thrust, roll, pitch, _ = attitude_setpoint(np.array([50.0, 0.0, 0.0]), 0.0, params)
     tilt = math.acos(math.cos(roll) * math.cos(pitch))
     assert tilt == pytest.approx(math.radians(params.tilt_max_deg))

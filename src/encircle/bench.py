@@ -168,8 +168,8 @@ def bench_ordering(repeat: int = 20) -> dict:
 
 def bench_sim(duration_s: float = 300.0) -> dict:
     """Real-time factor of paper-encircle (no output files), one run."""
+    from encircle.config.loading import load_scenario
     from encircle.sim.engine import Simulation
-    from encircle.sim.loading import load_scenario
 
     sc = load_scenario("paper-encircle", duration_s=duration_s)
     t0 = time.perf_counter()
@@ -186,8 +186,8 @@ def bench_sim(duration_s: float = 300.0) -> dict:
 def convoy_scenario(n_asv: int, duration_s: float):
     """A quadrotor leading ``n_asv`` Medusa vessels (8 m apart, 5 m outside) round a 200 m
     circle, a stand-in for a large spill; a chain graph carries the coordination."""
-    from encircle.sim.paths_spec import CircleSpec
-    from encircle.sim.scenario import (
+    from encircle.config.paths import CircleSpec
+    from encircle.config.scenario import (
         ASVSpec,
         CoordinationSpec,
         InitialSpec,
@@ -239,8 +239,8 @@ def bench_scaling(sizes=(1, 4, 16, 64), duration_s: float = 20.0) -> dict:
 
 def bench_laps(laps: float = 10.0) -> dict:
     """Control points held and planner latency lap after lap on a small spill (10 laps)."""
+    from encircle.config.loading import load_scenario
     from encircle.sim.engine import Simulation
-    from encircle.sim.loading import load_scenario
 
     sc = load_scenario(
         "paper-encircle",

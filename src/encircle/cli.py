@@ -13,8 +13,8 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from encircle.sim.builtins import BUILTINS
-from encircle.sim.loading import ScenarioError, load_scenario, scenario_to_yaml
+from encircle.config.builtins import BUILTINS
+from encircle.config.loading import ScenarioError, load_scenario, scenario_to_yaml
 
 app = typer.Typer(
     help="A quadrotor and a team of ASVs find the boundary of a chemical spill and encircle it.",
@@ -133,7 +133,7 @@ def run(
         sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration, faults=faults)
     except ScenarioError as exc:
         _fail(str(exc))
-    from encircle.sim.runner import run_scenario
+    from encircle.runner import run_scenario
 
     if out is None:
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")

@@ -19,6 +19,8 @@ from pathlib import Path
 
 import yaml
 
+from encircle.errors import SweepError
+
 DEFAULT_METRICS = (
     "vehicles.*.cross_track_error_m.p95",
     "vehicles.*.boundary_offset_error_m.p95",
@@ -26,10 +28,6 @@ DEFAULT_METRICS = (
     "coordination.messages_sent",
     "encircling.laps",
 )
-
-
-class SweepError(ValueError):
-    pass
 
 
 @dataclass(frozen=True)
@@ -109,8 +107,8 @@ def run_job(job: Job) -> dict:
     """Run one mission; never raises: a failure is a row."""
     from encircle.analysis.metrics import mission_metrics
     from encircle.analysis.report import flatten
+    from encircle.config.loading import load_scenario
     from encircle.sim.engine import Simulation
-    from encircle.sim.loading import load_scenario
 
     row: dict = {"job": job.index, "seed": job.seed}
     row.update(

@@ -167,7 +167,7 @@ def mission_metrics(result, wall_time_s: float) -> dict:
         truth = scenario.world.current if spec.kind == "asv" else spec.disturbance_mps2
         vehicles[spec.name] = vehicle_metrics(result.series[spec.name], spec.kind, threshold, truth)
         if spec.kind == "asv":
-            vehicles[spec.name]["model"] = spec.model
+            vehicles[spec.name]["model"] = spec.model.type
     sim_time = float(result.sim_time_s)
     out = {
         "scenario": scenario.name,

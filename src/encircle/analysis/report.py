@@ -7,6 +7,8 @@ import html
 import json
 from pathlib import Path
 
+from encircle.errors import ReportError
+
 FIGURE_ORDER = [
     "encircling_xy.png",
     "xy.png",
@@ -17,10 +19,6 @@ FIGURE_ORDER = [
     "camera_frame.png",
     "mission.gif",
 ]
-
-
-class ReportError(ValueError):
-    pass
 
 
 def flatten(metrics: dict, prefix: str = "") -> dict[str, object]:

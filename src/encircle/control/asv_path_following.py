@@ -21,6 +21,7 @@ import numpy as np
 from encircle.control.gains import ASVPathFollowingGains
 from encircle.control.virtual_target import advance
 from encircle.geometry.formation import SpeedProfile
+from encircle.geometry.frames import rot2
 from encircle.geometry.paths import Path
 
 
@@ -86,8 +87,7 @@ class ASVPathFollowing:
         g = self.gains
         p_d, d1 = self.path.derivatives(self.gamma, 1)
         p_d, d1 = p_d[:2], d1[:2]
-        c, s = math.cos(psi), math.sin(psi)
-        rot_t = np.array([[c, s], [-s, c]])  # world -> body, R(psi)^T
+        rot_t = rot2(psi, inverse=True)  # world -> body, R(psi)^T
         e_p = rot_t @ (np.asarray(position, dtype=float) - p_d)
         e = e_p - np.array([g.delta_m, 0.0])
         v_l, dv_l = self.speed_profile(self.gamma)

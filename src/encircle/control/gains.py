@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from encircle.schema import Settings
 
 
-class Diag2(BaseModel):
+class Diag2(Settings):
     """A diagonal 2 x 2 gain, one field per body axis."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     x: float = Field(ge=0)
     y: float = Field(ge=0)
@@ -18,10 +18,8 @@ class Diag2(BaseModel):
         return np.diag([self.x, self.y])
 
 
-class Diag3(BaseModel):
+class Diag3(Settings):
     """A diagonal 3 x 3 gain, one field per world axis."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     x: float = Field(ge=0)
     y: float = Field(ge=0)
@@ -31,10 +29,8 @@ class Diag3(BaseModel):
         return np.array([self.x, self.y, self.z])
 
 
-class CurrentObserverGains(BaseModel):
+class CurrentObserverGains(Settings):
     """Complementary filter for position and ocean current (eq. 19)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     k1: float = Field(2.0, gt=0, description="position innovation gain [1/s]")
     k2: float = Field(0.2, gt=0, description="current innovation gain [1/s^2]")
@@ -46,10 +42,8 @@ class CurrentObserverGains(BaseModel):
     )
 
 
-class ASVPathFollowingGains(BaseModel):
+class ASVPathFollowingGains(Settings):
     """ASV path-following law (eqs. 21-22)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     kp: Diag2 = Field(Diag2(x=0.5, y=0.5), description="position error gain K_p [1/s]")
     delta_m: float = Field(
@@ -61,7 +55,7 @@ class ASVPathFollowingGains(BaseModel):
     k_gamma: float = Field(0.5, gt=0, description="virtual-target speed error gain [1/s]")
 
 
-class QuadrotorPathFollowingGains(BaseModel):
+class QuadrotorPathFollowingGains(Settings):
     """Quadrotor path-following law (eqs. 25, 37-38).
 
     ``K_p = I + K_1 K_2`` and ``K_v = K_1 + K_2`` (App. B, eq. A20). Table A1 gives K_p and K_v;
@@ -70,8 +64,6 @@ class QuadrotorPathFollowingGains(BaseModel):
     take 1.5. For z (5.5, 4.0) there is no real root (Table A1 is not consistent with A20), so
     ``K_1 = K_v / 2 = 2.0``, the value closest to it.
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     kp: Diag3 = Field(Diag3(x=5.5, y=5.5, z=5.5), description="position gain K_p [1/s^2]")
     kv: Diag3 = Field(
@@ -83,10 +75,8 @@ class QuadrotorPathFollowingGains(BaseModel):
     k_gamma: float = Field(0.5, gt=0, description="virtual-target speed error gain [1/s]")
 
 
-class DisturbanceObserverGains(BaseModel):
+class DisturbanceObserverGains(Settings):
     """Disturbance observer with smooth projection (eqs. 30-34)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     kd: Diag3 = Field(Diag3(x=0.5, y=0.5, z=0.2), description="observer gain K_d [1/s]")
     d_max_mps2: float = Field(

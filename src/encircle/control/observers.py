@@ -8,6 +8,7 @@ import math
 import numpy as np
 
 from encircle.control.gains import CurrentObserverGains, DisturbanceObserverGains
+from encircle.geometry.frames import body_to_world
 
 
 class CurrentObserver:
@@ -32,10 +33,9 @@ class CurrentObserver:
         ahead of it. Explicit Euler of eq. 19, split into predict and correct.
         """
         self.position += self._pending_dt * (self._ground + self.current)
-        c, s = math.cos(psi), math.sin(psi)
         u, v = float(body_velocity[0]), float(body_velocity[1])
         if math.isfinite(u) and math.isfinite(v) and math.isfinite(psi):
-            self._ground = np.array([c * u - s * v, s * u + c * v])
+            self._ground = np.array(body_to_world(u, v, psi))
         self._pending_dt = dt
         innovation = np.asarray(measured_position, dtype=float) - self.position
         if not np.all(np.isfinite(innovation)):

@@ -33,13 +33,13 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from encircle.schema import Settings
 
 
-class ETCGains(BaseModel):
+class ETCGains(Settings):
     """Consensus and trigger gains (Table A1) and the choices around them."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     k_eps: float = Field(
         0.3, gt=0, description="consensus gain k_eps [1/s] (eq. 43; Table A1: 1.0, see above)"

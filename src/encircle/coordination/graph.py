@@ -12,9 +12,7 @@ from collections.abc import Sequence
 import numpy as np
 from scipy.sparse.csgraph import connected_components
 
-
-class GraphError(ValueError):
-    pass
+from encircle.errors import GraphError
 
 
 class CommunicationGraph:

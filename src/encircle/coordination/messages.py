@@ -11,6 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from encircle.errors import MessageError
+
 _HEADER = struct.Struct("<BHd")
 _GAMMA = struct.Struct("<dBff")  # gamma, path epoch, current estimate (east, north)
 _PATH = struct.Struct("<IiHB")  # seq, gamma_s, number of points, has rebase
@@ -18,10 +20,6 @@ _REBASE = struct.Struct("<dd")  # old gamma, scale
 
 GAMMA_BROADCAST = 1
 PATH_UPDATE = 2
-
-
-class MessageError(ValueError):
-    pass
 
 
 @dataclass(frozen=True)

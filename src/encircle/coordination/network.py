@@ -10,30 +10,35 @@ the bytes this bus delivers.
 from __future__ import annotations
 
 import heapq
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
+from pydantic import Field
+
+from encircle.schema import Settings
 
 
-@dataclass(frozen=True)
-class LinkConfig:
-    latency_s: float = 0.05
-    jitter_s: float = 0.0  # uniform extra delay in [0, jitter_s]
-    loss: float = 0.0  # independent loss probability
-    burst_enter: float = 0.0  # Gilbert-Elliott: P(good -> bad) per message
-    burst_exit: float = 0.3  # P(bad -> good) per message
-    burst_loss: float = 1.0  # loss probability in the bad state
-    max_rate_hz: float | None = None  # messages per second; faster ones are dropped
+class LinkConfig(Settings):
+    """One radio link's behaviour (both directions): the scenario's ``network`` links."""
 
-    def __post_init__(self) -> None:
-        for name in ("latency_s", "jitter_s"):
-            if not getattr(self, name) >= 0:
-                raise ValueError(f"link.{name}: must be >= 0, got {getattr(self, name)}")
-        for name in ("loss", "burst_enter", "burst_exit", "burst_loss"):
-            if not 0.0 <= getattr(self, name) <= 1.0:
-                raise ValueError(f"link.{name}: must be in [0, 1], got {getattr(self, name)}")
-        if self.max_rate_hz is not None and not self.max_rate_hz > 0:
-            raise ValueError(f"link.max_rate_hz: must be > 0, got {self.max_rate_hz}")
+    latency_s: float = Field(0.05, ge=0, description="transport delay [s]")
+    jitter_s: float = Field(0.0, ge=0, description="extra uniform delay in [0, jitter_s] [s]")
+    loss: float = Field(0.0, ge=0, le=1, description="independent loss probability")
+    burst_enter: float = Field(
+        0.0, ge=0, le=1, description="bursty loss (Gilbert-Elliott): P(good -> bad) per message"
+    )
+    burst_exit: float = Field(0.3, ge=0, le=1, description="P(bad -> good) per message")
+    burst_loss: float = Field(1.0, ge=0, le=1, description="loss probability in the bad state")
+    max_rate_hz: float | None = Field(
+        None,
+        gt=0,
+        description="most messages per second; faster ones are dropped (null: none)",
+    )
+
+
+#: ``policy(src, dst, t, config) -> (config, up)``: what a link is at time ``t`` (faults).
+LinkPolicy = Callable[[str, str, float, LinkConfig], tuple[LinkConfig, bool]]
 
 
 @dataclass
@@ -52,7 +57,6 @@ class _LinkState:
     stats: LinkStats = field(default_factory=LinkStats)
     bad: bool = False
     last_sent: float = -np.inf
-    up: bool = True  # False while partitioned
 
 
 class Network:
@@ -61,26 +65,31 @@ class Network:
         self.links: dict[tuple[str, str], _LinkState] = {}
         self._queue: list[tuple[float, int, str, str, bytes]] = []
         self._seq = 0
+        self.policy: LinkPolicy | None = None  # a hook: faults change links through it
+
+    def set_policy(self, policy: LinkPolicy | None) -> None:
+        """Decide each link's settings and whether it is up at every send (fault injection)."""
+        self.policy = policy
 
     def connect(self, a: str, b: str, config: LinkConfig | None = None) -> None:
         """A bidirectional link: two directed links with the same configuration."""
         for src, dst in ((a, b), (b, a)):
             self.links[(src, dst)] = _LinkState(config or LinkConfig())
 
-    def set_link_up(self, a: str, b: str, up: bool) -> None:
-        for key in ((a, b), (b, a)):
-            if key in self.links:
-                self.links[key].up = up
-
     def neighbours(self, name: str) -> list[str]:
         return [dst for (src, dst) in self.links if src == name]
+
+    def link_config(self, src: str, dst: str) -> LinkConfig:
+        return self.links[(src, dst)].config
 
     def send(self, src: str, dst: str, data: bytes, t: float) -> bool:
         """Queue ``data`` on the link ``src -> dst`` at time ``t``; False if it was dropped."""
         link = self.links.get((src, dst))
         if link is None:
             raise KeyError(f"no link {src} -> {dst}")
-        cfg, st = link.config, link.stats
+        cfg, st, up = link.config, link.stats, True
+        if self.policy is not None:
+            cfg, up = self.policy(src, dst, t, cfg)
         st.sent += 1
         st.bytes_sent += len(data)
         if cfg.max_rate_hz is not None and t - link.last_sent < 1.0 / cfg.max_rate_hz - 1e-9:
@@ -93,7 +102,7 @@ class Network:
         else:
             link.bad = cfg.burst_enter > 0 and self.rng.random() < cfg.burst_enter
         p_loss = cfg.burst_loss if link.bad else cfg.loss
-        if not link.up or (p_loss > 0 and self.rng.random() < p_loss):
+        if not up or (p_loss > 0 and self.rng.random() < p_loss):
             st.dropped_loss += 1
             return False
         delay = cfg.latency_s + (self.rng.uniform(0.0, cfg.jitter_s) if cfg.jitter_s else 0.0)

@@ -22,10 +22,31 @@ def wrap_angle(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def rot2(psi: float) -> np.ndarray:
-    """``{}^U_B R(psi)``: body (x forward, y left) to world, 2-D (eq. 8)."""
+def rot2(psi: float, inverse: bool = False) -> np.ndarray:
+    """``{}^U_B R(psi)``: body (x forward, y left) to world, 2-D (eq. 8); with ``inverse``,
+    its transpose (world to body). :func:`body_to_world` and :func:`world_to_body` are the same
+    rotation on one vector in plain floats (the per-step form)."""
     c, s = math.cos(psi), math.sin(psi)
+    if inverse:
+        return np.array([[c, s], [-s, c]])
     return np.array([[c, -s], [s, c]])
+
+
+def body_to_world(x: float, y: float, psi: float) -> tuple[float, float]:
+    """``R(psi) [x, y]``: a body-frame vector (x forward, y left) in the world frame."""
+    c, s = math.cos(psi), math.sin(psi)
+    return c * x - s * y, s * x + c * y
+
+
+def world_to_body(x: float, y: float, psi: float) -> tuple[float, float]:
+    """``R(psi)^T [x, y]``: a world-frame vector in the body frame of heading ``psi``."""
+    c, s = math.cos(psi), math.sin(psi)
+    return c * x + s * y, -s * x + c * y
+
+
+def unit(angle: float) -> np.ndarray:
+    """The horizontal unit vector of heading ``angle`` [rad] (0 = east, CCW)."""
+    return np.array([math.cos(angle), math.sin(angle)])
 
 
 def rot_zyx(phi: float, theta: float, psi: float) -> np.ndarray:

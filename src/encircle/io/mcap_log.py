@@ -18,7 +18,7 @@ import numpy as np
 from foxglove import channels as fc
 from foxglove import messages as fm
 
-from encircle.sim.agents import RECORD_FIELDS
+from encircle.records import RECORD_FIELDS, RecordEvent, WorldSample
 
 NS = 1_000_000_000
 
@@ -57,18 +57,15 @@ def _stamp(t: float) -> fm.Timestamp:
 
 
 class McapLog:
-    def __init__(self, path, sim, image_every_s: float = 5.0) -> None:
-        self.sim = sim
+    """A recorder: every :class:`RecordEvent` becomes messages on the channels above."""
+
+    def __init__(self, path, vehicles: list[str], image_every_s: float = 5.0) -> None:
         self.context = foxglove.Context()
         self.writer = foxglove.open_mcap(str(path), allow_overwrite=True, context=self.context)
         ctx = self.context
         self.tf = fc.FrameTransformsChannel("/tf", context=ctx)
-        self.poses = {
-            a.name: fc.PoseInFrameChannel(f"/{a.name}/pose", context=ctx) for a in sim.agents
-        }
-        self.states = {
-            a.name: foxglove.Channel(f"/{a.name}/state", context=ctx) for a in sim.agents
-        }
+        self.poses = {n: fc.PoseInFrameChannel(f"/{n}/pose", context=ctx) for n in vehicles}
+        self.states = {n: foxglove.Channel(f"/{n}/state", context=ctx) for n in vehicles}
         self.broadcast_channel = foxglove.Channel("/coordination/broadcasts", context=ctx)
         self.boundary = fc.SceneUpdateChannel("/spill/boundary", context=ctx)
         self.path = fc.SceneUpdateChannel("/planner/path", context=ctx)
@@ -78,87 +75,71 @@ class McapLog:
         self._last_image_t = -math.inf
         self._boundary_version = -1
         self._path_version = -1
-        self._broadcasts_logged = {a.name: 0 for a in sim.agents}
         self.messages = 0
 
-    def on_record(self, t: float, rows: dict[str, tuple]) -> None:
-        """Called by the engine at every record tick with each vehicle's recorded row."""
+    def on_record(self, event: RecordEvent) -> None:
+        t = event.t
         ns = round(t * NS)
         transforms = []
-        for agent in self.sim.agents:
-            s = agent.state
-            if agent.kind == "quadrotor":
-                pos, q = s.position, _quaternion(s.roll, s.pitch, s.yaw)
-            else:
-                pos, q = (s.x, s.y, 0.0), _quaternion(0.0, 0.0, s.psi)
+        for v in event.vehicles:
+            pos, q = v.position, _quaternion(*v.attitude)
             v3 = fm.Vector3(x=float(pos[0]), y=float(pos[1]), z=float(pos[2]))
             transforms.append(
                 fm.FrameTransform(
                     timestamp=_stamp(t),
                     parent_frame_id="world",
-                    child_frame_id=agent.name,
+                    child_frame_id=v.name,
                     translation=v3,
                     rotation=q,
                 )
             )
             pose = fm.Pose(position=v3, orientation=q)
-            self.poses[agent.name].log(
+            self.poses[v.name].log(
                 fm.PoseInFrame(timestamp=_stamp(t), frame_id="world", pose=pose), log_time=ns
             )
-            row = rows[agent.name]
-            self.states[agent.name].log(
-                {k: float(v) for k, v in zip(RECORD_FIELDS, row, strict=True)}, log_time=ns
+            self.states[v.name].log(
+                {k: float(x) for k, x in zip(RECORD_FIELDS, v.row, strict=True)}, log_time=ns
             )
             self.messages += 2
         self.tf.log(fm.FrameTransforms(transforms=transforms), log_time=ns)
         self.messages += 1
-        self._log_broadcasts(ns)
-        mission = self.sim.mission
-        if mission is not None:
-            self._log_mission(mission, t, ns)
+        for name, tb in event.broadcasts:
+            self.broadcast_channel.log({"vehicle": name, "t": tb}, log_time=ns)
+            self.messages += 1
+        if event.world is not None:
+            self._log_world(event.world, t, ns)
 
-    def _log_broadcasts(self, ns: int) -> None:
-        for agent in self.sim.agents:
-            events = self.sim.broadcast_times.get(agent.name, [])
-            for tb in events[self._broadcasts_logged[agent.name] :]:
-                self.broadcast_channel.log({"vehicle": agent.name, "t": tb}, log_time=ns)
-                self.messages += 1
-            self._broadcasts_logged[agent.name] = len(events)
-
-    def _log_mission(self, mission, t: float, ns: int) -> None:
-        if mission.boundary_version != self._boundary_version and len(mission.boundary):
+    def _log_world(self, world: WorldSample, t: float, ns: int) -> None:
+        if world.boundary_version != self._boundary_version and len(world.boundary):
             self.boundary.log(
-                _line_entity("true_boundary", t, mission.boundary, (0.2, 0.2, 0.2, 1.0), True),
+                _line_entity("true_boundary", t, world.boundary, (0.2, 0.2, 0.2, 1.0), True),
                 log_time=ns,
             )
-            self._boundary_version = mission.boundary_version
+            self._boundary_version = world.boundary_version
             self.messages += 1
-        spline = mission.planner.spline
-        if spline is not None and mission.path_version != self._path_version:
-            path = spline.path()
-            g = np.linspace(path.gamma_min, path.gamma_max, 10 * len(spline.control_points))
+        if world.path is not None and world.path_version != self._path_version:
             self.path.log(
-                _line_entity("planned_path", t, path.position(g), (0.9, 0.1, 0.1, 1.0), False),
+                _line_entity("planned_path", t, world.path, (0.9, 0.1, 0.1, 1.0), False),
                 log_time=ns,
             )
-            self._path_version = mission.path_version
+            self._path_version = world.path_version
             self.messages += 1
-        frame = mission.last_frame
+        frame = world.frame
         if frame is not None and t - self._last_image_t >= self.image_every_s:
-            ok, jpeg = cv2.imencode(".jpg", frame["image"], [cv2.IMWRITE_JPEG_QUALITY, 80])
+            ok, jpeg = cv2.imencode(".jpg", frame.image, [cv2.IMWRITE_JPEG_QUALITY, 80])
             if ok:
                 self.image.log(
                     fm.CompressedImage(
-                        timestamp=_stamp(frame["t"]),
+                        timestamp=_stamp(frame.t),
                         frame_id="camera",
                         data=jpeg.tobytes(),
                         format="jpeg",
                     ),
                     log_time=ns,
                 )
-                pts = [fm.Point2(x=float(x), y=float(y)) for x, y in frame["pixels"][::4]]
+                pts = [fm.Point2(x=float(x), y=float(y)) for x, y in frame.pixels[::4]]
                 ann = fm.PointsAnnotation(
-                    timestamp=_stamp(frame["t"]),
+                    timestamp=_stamp(frame.t),
                     type=fm.PointsAnnotationType.Points,
                     points=pts,
                     outline_color=fm.Color(r=1, g=1, b=0, a=1),

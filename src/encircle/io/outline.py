@@ -18,12 +18,10 @@ from pathlib import Path
 import numpy as np
 import shapely
 
+from encircle.errors import OutlineError
+
 WGS84_A = 6378137.0
 WGS84_E2 = 6.69437999014e-3
-
-
-class OutlineError(ValueError):
-    pass
 
 
 def lonlat_to_enu(lon, lat, origin_lat: float, origin_lon: float) -> np.ndarray:

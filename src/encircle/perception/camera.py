@@ -15,34 +15,38 @@ ray meets the plane behind the camera, or never): it is dropped, never turned in
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
 
 from encircle.geometry.frames import rot_zyx
+from encircle.schema import Settings
 
 
-@dataclass(frozen=True)
-class Intrinsics:
-    """Pinhole intrinsics; defaults are the paper's camera (eq. 71): 640 x 480, 80 deg HFOV."""
+class Intrinsics(Settings):
+    """Pinhole intrinsics (eq. 49): image size, focal lengths and principal point in pixels."""
 
-    width_px: int = 640
-    height_px: int = 480
-    fx: float = 381.4  # f_d s_x [px]
-    fy: float = 381.4  # f_d s_y [px]
-    cx: float = 320.5  # [px]
-    cy: float = 240.5  # [px]
+    width_px: int = Field(gt=0, le=20000, description="image width [px]")
+    height_px: int = Field(gt=0, le=20000, description="image height [px]")
+    fx: float = Field(gt=0, description="f_d s_x [px]")
+    fy: float = Field(gt=0, description="f_d s_y [px]")
+    cx: float = Field(allow_inf_nan=False, description="principal point, column [px]")
+    cy: float = Field(allow_inf_nan=False, description="principal point, row [px]")
 
     def matrix(self) -> np.ndarray:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
 
-@dataclass(frozen=True)
-class Mount:
-    """Fixed camera mount on the body: position [m] in {B} and pitch of the optical axis [deg]."""
+class Mount(Settings):
+    """Fixed camera mount on the body (eq. 50): position in {B} and pitch of the optical axis."""
 
-    offset_m: tuple[float, float, float] = (0.0, 0.0, -0.021)
-    pitch_deg: float = -45.0
+    offset_m: tuple[float, float, float] = Field(
+        description="camera position in the body frame [m] (x forward, y left, z up)"
+    )
+    pitch_deg: float = Field(
+        ge=-90, le=90, description="optical-axis pitch [deg] (negative: down, looking ahead)"
+    )
 
     def body_from_camera(self) -> np.ndarray:
         """Rotation ``{}^B_C R``: its columns are the camera axes expressed in {B}."""
@@ -51,6 +55,19 @@ class Mount:
         x_c = np.array([0.0, -1.0, 0.0])  # image right = body right
         y_c = np.cross(z_c, x_c)  # image down
         return np.column_stack((x_c, y_c, z_c))
+
+
+class CameraConfig(Settings):
+    """A camera: intrinsics and mount (defaults: the paper's camera, ``vehicles/params``)."""
+
+    intrinsics: Intrinsics = Field(default_factory=lambda: _paper().intrinsics)
+    mount: Mount = Field(default_factory=lambda: _paper().mount)
+
+
+def _paper() -> CameraConfig:
+    from encircle.vehicles.params.paper_camera import PAPER_CAMERA
+
+    return PAPER_CAMERA
 
 
 @dataclass(frozen=True)
@@ -63,10 +80,17 @@ class CameraPose:
     yaw: float = 0.0
 
 
-@dataclass
 class Camera:
-    intrinsics: Intrinsics = field(default_factory=Intrinsics)
-    mount: Mount = field(default_factory=Mount)
+    """The pinhole camera of eqs. 49-52 on its mount (default: the paper's camera)."""
+
+    def __init__(self, intrinsics: Intrinsics | None = None, mount: Mount | None = None) -> None:
+        paper = _paper()
+        self.intrinsics = intrinsics if intrinsics is not None else paper.intrinsics
+        self.mount = mount if mount is not None else paper.mount
+
+    @classmethod
+    def from_config(cls, config: CameraConfig) -> Camera:
+        return cls(config.intrinsics, config.mount)
 
     def extrinsics(self, pose: CameraPose) -> tuple[np.ndarray, np.ndarray]:
         """``(R_CU, T_CU)``: world to camera, ``x_C = R_CU x_U + T_CU`` (eq. 50)."""

@@ -10,10 +10,12 @@ from a user's own segmentation instead.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
 
 import cv2
 import numpy as np
+from pydantic import Field
+
+from encircle.schema import Settings
 
 
 @dataclass
@@ -26,10 +28,6 @@ class Detection:
     @classmethod
     def empty(cls) -> Detection:
         return cls(np.zeros((0, 2)), None, 0)
-
-
-class Detector(Protocol):
-    def detect(self, image: np.ndarray) -> Detection: ...
 
 
 def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True) -> Detection:
@@ -66,15 +64,20 @@ def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True
     return Detection(pixels, centroid, area, regions)
 
 
-@dataclass
-class RedThresholdCanny:
+class RedThresholdCanny(Settings):
     """The paper's detector: red hues in HSV (both ends of the hue circle), then Canny."""
 
-    min_saturation: int = 100
-    min_value: int = 60
-    hue_width: int = 10  # red is hue < width or hue > 180 - width (OpenCV hue is 0..180)
-    min_area_px: int = 30
-    largest_only: bool = True
+    min_saturation: int = Field(100, ge=0, le=255, description="least HSV saturation of red")
+    min_value: int = Field(60, ge=0, le=255, description="least HSV value (brightness) of red")
+    hue_width: int = Field(
+        10, ge=1, le=89, description="red is hue < width or hue > 180 - width (OpenCV: 0..180)"
+    )
+    min_area_px: int = Field(30, ge=0, description="smaller red regions are specks: dropped [px]")
+    largest_only: bool = Field(
+        True,
+        description="keep only the largest red region (false: every region, e.g. a "
+        "crescent's two horns)",
+    )
 
     def mask(self, image_bgr: np.ndarray) -> np.ndarray:
         if image_bgr.ndim != 3 or image_bgr.shape[2] != 3:
@@ -92,12 +95,11 @@ class RedThresholdCanny:
         return _edges_of_mask(self.mask(image_bgr), self.min_area_px, self.largest_only)
 
 
-@dataclass
-class MaskDetector:
+class MaskDetector(Settings):
     """Boundary of a user's binary segmentation mask (non-zero = spill)."""
 
-    min_area_px: int = 30
-    largest_only: bool = True
+    min_area_px: int = Field(30, ge=0, description="smaller regions are specks: dropped [px]")
+    largest_only: bool = Field(True, description="keep only the largest region")
 
     def detect(self, mask: np.ndarray) -> Detection:
         mask = np.asarray(mask)

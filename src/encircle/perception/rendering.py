@@ -12,10 +12,14 @@ frame picks one, so a frame costs a warp and an add, and a seeded run is still r
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import cv2
 import numpy as np
+from pydantic import Field
 
 from encircle.perception.camera import Camera, CameraPose
+from encircle.schema import Settings
 
 SEA_BGR = (110, 70, 20)
 SPILL_BGR = (30, 30, 200)
@@ -52,6 +56,16 @@ def clip_polygon_to_front(
     return np.array(out)[:, :2] if out else np.zeros((0, 2))
 
 
+class RenderConfig(Settings):
+    """How the simulated camera's frames look: sea texture and pixel noise."""
+
+    noise_std: float = Field(4.0, ge=0, description="pixel noise std [grey levels]")
+    texture_std: float = Field(8.0, ge=0, description="sea texture std [grey levels]")
+    bank_size: int = Field(
+        6, ge=1, le=64, description="textures drawn once and reused (frames repeat their noise)"
+    )
+
+
 class FrameRenderer:
     """Renders frames for one camera; holds the seeded bank of sea textures and noise."""
 
@@ -59,12 +73,12 @@ class FrameRenderer:
         self,
         camera: Camera,
         rng: np.random.Generator | None = None,
-        noise_std: float = 4.0,
-        texture_std: float = 8.0,
-        bank_size: int = 6,
+        config: RenderConfig | None = None,
     ) -> None:
         self.camera = camera
         self.rng = rng
+        self.config = config = config or RenderConfig()
+        noise_std, texture_std, bank_size = config.noise_std, config.texture_std, config.bank_size
         w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
         self._sea = np.empty((h, w, 3), dtype=np.uint8)
         self._sea[:] = SEA_BGR
@@ -134,4 +148,34 @@ def render_polygons(
     rng: np.random.Generator | None = None,
 ) -> np.ndarray:
     """One frame of spill ``polygons`` (a one-off :class:`FrameRenderer`)."""
-    return FrameRenderer(camera, rng, bank_size=1).render_polygons(pose, polygons)
+    return FrameRenderer(camera, rng, RenderConfig(bank_size=1)).render_polygons(pose, polygons)
+
+
+#: ``filter(image, t, camera, true_pose) -> image``: something that spoils a frame (faults)
+FrameFilter = Callable[[np.ndarray, float, Camera, CameraPose], np.ndarray]
+
+
+class CameraSensor:
+    """The simulated camera: a frame of the spill field from the drone's true pose, then the
+    frame filters (a hook: faults spoil frames through it). Frames are rendered only when
+    asked for (the planner's rate, and the figures)."""
+
+    def __init__(
+        self, camera: Camera, rng: np.random.Generator, config: RenderConfig | None = None
+    ) -> None:
+        self.camera = camera
+        self.renderer = FrameRenderer(camera, rng, config)
+        self.filters: list[FrameFilter] = []
+
+    def capture(
+        self,
+        true_pose: CameraPose,
+        t: float,
+        concentration: np.ndarray,
+        grid_to_world: np.ndarray,
+        threshold: float,
+    ) -> np.ndarray:
+        frame = self.renderer.render_field(true_pose, concentration, grid_to_world, threshold)
+        for spoil in self.filters:
+            frame = spoil(frame, t, self.camera, true_pose)
+        return frame

@@ -55,6 +55,11 @@ class GrowingSpline:
         self.control_points = np.vstack((self.control_points[: i + 3], appended))
         return appended
 
+    def replace_from(self, index: int, control_points: np.ndarray) -> None:
+        """A copy's update: points from ``index`` on replaced by ``control_points`` (a received
+        re-plan whose first three points are the ones held at ``index``)."""
+        self.control_points = np.vstack((self.control_points[:index], control_points))
+
     def drop_passed(self, gamma_slowest: float, margin_segments: int = 1) -> int:
         """Drop the control points no vehicle needs any more; returns how many were dropped.
 

@@ -12,9 +12,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Literal
 
 import numpy as np
+from pydantic import Field
 
+from encircle.geometry.frames import unit
 from encircle.geometry.paths import BSplinePath, Path
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.detection import Detection
@@ -26,56 +29,58 @@ from encircle.planning.fitting import (
 )
 from encircle.planning.growing import GrowingSpline
 from encircle.planning.pointcloud import order_points, remove_behind
+from encircle.schema import Settings
 
 
-@dataclass(frozen=True)
-class PlannerConfig:
-    neighbour_radius_m: float = 0.6  # N_J (Table A1)
-    lam: float = 0.05  # lambda, weight of int |C'|^2 (Table A1)
-    beta: float = 0.01  # beta, weight of int |C''|^2 (Table A1)
-    rho_m: float = 4.0  # metres per control point (eq. 56; "1/rho = 4.0", see facts.md)
-    rate_hz: float = 1.0  # re-planning rate
-    min_points: int = 15  # fewer ordered points than this: no update
-    max_range_m: float = 150.0  # farther points are dropped (grazing pixels are inaccurate)
-    max_curvature_per_m: float = 1.0  # a tighter bend is a kink: refused
-    spill_side: str = "right"  # side of the direction of travel where the spill lies
-    max_control_points: int = 60  # cap per fit (long visible spans)
-    # Eq. 56 counts the three held control points of eq. 62, which add no freedom to the new
-    # fit: adding them back gives one free control point per rho metres (0: eq. 56 literally).
-    held_control_points_extra: int = 3
-    # First sight: start encircling only once the boundary is this close ahead of p_s, so that
-    # the first path is not a long straight approach to a far edge seen at a grazing angle.
-    acquisition_range_m: float = 10.0
-    # First sight: the detected region must cover at least this much sea [m^2]; a buoy or a
-    # small red patch is not the spill to encircle.
-    acquisition_min_area_m2: float = 50.0
-    # While encircling, a new chain must agree with the last plan where they overlap (median
-    # distance below this [m]): a jump means another red patch, not the spill's boundary moved.
-    consistency_m: float = 3.0
-    consistency_span_m: float = 20.0  # compared over the chain's first metres
-    # Speed the drone flies the path at [m/s]: with a drift estimate, a point seen s metres
-    # ahead is moved by drift * s / speed, where the spill will be when the drone gets there.
-    travel_speed_mps: float = 0.5
+class PlannerConfig(Settings):
+    """The online planner's settings (sec. 6; Table A1), the scenario's ``planner`` section."""
 
-    def __post_init__(self) -> None:
-        for name in (
-            "neighbour_radius_m",
-            "rho_m",
-            "rate_hz",
-            "max_range_m",
-            "max_curvature_per_m",
-        ):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value > 0):
-                raise ValueError(f"planner.{name}: must be > 0, got {value!r}")
-        if self.lam < 0 or self.beta < 0:
-            raise ValueError("planner.lam and planner.beta must be >= 0")
-        if self.spill_side not in ("left", "right"):
-            raise ValueError(
-                f"planner.spill_side: must be 'left' or 'right', got {self.spill_side!r}"
-            )
-        if self.max_control_points < 4:
-            raise ValueError("planner.max_control_points: must be >= 4")
+    rate_hz: float = Field(1.0, gt=0, le=100, description="re-planning rate [Hz]")
+    neighbour_radius_m: float = Field(0.6, gt=0, description="N_J of Algorithm 3 [m]")
+    lam: float = Field(0.05, ge=0, description="lambda: weight of int |C'|^2 (eq. 58)")
+    beta: float = Field(0.01, ge=0, description="beta: weight of int |C''|^2 (eq. 58)")
+    rho_m: float = Field(
+        4.0, gt=0, description="metres per control point (eq. 56; Table A1's '1/rho = 4.0')"
+    )
+    min_points: int = Field(15, ge=4, description="fewest ordered points for a re-plan")
+    max_range_m: float = Field(
+        80.0, gt=0, description="farther boundary points are dropped (grazing pixels) [m]"
+    )
+    max_curvature_per_m: float = Field(1.0, gt=0, description="a tighter bend is refused [1/m]")
+    held_control_points_extra: int = Field(
+        3,
+        ge=0,
+        le=3,
+        description="add eq. 62's three held control points back to N_C, which carry no new "
+        "freedom: one free point per rho metres (0: eq. 56 literally)",
+    )
+    max_control_points: int = Field(60, ge=4, le=10000, description="cap on N_C per fit")
+    acquisition_range_m: float = Field(
+        10.0,
+        gt=0,
+        description="first sight: start once the boundary is this close ahead of p_s, so that "
+        "the first path is not a long approach to a far edge seen at a grazing angle [m]",
+    )
+    acquisition_min_area_m2: float = Field(
+        50.0,
+        ge=0,
+        description="first sight: the red region must cover this much sea (a buoy or a small "
+        "red patch is not the spill to encircle) [m^2]",
+    )
+    consistency_m: float = Field(
+        3.0,
+        gt=0,
+        description="encircling: a new boundary farther than this from the last plan "
+        "(median, where they overlap) is another red patch and is refused [m]",
+    )
+    consistency_span_m: float = Field(
+        20.0, gt=0, description="the consistency check compares the chain's first metres [m]"
+    )
+    drift_compensation: bool = Field(
+        True,
+        description="move each boundary point by the given drift times the time until the "
+        "drone gets there (beyond the paper; false: the paper's planner)",
+    )
 
 
 @dataclass
@@ -98,9 +103,27 @@ class PlanResult:
 
 
 class BoundaryPlanner:
-    def __init__(self, config: PlannerConfig | None = None, camera: Camera | None = None) -> None:
+    """The 1 Hz planner. ``spill_side`` is the side of the direction of travel where the spill
+    lies; ``travel_speed_mps`` the speed the drone flies the path at (drift compensation: a
+    point seen s metres ahead is moved by drift * s / speed, where the spill will be when the
+    drone gets there)."""
+
+    def __init__(
+        self,
+        config: PlannerConfig | None = None,
+        camera: Camera | None = None,
+        *,
+        spill_side: Literal["left", "right"] = "right",
+        travel_speed_mps: float = 0.5,
+    ) -> None:
+        if spill_side not in ("left", "right"):
+            raise ValueError(f"spill_side: must be 'left' or 'right', got {spill_side!r}")
+        if not (math.isfinite(travel_speed_mps) and travel_speed_mps > 0):
+            raise ValueError(f"travel_speed_mps: must be > 0, got {travel_speed_mps!r}")
         self.config = config or PlannerConfig()
         self.camera = camera or Camera()
+        self.spill_side = spill_side
+        self.travel_speed_mps = float(travel_speed_mps)
         self.spline: GrowingSpline | None = None
         self._last_t: float | None = None
 
@@ -210,7 +233,7 @@ class BoundaryPlanner:
         if self.spline is None:
             p, d1 = current_path.derivatives(gamma_drone, 1)
             p_s, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
-            tangent = np.array([math.cos(heading), math.sin(heading)])
+            tangent = unit(heading)
             fixed = np.vstack((p_s - cfg.rho_m * tangent, p_s, p_s + cfg.rho_m * tangent))
             gamma_s = int(first_gamma)
         else:
@@ -227,7 +250,7 @@ class BoundaryPlanner:
         ahead = remove_behind(pts[near], p_s, heading)
         if len(ahead) < cfg.min_points:
             return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
-        chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, cfg.spill_side)
+        chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, self.spill_side)
         if self.spline is None and chain.link_m > cfg.acquisition_range_m:
             reason = (
                 f"boundary seen {chain.link_m:.0f} m ahead; closer than "
@@ -251,9 +274,9 @@ class BoundaryPlanner:
                 points=pts,
                 ordered=ordered,
             )
-        if drift_mps is not None and np.all(np.isfinite(drift_mps)):
+        if cfg.drift_compensation and drift_mps is not None and np.all(np.isfinite(drift_mps)):
             ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
-            lead_s = ahead_m / cfg.travel_speed_mps
+            lead_s = ahead_m / self.travel_speed_mps
             ordered = ordered.copy()
             ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
         n_control = min(

@@ -1,61 +1,47 @@
-"""Vehicle agents: one vehicle = model + sensors + observers + path-following law.
+"""Vehicle agents: one vehicle = model + sensors + observers + path-following law + radio.
 
-An agent knows only what its own sensors give it (noisy, at their rates); the simulator owns the
-true state and steps the physics. Everything is scheduled on integer physics ticks so that a
-seeded run is reproducible bit for bit.
+An agent knows only what its own sensors give it (noisy, at their rates) and what its radio
+delivers; the simulator owns the true state and steps the physics. The model and the law are
+built from the scenario through the registry (``contracts.py`` says what they must offer).
+Everything is scheduled on integer physics ticks so that a seeded run is reproducible bit for
+bit. Hooks let faults act without the agent knowing them: ``gnss_filter`` (a fix withheld or
+offset) and ``available`` (a vehicle that dropped out).
 """
 
 from __future__ import annotations
 
+import logging
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
-from encircle.control.asv_path_following import ASVPathFollowing
+from encircle import registry
+from encircle.config.scenario import ASVSpec, InitialSpec, QuadrotorSpec
 from encircle.control.observers import (
     ComplementaryPositionFilter,
     CurrentObserver,
     NavigationFilter,
 )
-from encircle.control.quadrotor_path_following import QuadrotorPathFollowing
+from encircle.coordination.event_triggered import EventTriggeredCoordinator
+from encircle.coordination.messages import GammaBroadcast
 from encircle.geometry.formation import FormationPath, SpeedProfile
+from encircle.geometry.frames import body_to_world, unit
 from encircle.geometry.paths import Elevated, Path
-from encircle.sim.scenario import ASVSpec, InitialSpec, QuadrotorSpec
-from encircle.vehicles.asv import ASVKinematic, ASVState, MedusaDynamic
-from encircle.vehicles.quadrotor import Quadrotor, QuadrotorState
-from encircle.vehicles.sensors import noisy
+from encircle.records import VehicleSample
+from encircle.sim.clock import period
+from encircle.sim.context import Environment, TickContext
+from encircle.vehicles.asv import ASVState
+from encircle.vehicles.quadrotor import QuadrotorState
+from encircle.vehicles.sensors import AHRS, DVL, IMU, GNSSReceiver
+
+log = logging.getLogger(__name__)
 
 DEG = math.pi / 180.0
 
-#: Recorded columns, the same for every vehicle (z and the third estimate are 0 for an ASV).
-RECORD_FIELDS = (
-    "t",
-    "x",
-    "y",
-    "z",
-    "yaw",
-    "speed",
-    "gamma",
-    "gamma_dot",
-    "v_d",
-    "pd_x",
-    "pd_y",
-    "cross_track",
-    "along_track",
-    "pf_error",
-    "speed_error",
-    "e_gamma",
-    "est_x",
-    "est_y",
-    "est_z",
-    "cmd_0",
-    "cmd_1",
-    "v_coord",
-)
-
-
-def _period(physics_hz: float, rate_hz: float) -> int:
-    return max(1, round(physics_hz / rate_hz))
+#: ``handler(message, sender, ctx)`` for one message type
+Handler = Callable[[Any, str, TickContext], None]
 
 
 def initial_pose(path: Path, initial: InitialSpec) -> tuple[np.ndarray, float]:
@@ -64,7 +50,7 @@ def initial_pose(path: Path, initial: InitialSpec) -> tuple[np.ndarray, float]:
         return np.array(initial.position, dtype=float), initial.heading_deg * DEG
     p, d1 = path.derivatives(initial.gamma, 1)
     tangent = math.atan2(d1[1], d1[0])
-    t = np.array([math.cos(tangent), math.sin(tangent)])
+    t = unit(tangent)
     n = np.array([-t[1], t[0]])
     pos = p[:2] + initial.position[0] * t + initial.position[1] * n
     return pos, tangent + initial.heading_deg * DEG
@@ -79,21 +65,36 @@ def _frame_errors(path: Path, gamma: float, error_world: np.ndarray):
     return along, cross, float(np.linalg.norm(d1))
 
 
+def _no_fault(t: float, fix):
+    return fix
+
+
+def _always(t: float) -> bool:
+    return True
+
+
 class VehicleAgent:
     """What every agent shares: its reference and own path, the switch between paths, what it
     hears from the team, the coordination step and the gamma of its virtual target."""
 
     kind = "vehicle"
+    law: Any
+    model: Any
 
-    def _init_common(self, spec, reference: Path, profile: SpeedProfile, rng, noise) -> None:
-        self.spec, self.name, self.rng, self.noise = spec, spec.name, rng, noise
+    def _init_common(self, spec, reference: Path, profile: SpeedProfile, agent_id: int) -> None:
+        self.spec, self.name, self.agent_id = spec, spec.name, agent_id
         self.reference, self.profile = reference, profile
         self.path = self._own_path(reference)
         self.epoch = 0  # path switches so far (see set_reference)
         self.rebases: list[tuple[float, float, float]] = []
         self.team_current: dict[str, tuple[float, float]] = {}
-        self.coordinator = None  # an EventTriggeredCoordinator, in a team
-        self.faults = None  # a FaultInjector, when the scenario has faults
+        self.coordinator: EventTriggeredCoordinator | None = None
+        self.path_sharing: Any = None  # a PathSharing, when the mission shares a path
+        self.handlers: dict[type, Handler] = {GammaBroadcast: self._on_gamma}
+        self.gnss_filter: Callable[[float, Any], Any] = _no_fault  # fault hook
+        self.available: Callable[[float], bool] = _always  # fault hook (dropout)
+        self.broadcast_times: list[float] = []
+        self.dropped_messages = 0
         self._gamma_time = 0.0
         self.v_coord = 0.0
         self.v_coord_dot = 0.0
@@ -105,6 +106,10 @@ class VehicleAgent:
     @property
     def state(self):
         return self.model.state
+
+    @property
+    def position_xy(self) -> tuple[float, float]:
+        raise NotImplementedError
 
     def tangent_norm(self, gamma: float) -> float:
         d1 = self.reference.first_derivative(gamma)
@@ -127,14 +132,33 @@ class VehicleAgent:
             self.epoch += 1
             self.rebases.append(rebase)
 
+    # -- the radio -------------------------------------------------------------------------
+    def receive(self, message: Any, sender: str, ctx: TickContext) -> None:
+        """A message the radio delivered: to the handler of its type (or counted, dropped)."""
+        handler = self.handlers.get(type(message))
+        if handler is None:
+            self.dropped_messages += 1
+            log.debug("%s: no handler for %s from %s", self.name, type(message).__name__, sender)
+            return
+        handler(message, sender, ctx)
+
+    def _on_gamma(self, msg: GammaBroadcast, sender: str, ctx: TickContext) -> None:
+        if self.coordinator is not None:
+            self.receive_gamma(sender, msg.gamma, msg.epoch, msg.send_time, ctx.t)
+        self.report_current(sender, msg.current)
+
     def receive_gamma(self, sender: str, gamma: float, epoch: int, send_time: float, t: float):
         """A neighbour's broadcast, mapped onto this vehicle's current path if it was sent
         before a path switch this vehicle has already made (one sent after a switch this
         vehicle has not yet made is dropped: the path update comes with or before it)."""
         if epoch > self.epoch:
+            log.debug(
+                "%s: gamma of epoch %d from %s ahead of ours: dropped", self.name, epoch, sender
+            )
             return
         for old, new, scale in self.rebases[epoch:]:
             gamma = new + (gamma - old) * scale
+        assert self.coordinator is not None
         self.coordinator.on_message(sender, gamma, send_time, t)
 
     def report_current(self, sender: str, current) -> None:
@@ -155,6 +179,19 @@ class VehicleAgent:
         """The virtual target's gamma at time ``t`` (the law holds it for its next step)."""
         return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
 
+    def coordinate(self, ctx: TickContext) -> None:
+        """One trigger check of Algorithm 1: the coordination speed the law will use, and a
+        broadcast of gamma when the trigger fires."""
+        assert self.coordinator is not None
+        t = ctx.t
+        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
+        self.v_coord, self.v_coord_dot = out.v_coord, out.v_coord_dot
+        if out.broadcast:
+            msg = GammaBroadcast(self.agent_id, t, out.gamma, self.epoch, self.current_estimate())
+            ctx.network.broadcast(self.name, msg.encode(), t)
+            self.broadcast_times.append(t)
+
+    # -- records ---------------------------------------------------------------------------
     def _row(self, t, xyz, yaw, speed, gamma, p_d, err_xy, err_norm, estimate):
         """One recorded row (RECORD_FIELDS) from the vehicle-specific measurements."""
         along, cross, tangent_norm = _frame_errors(self.path, gamma, err_xy)
@@ -182,15 +219,9 @@ class VehicleAgent:
             self.v_coord,
         )
 
-    def coordinate(self, t: float):
-        """One trigger check of Algorithm 1; sets the coordination speed the law will use."""
-        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
-        self.v_coord, self.v_coord_dot = out.v_coord, out.v_coord_dot
-        return out
-
 
 class ASVAgent(VehicleAgent):
-    """An ASV: kinematic or Medusa dynamics, GNSS/DVL/AHRS, eq. 19 observer and eqs. 21-22 law."""
+    """An ASV: a vessel model, GNSS/DVL/AHRS, the eq. 19 observer and the eqs. 21-22 law."""
 
     kind = "asv"
 
@@ -202,21 +233,40 @@ class ASVAgent(VehicleAgent):
         physics_hz: float,
         rng: np.random.Generator,
         noise: bool,
+        agent_id: int = 0,
     ) -> None:
-        self._init_common(spec, reference, profile, rng, noise)
+        self._init_common(spec, reference, profile, agent_id)
         pos, psi = initial_pose(self.path, spec.initial)
         state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
         dt = 1.0 / physics_hz
-        if spec.model == "kinematic":
-            self.model = ASVKinematic(state, spec.limits)
-        else:
-            self.model = MedusaDynamic(state, spec.medusa, spec.limits, physics_dt=dt)
-        self.law = ASVPathFollowing(self.path, profile, spec.gains, spec.initial.gamma)
-        self.p_ctrl = _period(physics_hz, spec.rates.control_hz)
-        self.p_inner = _period(physics_hz, spec.rates.inner_loop_hz)
-        self.p_gnss = _period(physics_hz, spec.sensors.gnss.rate_hz)
-        self.p_dvl = _period(physics_hz, spec.sensors.dvl.rate_hz)
-        self.p_ahrs = _period(physics_hz, spec.sensors.ahrs.rate_hz)
+        where = f"vehicles.{spec.name}"
+        self.model = registry.build(
+            "vessel_model",
+            spec.model,
+            f"{where}.model",
+            state=state,
+            limits=spec.limits,
+            physics_dt=dt,
+            params=spec.medusa,
+        )
+        self.law = registry.build(
+            "vessel_guidance",
+            spec.guidance,
+            f"{where}.guidance",
+            path=self.path,
+            speed_profile=profile,
+            gains=spec.gains,
+            gamma0=spec.initial.gamma,
+        )
+        sensors = spec.sensors
+        self.gnss = GNSSReceiver(sensors.gnss, rng, noise)
+        self.dvl_sensor = DVL(sensors.dvl, rng, noise)
+        self.ahrs = AHRS(sensors.ahrs, rng, noise)
+        self.p_ctrl = period(physics_hz, spec.rates.control_hz)
+        self.p_inner = period(physics_hz, spec.rates.inner_loop_hz)
+        self.p_gnss = period(physics_hz, sensors.gnss.rate_hz)
+        self.p_dvl = period(physics_hz, sensors.dvl.rate_hz)
+        self.p_ahrs = period(physics_hz, sensors.ahrs.rate_hz)
         self.dt_ctrl = self.p_ctrl * dt
         self.dt_inner = self.p_inner * dt
         self.dt = dt
@@ -228,27 +278,23 @@ class ASVAgent(VehicleAgent):
         return FormationPath(reference, self.spec.mu)
 
     def _sample_sensors(self, k: int) -> None:
-        s, cfg = self.model.state, self.spec.sensors
+        s = self.model.state
         if k % self.p_gnss == 0:
-            self.fix = noisy((s.x, s.y), cfg.gnss.position_std_m, self.rng, self.noise)
-            if self.faults is not None:  # an outage leaves no fix: the filters dead-reckon
-                fix = self.faults.gnss(self.name, k * self.dt, self.fix)
-                self.fix = np.full(2, np.nan) if fix is None else fix
+            fix = self.gnss_filter(k * self.dt, self.gnss.position((s.x, s.y)))
+            self.fix = np.full(2, np.nan) if fix is None else fix  # an outage: dead-reckon
         if k % self.p_dvl == 0:
-            self.dvl = noisy((s.u, s.v), cfg.dvl.velocity_std_mps, self.rng, self.noise)
+            self.dvl = self.dvl_sensor.velocity((s.u, s.v))
         if k % self.p_ahrs == 0:
-            self.heading = float(noisy(s.psi, cfg.ahrs.angle_std_deg * DEG, self.rng, self.noise))
+            self.heading = float(self.ahrs.angles(s.psi))
 
-    def on_tick(self, k: int, t: float) -> None:
+    def on_tick(self, ctx: TickContext) -> None:
+        k, t = ctx.k, ctx.t
         self._sample_sensors(k)
         if k % self.p_ctrl == 0:
             self.observer.update(self.fix, self.heading, self.dvl, self.dt_ctrl)
-            c, s_ = math.cos(self.heading), math.sin(self.heading)
             u, v = float(self.dvl[0]), float(self.dvl[1])
-            ground = (
-                c * u - s_ * v + self.observer.current[0],
-                s_ * u + c * v + self.observer.current[1],
-            )
+            gx, gy = body_to_world(u, v, self.heading)
+            ground = (gx + self.observer.current[0], gy + self.observer.current[1])
             position = self.position_filter.update(self.fix, ground, self.dt_ctrl)
             cmd = self.law.step(
                 position,
@@ -266,24 +312,23 @@ class ASVAgent(VehicleAgent):
             # the inner loops read the vehicle's own high-rate velocity and yaw rate
             self.model.inner_loop(self.dt_inner)
 
-    def physics(self, dt: float, current: tuple[float, float]) -> None:
-        self.model.step(dt, current)
+    def physics(self, dt: float, env: Environment) -> None:
+        self.model.step(dt, env.current_at(self.position_xy))
 
     @property
     def position_xy(self) -> tuple[float, float]:
         return self.model.state.x, self.model.state.y
 
-    def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
+    def sample(self, t: float, env: Environment) -> VehicleSample:
         s = self.model.state
         gamma = self.gamma_at(t)
         p_d = self.path.position(gamma)
         # the law's target point lies |delta| behind the virtual target along the heading
-        delta = self.spec.gains.delta_m
-        target = p_d + delta * np.array([math.cos(s.psi), math.sin(s.psi)])
+        target = p_d + self.spec.gains.delta_m * unit(s.psi)
         err = np.array([s.x, s.y]) - target
-        vx, vy = s.ground_velocity(current)
+        vx, vy = s.ground_velocity(env.current_at(self.position_xy))
         est = self.observer.current
-        return self._row(
+        row = self._row(
             t,
             (s.x, s.y, 0.0),
             s.psi,
@@ -294,6 +339,7 @@ class ASVAgent(VehicleAgent):
             float(np.hypot(*err)),
             (float(est[0]), float(est[1]), 0.0),
         )
+        return VehicleSample(self.name, self.kind, (s.x, s.y, 0.0), (0.0, 0.0, s.psi), row)
 
     def stop(self) -> None:
         """Dropped out: no more commands; the inner loops hold zero speed and turn rate."""
@@ -314,50 +360,61 @@ class QuadrotorAgent(VehicleAgent):
         physics_hz: float,
         rng: np.random.Generator,
         noise: bool,
+        agent_id: int = 0,
     ) -> None:
-        self._init_common(spec, reference, profile, rng, noise)
+        self._init_common(spec, reference, profile, agent_id)
         pos, psi = initial_pose(self.path.planar, spec.initial)
         state = QuadrotorState(position=np.array([pos[0], pos[1], self.path.altitude]), yaw=psi)
-        self.model = Quadrotor(state, spec.params)
+        where = f"vehicles.{spec.name}"
+        self.model = registry.build(
+            "aircraft_model", spec.model, f"{where}.model", state=state, params=spec.params
+        )
         self.model.disturbance = np.array(spec.disturbance_mps2, dtype=float)
-        self.law = QuadrotorPathFollowing(
-            self.path, profile, spec.gains, spec.observer, spec.initial.gamma
+        self.law = registry.build(
+            "aircraft_guidance",
+            spec.guidance,
+            f"{where}.guidance",
+            path=self.path,
+            speed_profile=profile,
+            gains=spec.gains,
+            observer_gains=spec.observer,
+            gamma0=spec.initial.gamma,
         )
         dt = 1.0 / physics_hz
-        self.p_ctrl = _period(physics_hz, spec.rates.control_hz)
-        self.p_gnss = _period(physics_hz, spec.sensors.gnss.rate_hz)
+        self.p_ctrl = period(physics_hz, spec.rates.control_hz)
+        self.p_gnss = period(physics_hz, spec.sensors.gnss.rate_hz)
         self.dt_ctrl = self.p_ctrl * dt
-        gnss = spec.sensors.gnss
+        sensors = spec.sensors
+        self.gnss = GNSSReceiver(sensors.gnss, rng, noise)
+        self.imu = IMU(sensors.imu, rng, noise)
+        self.ahrs = AHRS(sensors.ahrs, rng, noise)
         self.nav = NavigationFilter(
-            noisy(state.position, gnss.position_std_m, rng, noise),
+            self.gnss.position(state.position),
             np.zeros(3),
-            spec.sensors.imu.accel_std_mps2,
-            gnss.position_std_m,
-            gnss.velocity_std_mps,
+            sensors.imu.accel_std_mps2,
+            sensors.gnss.position_std_m,
+            sensors.gnss.velocity_std_mps,
         )
 
     def _own_path(self, reference: Path) -> Path:
         planar = FormationPath(reference, (self.spec.mu[0], self.spec.mu[1], 0.0))
         return Elevated(planar, self.spec.altitude_m + self.spec.mu[2])
 
-    def estimated_pose(self):
+    def estimated_pose(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """The pose the drone's navigation gives: filtered position, AHRS attitude (noisy)."""
-        s, ahrs = self.model.state, self.spec.sensors.ahrs
-        att = noisy((s.roll, s.pitch, s.yaw), ahrs.angle_std_deg * DEG, self.rng, self.noise)
+        s = self.model.state
+        att = self.ahrs.angles((s.roll, s.pitch, s.yaw))
         return tuple(float(v) for v in self.nav.position), tuple(float(a) for a in att)
 
-    def on_tick(self, k: int, t: float) -> None:
-        s, cfg = self.model.state, self.spec.sensors
+    def on_tick(self, ctx: TickContext) -> None:
+        k, t = ctx.k, ctx.t
+        s = self.model.state
         if k % self.p_ctrl == 0:
-            accel = noisy(self.model.acceleration(), cfg.imu.accel_std_mps2, self.rng, self.noise)
-            self.nav.predict(accel, self.dt_ctrl)
+            self.nav.predict(self.imu.acceleration(self.model.acceleration()), self.dt_ctrl)
         if k % self.p_gnss == 0:
-            fix = noisy(s.position, cfg.gnss.position_std_m, self.rng, self.noise)
-            vel = noisy(s.velocity, cfg.gnss.velocity_std_mps, self.rng, self.noise)
-            if self.faults is not None:
-                fix = self.faults.gnss(self.name, t, fix)
-                vel = None if fix is None else vel
-            self.nav.correct(fix, vel)
+            fix = self.gnss_filter(t, self.gnss.position(s.position))
+            vel = self.gnss.velocity(s.velocity)
+            self.nav.correct(fix, None if fix is None else vel)
         if k % self.p_ctrl == 0:
             cmd = self.law.step(
                 self.nav.position, self.nav.velocity, self.dt_ctrl, self.v_coord, self.v_coord_dot
@@ -366,22 +423,23 @@ class QuadrotorAgent(VehicleAgent):
             self.command = (float(np.linalg.norm(cmd.accel_mps2)), cmd.yaw_rad)
             self._gamma_time = t + self.dt_ctrl
 
-    def physics(self, dt: float, current: tuple[float, float]) -> None:
+    def physics(self, dt: float, env: Environment) -> None:
         self.model.step(dt)
 
     @property
     def position_xy(self) -> tuple[float, float]:
         return float(self.model.state.position[0]), float(self.model.state.position[1])
 
-    def record(self, t: float, current: tuple[float, float]) -> tuple[float, ...]:
+    def sample(self, t: float, env: Environment) -> VehicleSample:
         s = self.model.state
         gamma = self.gamma_at(t)
         p_d = self.path.position(gamma)
         err = s.position - p_d
         est = self.law.disturbance_estimate
-        return self._row(
+        position = tuple(float(v) for v in s.position)
+        row = self._row(
             t,
-            tuple(float(v) for v in s.position),
+            position,
             s.yaw,
             float(np.linalg.norm(s.velocity)),
             gamma,
@@ -390,7 +448,11 @@ class QuadrotorAgent(VehicleAgent):
             float(np.linalg.norm(err)),
             tuple(float(v) for v in est),
         )
+        return VehicleSample(self.name, self.kind, position, (s.roll, s.pitch, s.yaw), row)
 
     def stop(self) -> None:
         """Dropped out: the inner loop holds a hover where the drone is."""
         self.model.set_reference(-self.model.state.velocity, self.model.state.yaw)
+
+
+AGENTS: dict[str, type[VehicleAgent]] = {"asv": ASVAgent, "quadrotor": QuadrotorAgent}

@@ -18,15 +18,16 @@ import math
 from collections import deque
 from dataclasses import dataclass
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
+
+from encircle.geometry.frames import body_to_world
+from encircle.schema import Settings
 
 DEG = math.pi / 180.0
 
 
-class ASVLimits(BaseModel):
+class ASVLimits(Settings):
     """Reference limits applied by the inner loop (both models)."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     surge_max_mps: float = Field(0.7, gt=0, description="surge-speed reference cap [m/s] (lab)")
     surge_min_mps: float = Field(
@@ -37,38 +38,33 @@ class ASVLimits(BaseModel):
     )
 
 
-class MedusaParams(BaseModel):
-    """Medusa-class ASV, lab simulator parameters (facts.md)."""
+class MedusaParams(Settings):
+    """A Medusa-class ASV's 3-DOF model, thrusters and inner loops (named set: ``medusa``)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    mass_kg: float = Field(30.0, gt=0, description="rigid-body mass [kg]")
-    inertia_z_kgm2: float = Field(4.14, gt=0, description="yaw inertia Iz [kg m^2]")
-    added_mass_surge_kg: float = Field(20.0, ge=0, description="X_udot, added to M [kg]")
-    added_mass_sway_kg: float = Field(30.0, ge=0, description="Y_vdot, added to M [kg]")
-    added_inertia_yaw_kgm2: float = Field(0.5, ge=0, description="N_rdot, added [kg m^2]")
-    damping_surge_lin: float = Field(0.0, le=0, description="Xu [N s/m]")
-    damping_sway_lin: float = Field(-55.1, le=0, description="Yv [N s/m]")
-    damping_yaw_lin: float = Field(-4.14, le=0, description="Nr [N m s/rad]")
-    damping_surge_quad: float = Field(-27.5, le=0, description="Xuu [N s^2/m^2]")
-    damping_sway_quad: float = Field(-101.0, le=0, description="Yvv [N s^2/m^2]")
-    damping_yaw_quad: float = Field(-6.23, le=0, description="Nrr [N m s^2/rad^2]")
-    thruster_lateral_m: float = Field(
-        0.15, gt=0, description="lateral arm of each thruster |y| [m]"
-    )
-    thruster_max_n: float = Field(36.0, gt=0, description="thrust limit of each thruster [N]")
+    mass_kg: float = Field(gt=0, description="rigid-body mass [kg]")
+    inertia_z_kgm2: float = Field(gt=0, description="yaw inertia Iz [kg m^2]")
+    added_mass_surge_kg: float = Field(ge=0, description="X_udot, added to M [kg]")
+    added_mass_sway_kg: float = Field(ge=0, description="Y_vdot, added to M [kg]")
+    added_inertia_yaw_kgm2: float = Field(ge=0, description="N_rdot, added [kg m^2]")
+    damping_surge_lin: float = Field(le=0, description="Xu [N s/m]")
+    damping_sway_lin: float = Field(le=0, description="Yv [N s/m]")
+    damping_yaw_lin: float = Field(le=0, description="Nr [N m s/rad]")
+    damping_surge_quad: float = Field(le=0, description="Xuu [N s^2/m^2]")
+    damping_sway_quad: float = Field(le=0, description="Yvv [N s^2/m^2]")
+    damping_yaw_quad: float = Field(le=0, description="Nrr [N m s^2/rad^2]")
+    thruster_lateral_m: float = Field(gt=0, description="lateral arm of each thruster |y| [m]")
+    thruster_max_n: float = Field(gt=0, description="thrust limit of each thruster [N]")
     thruster_pole_rps: float = Field(
-        7.2115, gt=0, description="first-order thruster pole [rad/s] (tau = 1/pole)"
+        gt=0, description="first-order thruster pole [rad/s] (tau = 1/pole)"
     )
-    thruster_delay_s: float = Field(0.345, ge=0, description="thruster transport delay [s]")
-    surge_kp: float = Field(6.034, ge=0, description="surge PI proportional gain [N/(m/s)]")
-    surge_ki: float = Field(0.997, ge=0, description="surge PI integral gain [N/m]")
+    thruster_delay_s: float = Field(ge=0, description="thruster transport delay [s]")
+    surge_kp: float = Field(ge=0, description="surge PI proportional gain [N/(m/s)]")
+    surge_ki: float = Field(ge=0, description="surge PI integral gain [N/m]")
     yaw_rate_kp: float = Field(
-        0.16, ge=0, description="yaw-rate PI proportional gain [N m/(deg/s)] (lab units)"
+        ge=0, description="yaw-rate PI proportional gain [N m/(deg/s)] (lab units)"
     )
-    yaw_rate_ki: float = Field(0.04444, ge=0, description="yaw-rate PI integral gain [N m/deg]")
+    yaw_rate_ki: float = Field(ge=0, description="yaw-rate PI integral gain [N m/deg]")
     damping_feedforward: bool = Field(
-        True,
         description="add the model's surge damping at the reference to the surge PI output (a "
         "feed-forward the lab PI lacks: without it the surge loop settles 20 % short after 20 s)."
         " Not applied to yaw: there the sway coupling (m_u - m_v) u v makes the damping model "
@@ -88,8 +84,14 @@ class ASVState:
     r: float = 0.0  # [rad/s] yaw rate
 
     def ground_velocity(self, current: tuple[float, float]) -> tuple[float, float]:
-        c, s = math.cos(self.psi), math.sin(self.psi)
-        return c * self.u - s * self.v + current[0], s * self.u + c * self.v + current[1]
+        vx, vy = body_to_world(self.u, self.v, self.psi)
+        return vx + current[0], vy + current[1]
+
+
+def _medusa() -> MedusaParams:
+    from encircle.vehicles.params.medusa import MEDUSA
+
+    return MEDUSA
 
 
 def _clip(value: float, lo: float, hi: float) -> float:
@@ -171,7 +173,7 @@ class MedusaDynamic:
         physics_dt: float = 0.01,
     ) -> None:
         self.state = state
-        self.params = p = params or MedusaParams()
+        self.params = p = params if params is not None else _medusa()
         self.limits = limits or ASVLimits()
         self.m_u = p.mass_kg + p.added_mass_surge_kg
         self.m_v = p.mass_kg + p.added_mass_sway_kg
@@ -236,8 +238,8 @@ class MedusaDynamic:
             + p.damping_yaw_quad * abs(r) * r
             + torque_yaw
         ) / self.m_r
-        c, s = math.cos(psi), math.sin(psi)
-        return c * u - s * v + cx, s * u + c * v + cy, r, du, dv, dr
+        vx, vy = body_to_world(u, v, psi)
+        return vx + cx, vy + cy, r, du, dv, dr
 
     def step(self, dt: float, current: tuple[float, float]) -> None:
         port = self.thrusters[0].step(dt)

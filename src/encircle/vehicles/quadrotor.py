@@ -16,31 +16,28 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
-from encircle.geometry.frames import GRAVITY, rot_zyx, wrap_angle
+from encircle.geometry.frames import GRAVITY, rot_zyx, world_to_body, wrap_angle
+from encircle.schema import Settings
 
 
-class QuadrotorParams(BaseModel):
-    """Iris-like quadrotor (PX4 SITL model, facts.md) and its inner-loop response."""
+class QuadrotorParams(Settings):
+    """A quadrotor airframe and its inner-loop response (named set: ``iris``)."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    mass_kg: float = Field(1.5, gt=0, description="mass [kg]")
-    thrust_max_n: float = Field(41.4, gt=0, description="total thrust limit, 4 x 10.34 N [N]")
+    mass_kg: float = Field(gt=0, description="mass [kg]")
+    thrust_max_n: float = Field(gt=0, description="total thrust limit, 4 x 10.34 N [N]")
     tilt_max_deg: float = Field(
-        45.0, gt=0, lt=90, description="largest tilt the inner loop commands [deg] (PX4 default)"
+        gt=0, lt=90, description="largest tilt the inner loop commands [deg] (PX4 default)"
     )
     attitude_time_constant_s: float = Field(
-        0.1, gt=0, description="roll/pitch closed-loop time constant [s]"
+        gt=0, description="roll/pitch closed-loop time constant [s]"
     )
-    yaw_time_constant_s: float = Field(0.3, gt=0, description="yaw closed-loop time constant [s]")
+    yaw_time_constant_s: float = Field(gt=0, description="yaw closed-loop time constant [s]")
     yaw_rate_max_rps: float = Field(
-        1.5, gt=0, description="largest yaw rate the inner loop commands [rad/s]"
+        gt=0, description="largest yaw rate the inner loop commands [rad/s]"
     )
-    thrust_time_constant_s: float = Field(
-        0.02, gt=0, description="thrust (motor) time constant [s]"
-    )
+    thrust_time_constant_s: float = Field(gt=0, description="thrust (motor) time constant [s]")
 
 
 @dataclass
@@ -56,6 +53,12 @@ class QuadrotorState:
 
     def rotation(self) -> np.ndarray:
         return rot_zyx(self.roll, self.pitch, self.yaw)
+
+
+def _iris() -> QuadrotorParams:
+    from encircle.vehicles.params.iris import IRIS
+
+    return IRIS
 
 
 def attitude_setpoint(
@@ -76,8 +79,8 @@ def attitude_setpoint(
     # Z-Y-X: R = Rz(yaw) Ry(pitch) Rx(roll), so Rz(-yaw) b3 = [cos r sin p, -sin r, cos r cos p];
     # solving for roll and pitch keeps the commanded yaw exact under any tilt.
     b3 = f / np.linalg.norm(f)
-    c, s = math.cos(yaw_des), math.sin(yaw_des)
-    vx, vy, vz = c * b3[0] + s * b3[1], -s * b3[0] + c * b3[1], b3[2]
+    vx, vy = world_to_body(b3[0], b3[1], yaw_des)
+    vz = b3[2]
     roll = math.asin(max(-1.0, min(1.0, -vy)))
     pitch = math.atan2(vx, vz)
     return thrust, roll, pitch, wrap_angle(yaw_des)
@@ -91,7 +94,7 @@ class Quadrotor:
 
     def __init__(self, state: QuadrotorState, params: QuadrotorParams | None = None) -> None:
         self.state = state
-        self.params = params or QuadrotorParams()
+        self.params = params if params is not None else _iris()
         if state.thrust == 0.0:  # start in hover
             state.thrust = self.params.mass_kg * GRAVITY
         self._setpoint = (state.thrust, state.roll, state.pitch, state.yaw)

@@ -190,5 +190,7 @@ def corpus(
         rotation = float(rng.uniform(0.0, TWO_PI))
         outline = generate(family, shape_seed, perimeter, rotation)
         actual = float(shapely.LinearRing(outline).length)
-        out.append(CorpusShape(f"{i:03d}-{family}-{actual:.0f}m", family, shape_seed, actual, outline))
+        out.append(
+            CorpusShape(f"{i:03d}-{family}-{actual:.0f}m", family, shape_seed, actual, outline)
+        )
     return out

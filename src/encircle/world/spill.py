@@ -16,35 +16,45 @@ polygon for metrics and figures only. No vehicle reads it; they see the spill th
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import cv2
 import numpy as np
 from contourpy import contour_generator
+from pydantic import Field
 from scipy.ndimage import gaussian_filter, map_coordinates
 
+from encircle.schema import Settings
 
-@dataclass
-class SpillConfig:
-    resolution_m: float = 0.25
-    margin_m: float = 30.0  # raster border around the initial outline (room for diffusion)
-    threshold: float = 0.5  # the boundary is the iso-contour at this concentration
-    diffusivity_m2ps: float = 0.002
-    wind_drift_factor: float = 0.03
-    edge_width_m: float = 0.5  # initial smoothing of the indicator (sub-cell boundary)
+
+class SpillFieldConfig(Settings):
+    """The spill field's settings: raster, detection threshold, spreading and drift."""
+
+    resolution_m: float = Field(0.25, gt=0, description="raster cell size [m]")
+    margin_m: float = Field(
+        30.0, ge=0, description="raster border around the initial outline (room to spread) [m]"
+    )
+    threshold: float = Field(0.5, gt=0, lt=1, description="concentration seen as spill")
+    diffusivity_m2ps: float = Field(0.002, ge=0, description="diffusivity K [m^2/s]")
+    wind_drift_factor: float = Field(
+        0.03, ge=0, le=0.2, description="share of the wind speed the slick drifts at"
+    )
+    edge_width_m: float = Field(
+        0.5, ge=0, description="initial smoothing of the outline's indicator (sub-cell edge) [m]"
+    )
+    update_hz: float = Field(1.0, gt=0, description="rate at which the field evolves [Hz]")
 
 
 class SpillField:
     def __init__(
         self,
         outline: np.ndarray,
-        config: SpillConfig | None = None,
+        config: SpillFieldConfig | None = None,
         current: Callable[[np.ndarray, np.ndarray, float], tuple] | tuple = (0.0, 0.0),
         wind=(0.0, 0.0),
     ) -> None:
         """``outline`` (N, 2) world metres; ``current`` a constant ``(east, north)`` [m/s] or a
         function ``(x, y, t) -> (u, v)`` arrays for a spatially varying one."""
-        self.config = cfg = config or SpillConfig()
+        self.config = cfg = config or SpillFieldConfig()
         outline = np.asarray(outline, dtype=float)
         lo = outline.min(axis=0) - cfg.margin_m
         hi = outline.max(axis=0) + cfg.margin_m

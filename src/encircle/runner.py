@@ -17,10 +17,10 @@ import numpy as np
 from encircle.analysis.coordination_plots import plot_coordination
 from encircle.analysis.metrics import mission_metrics
 from encircle.analysis.plots import plot_errors, plot_xy
-from encircle.sim.agents import RECORD_FIELDS
-from encircle.sim.engine import Simulation, SimulationResult
-from encircle.sim.loading import scenario_to_yaml
-from encircle.sim.scenario import Scenario
+from encircle.config.loading import scenario_to_yaml
+from encircle.config.scenario import Scenario
+from encircle.records import RECORD_FIELDS, SimulationResult
+from encircle.sim.engine import Simulation
 
 
 def _atomic_write(path: FsPath, text: str) -> None:
@@ -81,17 +81,18 @@ def run_scenario(
     """
     start = time.perf_counter()
     sim = Simulation(scenario)
-    log = None
+    recorders = []
     if out is not None and scenario.outputs.mcap:
         from encircle.io.mcap_log import McapLog
 
         out.mkdir(parents=True, exist_ok=True)
-        log = McapLog(out / "run.mcap", sim, scenario.outputs.log_image_every_s)
+        names = [v.name for v in scenario.vehicles]
+        recorders.append(McapLog(out / "run.mcap", names, scenario.outputs.log_image_every_s))
     try:
-        result = sim.run(progress=progress, on_record=log.on_record if log else None)
+        result = sim.run(progress=progress, recorders=recorders)
     finally:
-        if log is not None:
-            log.close()
+        for recorder in recorders:
+            recorder.close()
     wall = time.perf_counter() - start
     metrics = mission_metrics(result, wall)
     if out is not None:

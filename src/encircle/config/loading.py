@@ -13,12 +13,12 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from encircle.sim.builtins import BUILTINS
-from encircle.sim.scenario import Scenario
+from encircle import registry
+from encircle.config.builtins import BUILTINS
+from encircle.config.scenario import ASVSpec, Scenario
+from encircle.errors import FaultError, OutlineError, PluginError, ScenarioError
 
-
-class ScenarioError(ValueError):
-    """An invalid scenario, file or override; the message is meant for the user as is."""
+__all__ = ["ScenarioError", "apply_override", "load_scenario", "scenario_to_yaml"]
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:
@@ -77,15 +77,38 @@ def _describe(err: dict, data: Any) -> str:
 
 
 def validate_scenario(data: Any, source: str = "scenario") -> Scenario:
+    """A validated scenario, its plug-ins resolved and their parameters complete."""
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: expected a mapping of scenario fields at the top level")
     try:
-        return Scenario.model_validate(data)
+        scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         errors = exc.errors()
         first = _describe(errors[0], data)
         more = f" (and {len(errors) - 1} more problem(s))" if len(errors) > 1 else ""
         raise ScenarioError(f"{source}: {first}{more}") from None
+    try:
+        _validate_plugins(scenario)
+    except PluginError as exc:
+        raise ScenarioError(f"{source}: {exc}") from None
+    return scenario
+
+
+def _validate_plugins(scenario: Scenario) -> None:
+    """Resolve every part a scenario names (registered, entry point or import path), check its
+    contract and parameters, and write the complete parameters back."""
+    for i, v in enumerate(scenario.vehicles):
+        where = f"vehicles[{i}]"
+        if isinstance(v, ASVSpec):
+            v.model = registry.validate("vessel_model", v.model, f"{where}.model")
+            v.guidance = registry.validate("vessel_guidance", v.guidance, f"{where}.guidance")
+        else:
+            v.model = registry.validate("aircraft_model", v.model, f"{where}.model")
+            v.guidance = registry.validate("aircraft_guidance", v.guidance, f"{where}.guidance")
+            v.detector = registry.validate("detector", v.detector, f"{where}.detector")
+    if scenario.spill is not None:
+        scenario.spill.model = registry.validate("spill_model", scenario.spill.model, "spill.model")
+    registry.resolve("mission", scenario.mission.kind, "mission.kind")
 
 
 def load_scenario_data(name_or_path: str) -> tuple[dict, str]:
@@ -185,7 +208,7 @@ def load_scenario(
         for assignment in overrides:
             apply_override(data, assignment)
     if faults:
-        from encircle.sim.faults import FaultError, load_faults
+        from encircle.config.faults import load_faults
 
         data = validate_scenario(data, source).model_dump(mode="json")
         for item in faults:
@@ -199,7 +222,7 @@ def load_scenario(
         data["duration_s"] = duration_s
     scenario = validate_scenario(data, source)
     if scenario.spill is not None and scenario.spill.outline is not None:
-        from encircle.io.outline import OutlineError, read_outline
+        from encircle.io.outline import read_outline
 
         base = FsPath(name_or_path).parent if FsPath(name_or_path).exists() else FsPath(".")
         outline = FsPath(scenario.spill.outline)

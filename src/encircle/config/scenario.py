@@ -1,15 +1,21 @@
 """The scenario file: every parameter of a mission, validated, with units (YAML on disk).
 
-``encircle scenarios show NAME`` prints a scenario with every default explicit; ``encircle run``
-accepts that file back unchanged. Field descriptions carry the units.
+A section is the component's own settings model wherever the component has one (the planner's
+``PlannerConfig``, a link's ``LinkConfig``, the gains, the vehicle parameters, the camera):
+defined once, beside the algorithm. ``encircle scenarios show NAME`` prints a scenario with
+every default explicit; ``encircle run`` accepts that file back unchanged. Field descriptions
+carry the units.
 """
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+import numpy as np
+from pydantic import BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
+from encircle.config.faults import FaultSpec
+from encircle.config.paths import LawnMowerSpec, PathSpec
 from encircle.control.gains import (
     ASVPathFollowingGains,
     CurrentObserverGains,
@@ -17,23 +23,39 @@ from encircle.control.gains import (
     QuadrotorPathFollowingGains,
 )
 from encircle.coordination.event_triggered import ETCGains
-from encircle.coordination.graph import CommunicationGraph, GraphError
-from encircle.sim.faults import FaultSpec
-from encircle.sim.paths_spec import LawnMowerSpec, PathSpec
+from encircle.coordination.graph import CommunicationGraph
+from encircle.coordination.network import LinkConfig
+from encircle.errors import GraphError
+from encircle.missions.search import SearchConfig
+from encircle.perception.camera import CameraConfig
+from encircle.perception.rendering import RenderConfig
+from encircle.planning.planner import PlannerConfig
+from encircle.registry import PluginSpec
+from encircle.schema import Section
 from encircle.vehicles.asv import ASVLimits, MedusaParams
+from encircle.vehicles.params import expand_named
 from encircle.vehicles.quadrotor import QuadrotorParams
 from encircle.vehicles.sensors import AHRSConfig, DVLConfig, GNSSConfig, IMUConfig
+from encircle.world.spill import SpillFieldConfig
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+def _plugin(value: Any) -> Any:
+    """A plug-in may be named by a string alone: ``model: dynamic``."""
+    return {"type": value} if isinstance(value, str) else value
 
 
-class SimulationSpec(_Model):
-    physics_hz: float = Field(100.0, gt=0, description="physics integration rate [Hz]")
+Plugin = Annotated[PluginSpec, BeforeValidator(_plugin)]
+
+
+def plugin_field(default: str, description: str) -> Any:
+    return Field(default_factory=lambda: PluginSpec(type=default), description=description)
+
+
+class SimulationSpec(Section):
+    physics_hz: float = Field(100.0, gt=0, le=10000, description="physics integration rate [Hz]")
     record_hz: float = Field(10.0, gt=0, description="rate of the recorded time series [Hz]")
     sensor_noise: bool = Field(True, description="add sensor noise (off: ideal navigation)")
     convergence_threshold_m: float = Field(
@@ -41,12 +63,12 @@ class SimulationSpec(_Model):
     )
 
 
-class OriginSpec(_Model):
+class OriginSpec(Section):
     lat: float = Field(ge=-90, le=90, description="latitude of the local frame's origin [deg]")
     lon: float = Field(ge=-180, le=180, description="longitude of the local frame's origin [deg]")
 
 
-class WorldSpec(_Model):
+class WorldSpec(Section):
     current: Vec2 = Field((0.0, 0.0), description="ocean current [east, north] [m/s]")
     current_gradient: tuple[Vec2, Vec2] = Field(
         ((0.0, 0.0), (0.0, 0.0)),
@@ -59,38 +81,31 @@ class WorldSpec(_Model):
     )
 
 
-class SearchSpec(_Model):
-    """The drone's search pattern before it first sees the spill (encircling missions)."""
-
-    auto: bool = Field(
-        True,
-        description="derive a lawn-mower from the spill: it starts outside the spill, near it, "
-        "and crosses it; false: fly mission.path",
-    )
-    standoff_m: float = Field(
-        40.0, gt=0, description="how far outside the spill's extent the search starts [m]"
-    )
-    spacing_m: float = Field(26.5, gt=0, description="distance between legs [m]")
-    n_legs: int = Field(4, ge=1, description="number of legs")
-    heading_deg: float = Field(0.0, description="direction of the first leg [deg from east]")
-
-
-class MissionSpec(_Model):
-    kind: Literal["follow", "encircle"] = Field(
-        "follow", description="follow the given path, or search and encircle the spill (sec. 8.3)"
+class MissionSpec(Section):
+    kind: str = Field(
+        "follow",
+        description="follow: the given path; encircle: search and encircle the spill (sec. "
+        "8.3); or a mission plug-in ('module:Class')",
     )
     path: PathSpec = Field(default_factory=LawnMowerSpec, description="the reference path C")
-    speed_mps: float = Field(0.5, gt=0, description="desired speed V along the reference [m/s]")
-    laps: float = Field(1.2, gt=0, description="encircling: laps of the spill before the end")
-    search: SearchSpec = Field(default_factory=SearchSpec)
+    speed_mps: float = Field(
+        0.5, gt=0, le=50, description="desired speed V along the reference [m/s]"
+    )
+    laps: float = Field(1.2, gt=0, le=1000, description="encircling: laps of the spill")
+    search: SearchConfig = Field(default_factory=SearchConfig)
     spill_side: Literal["left", "right"] = Field(
         "right", description="encircling: side of the direction of travel where the spill lies"
     )
 
 
-class SpillSpec(_Model):
-    """The spill: a built-in outline or a user's file, then advection and diffusion."""
+class SpillSpec(SpillFieldConfig):
+    """The spill: a built-in outline or a user's file, then the field's own settings."""
 
+    model_config = ConfigDict(frozen=False)
+
+    model: Plugin = plugin_field(
+        "advection_diffusion", "the spill model: advection_diffusion or a plug-in"
+    )
     outline: str | None = Field(
         None,
         description="outline file: GeoJSON polygon (lon/lat) or CSV of x, y [m]; null: the "
@@ -103,57 +118,22 @@ class SpillSpec(_Model):
     crease_depth: float = Field(
         0.1, ge=0, lt=0.5, description="built-in shape: depth of the crease, share of the radius"
     )
-    resolution_m: float = Field(0.25, gt=0, description="raster cell size [m]")
-    threshold: float = Field(0.5, gt=0, lt=1, description="concentration seen as spill")
-    diffusivity_m2ps: float = Field(0.002, ge=0, description="diffusivity K [m^2/s]")
-    wind_drift_factor: float = Field(0.03, ge=0, le=0.2, description="share of the wind drift")
-    update_hz: float = Field(1.0, gt=0, description="rate at which the field evolves [Hz]")
+
+    def field_config(self) -> SpillFieldConfig:
+        """The spill field's own settings (the fields this section shares with it)."""
+        return SpillFieldConfig(**self.model_dump(include=set(SpillFieldConfig.model_fields)))
 
 
-class PlannerSpec(_Model):
-    """The drone's online planner (sec. 6; Table A1)."""
-
-    rate_hz: float = Field(1.0, gt=0, description="re-planning rate [Hz]")
-    neighbour_radius_m: float = Field(0.6, gt=0, description="N_J of Algorithm 3 [m]")
-    lam: float = Field(0.05, ge=0, description="lambda: weight of int |C'|^2 (eq. 58)")
-    beta: float = Field(0.01, ge=0, description="beta: weight of int |C''|^2 (eq. 58)")
-    rho_m: float = Field(4.0, gt=0, description="metres per control point (eq. 56)")
-    min_points: int = Field(15, ge=4, description="fewest ordered points for a re-plan")
-    max_range_m: float = Field(80.0, gt=0, description="farther boundary points are dropped [m]")
-    max_curvature_per_m: float = Field(1.0, gt=0, description="a tighter bend is refused [1/m]")
-    held_control_points_extra: int = Field(
-        3, ge=0, le=3, description="add eq. 62's held points back to N_C (0: eq. 56 literally)"
-    )
-    max_control_points: int = Field(60, ge=4, description="cap on N_C per fit")
-    acquisition_range_m: float = Field(
-        10.0, gt=0, description="first sight: start once the boundary is this close ahead [m]"
-    )
-    acquisition_min_area_m2: float = Field(
-        50.0, ge=0, description="first sight: the red region must cover this much sea [m^2]"
-    )
-    consistency_m: float = Field(
-        3.0,
-        gt=0,
-        description="encircling: a new boundary farther than this from the last plan "
-        "(median, where they overlap) is another red patch and is refused [m]",
-    )
-    drift_compensation: bool = Field(
-        True,
-        description="move each boundary point by the team's current estimate times the time "
-        "until the drone gets there (beyond the paper; false: the paper's planner)",
-    )
-
-
-class OutputsSpec(_Model):
+class OutputsSpec(Section):
     mcap: bool = Field(True, description="write the run's log as run.mcap (Foxglove schemas)")
     log_image_every_s: float = Field(
         5.0, gt=0, description="period of the camera images in the log [s]"
     )
     animation: bool = Field(True, description="write an animated GIF of the mission")
-    animation_frames: int = Field(60, ge=2, description="frames of the GIF")
+    animation_frames: int = Field(60, ge=2, le=2000, description="frames of the GIF")
 
 
-class InitialSpec(_Model):
+class InitialSpec(Section):
     """Where a vehicle starts. ``frame: path`` is relative to its desired start point."""
 
     frame: Literal["path", "world"] = Field(
@@ -166,64 +146,66 @@ class InitialSpec(_Model):
     gamma: float = Field(0.0, description="initial path parameter of the virtual target")
 
 
-class ASVSensorsSpec(_Model):
+class ASVSensorsSpec(Section):
     gnss: GNSSConfig = Field(default_factory=GNSSConfig)
     dvl: DVLConfig = Field(default_factory=DVLConfig)
     ahrs: AHRSConfig = Field(default_factory=AHRSConfig)
 
 
-class ASVRatesSpec(_Model):
+class ASVRatesSpec(Section):
     control_hz: float = Field(10.0, gt=0, description="path-following law and observer [Hz]")
     inner_loop_hz: float = Field(10.0, gt=0, description="surge and yaw-rate PI loops [Hz]")
 
 
-class ASVSpec(_Model):
+class ASVSpec(Section):
     """An autonomous surface vessel (Medusa class)."""
 
     kind: Literal["asv"] = "asv"
     name: str = Field(min_length=1, description="unique vehicle name")
-    model: Literal["kinematic", "dynamic"] = Field(
-        "dynamic", description="kinematic (eqs. 8-9) or Medusa 3-DOF dynamics"
+    model: Plugin = plugin_field(
+        "dynamic", "kinematic (eqs. 8-9), dynamic (Medusa 3-DOF) or a vessel-model plug-in"
+    )
+    guidance: Plugin = plugin_field(
+        "lyapunov", "path-following law: lyapunov (eqs. 13-22) or a plug-in"
     )
     mu: Vec3 = Field((0.0, 0.0, 0.0), description="formation vector [along, left, up] [m]")
     initial: InitialSpec = Field(default_factory=InitialSpec)
     gains: ASVPathFollowingGains = Field(default_factory=ASVPathFollowingGains)
     observer: CurrentObserverGains = Field(default_factory=CurrentObserverGains)
     limits: ASVLimits = Field(default_factory=ASVLimits)
-    medusa: MedusaParams = Field(default_factory=MedusaParams)
+    medusa: Annotated[MedusaParams, BeforeValidator(expand_named("vessel"))] = Field(
+        "medusa", validate_default=True, description="the dynamic model's parameters, or a set"
+    )
     sensors: ASVSensorsSpec = Field(default_factory=ASVSensorsSpec)
     rates: ASVRatesSpec = Field(default_factory=ASVRatesSpec)
 
 
-class QuadSensorsSpec(_Model):
+class QuadSensorsSpec(Section):
     gnss: GNSSConfig = Field(default_factory=lambda: GNSSConfig(position_std_m=0.1))
     imu: IMUConfig = Field(default_factory=IMUConfig)
     ahrs: AHRSConfig = Field(default_factory=lambda: AHRSConfig(rate_hz=50.0, angle_std_deg=0.2))
 
 
-class CameraSpec(_Model):
-    """The drone's fixed camera (paper sec. 7, eq. 71)."""
-
-    width_px: int = Field(640, gt=0)
-    height_px: int = Field(480, gt=0)
-    fx: float = Field(381.4, gt=0, description="f_d s_x [px]")
-    fy: float = Field(381.4, gt=0, description="f_d s_y [px]")
-    cx: float = Field(320.5, description="[px]")
-    cy: float = Field(240.5, description="[px]")
-    mount_offset_m: Vec3 = Field((0.0, 0.0, -0.021), description="position in the body [m]")
-    mount_pitch_deg: float = Field(-45.0, ge=-90, le=90, description="optical-axis pitch [deg]")
-
-
-class QuadRatesSpec(_Model):
+class QuadRatesSpec(Section):
     control_hz: float = Field(50.0, gt=0, description="path-following law and observers [Hz]")
 
 
-class QuadrotorSpec(_Model):
+class CameraSpec(CameraConfig):
+    """The drone's fixed camera (paper sec. 7, eq. 71) and how the simulation renders it."""
+
+    render: RenderConfig = Field(default_factory=RenderConfig)
+
+
+class QuadrotorSpec(Section):
     """A quadrotor (Iris class) flying at constant altitude."""
 
     kind: Literal["quadrotor"] = "quadrotor"
     name: str = Field(min_length=1, description="unique vehicle name")
-    altitude_m: float = Field(30.0, gt=0, description="flight altitude above the sea [m]")
+    model: Plugin = plugin_field("px4_lag", "px4_lag (eq. 10 + lagged attitude) or a plug-in")
+    guidance: Plugin = plugin_field(
+        "lyapunov", "path-following law: lyapunov (eqs. 23-38) or a plug-in"
+    )
+    altitude_m: float = Field(30.0, gt=0, le=10000, description="flight altitude above the sea [m]")
     mu: Vec3 = Field((0.0, 0.0, 0.0), description="formation vector [along, left, up] [m]")
     initial: InitialSpec = Field(default_factory=InitialSpec)
     disturbance_mps2: Vec3 = Field(
@@ -231,37 +213,31 @@ class QuadrotorSpec(_Model):
     )
     gains: QuadrotorPathFollowingGains = Field(default_factory=QuadrotorPathFollowingGains)
     observer: DisturbanceObserverGains = Field(default_factory=DisturbanceObserverGains)
-    params: QuadrotorParams = Field(default_factory=QuadrotorParams)
+    params: Annotated[QuadrotorParams, BeforeValidator(expand_named("aircraft"))] = Field(
+        "iris", validate_default=True, description="the airframe's parameters, or a set"
+    )
     sensors: QuadSensorsSpec = Field(default_factory=QuadSensorsSpec)
     rates: QuadRatesSpec = Field(default_factory=QuadRatesSpec)
     camera: CameraSpec = Field(default_factory=CameraSpec)
+    detector: Plugin = Field(
+        default_factory=lambda: PluginSpec(type="red_hsv_canny", largest_only=False),
+        description="boundary detector: red_hsv_canny (sec. 7) or a plug-in; every red region "
+        "goes on by default (a concave spill can show as several: a crescent's horns)",
+    )
 
 
 VehicleSpec = Annotated[ASVSpec | QuadrotorSpec, Field(discriminator="kind")]
 
 
-class LinkSpec(_Model):
-    """One radio link (both directions)."""
-
-    latency_s: float = Field(0.05, ge=0, description="transport delay [s]")
-    jitter_s: float = Field(0.0, ge=0, description="extra uniform delay in [0, jitter_s] [s]")
-    loss: float = Field(0.0, ge=0, le=1, description="independent loss probability")
-    burst_enter: float = Field(
-        0.0, ge=0, le=1, description="bursty loss (Gilbert-Elliott): P(good -> bad) per message"
-    )
-    burst_exit: float = Field(0.3, ge=0, le=1, description="P(bad -> good) per message")
-    burst_loss: float = Field(1.0, ge=0, le=1, description="loss probability in the bad state")
-    max_rate_hz: float | None = Field(
-        None, gt=0, description="most messages per second; faster ones are dropped (null: none)"
-    )
-
-
-class LinkOverride(LinkSpec):
+class LinkOverride(LinkConfig):
     between: tuple[str, str] = Field(description="the two vehicles this link joins")
 
+    def config(self) -> LinkConfig:
+        return LinkConfig(**self.model_dump(exclude={"between"}))
 
-class NetworkSpec(_Model):
-    default_link: LinkSpec = Field(default_factory=LinkSpec, description="every link's settings")
+
+class NetworkSpec(Section):
+    default_link: LinkConfig = Field(default_factory=LinkConfig, description="every link")
     links: list[LinkOverride] = Field(
         default_factory=list, description="settings of particular links, overriding the default"
     )
@@ -270,7 +246,7 @@ class NetworkSpec(_Model):
 Edge = tuple[str, str] | tuple[str, str, float]
 
 
-class CoordinationSpec(_Model):
+class CoordinationSpec(Section):
     """Cooperative path following (sec. 5): who talks to whom, and how often."""
 
     mode: Literal["event_triggered", "continuous"] = Field(
@@ -295,12 +271,12 @@ def _check_rate(physics_hz: float, rate_hz: float, where: str) -> None:
         )
 
 
-class Scenario(_Model):
+class Scenario(Section):
     """A complete mission."""
 
     name: str = Field(min_length=1, description="scenario name (used for the output folder)")
     description: str = Field("", description="what this scenario is")
-    seed: int = Field(0, ge=0, description="random seed (sensor noise); same seed, same metrics")
+    seed: int = Field(0, ge=0, lt=2**63, description="random seed; same seed, same metrics")
     duration_s: float = Field(gt=0, description="simulated time [s]")
     simulation: SimulationSpec = Field(default_factory=SimulationSpec)
     world: WorldSpec = Field(default_factory=WorldSpec)
@@ -311,11 +287,18 @@ class Scenario(_Model):
     )
     network: NetworkSpec = Field(default_factory=NetworkSpec)
     spill: SpillSpec | None = Field(None, description="the spill; needed by encircling missions")
-    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    planner: PlannerConfig = Field(default_factory=PlannerConfig)
     outputs: OutputsSpec = Field(default_factory=OutputsSpec)
     faults: list[FaultSpec] = Field(
         default_factory=list, description="faults injected during the run (see --faults)"
     )
+
+    @field_validator("name")
+    @classmethod
+    def _plain_name(cls, v: str) -> str:
+        if any(ch in v for ch in "/\\\0") or v in (".", ".."):
+            raise ValueError("must not contain '/', '\\' or be '.' or '..' (it names a folder)")
+        return v
 
     @model_validator(mode="after")
     def _consistent(self) -> Scenario:
@@ -325,19 +308,7 @@ class Scenario(_Model):
                 raise ValueError(
                     f"vehicles[{i}].name: {name!r} is used twice; names must be unique"
                 )
-        phys = self.simulation.physics_hz
-        _check_rate(phys, self.simulation.record_hz, "simulation.record_hz")
-        for i, v in enumerate(self.vehicles):
-            rates = {
-                "rates.control_hz": v.rates.control_hz,
-                "sensors.gnss.rate_hz": v.sensors.gnss.rate_hz,
-                "sensors.ahrs.rate_hz": v.sensors.ahrs.rate_hz,
-            }
-            if isinstance(v, ASVSpec):
-                rates["rates.inner_loop_hz"] = v.rates.inner_loop_hz
-                rates["sensors.dvl.rate_hz"] = v.sensors.dvl.rate_hz
-            for key, rate in rates.items():
-                _check_rate(phys, rate, f"vehicles[{i}].{key}")
+        self._check_rates()
         for k, fault in enumerate(self.faults):
             for name in (getattr(fault, "vehicle", None), *(getattr(fault, "between", None) or ())):
                 if name is not None and name not in names:
@@ -351,29 +322,78 @@ class Scenario(_Model):
                 raise ValueError("vehicles: an encircling mission needs a quadrotor with a camera")
             if len(self.vehicles) > 1 and self.coordination is None:
                 raise ValueError("coordination: a team encircling needs a communication graph")
-            _check_rate(phys, self.planner.rate_hz, "planner.rate_hz")
+            _check_rate(self.simulation.physics_hz, self.planner.rate_hz, "planner.rate_hz")
+        if self.coordination is not None:
+            self._check_graph(names)
+        return self
+
+    def _check_rates(self) -> None:
+        phys = self.simulation.physics_hz
+        _check_rate(phys, self.simulation.record_hz, "simulation.record_hz")
+        for i, v in enumerate(self.vehicles):
+            rates = {
+                "rates.control_hz": v.rates.control_hz,
+                "sensors.gnss.rate_hz": v.sensors.gnss.rate_hz,
+                "sensors.ahrs.rate_hz": v.sensors.ahrs.rate_hz,
+            }
+            if isinstance(v, ASVSpec):
+                rates["rates.inner_loop_hz"] = v.rates.inner_loop_hz
+                rates["sensors.dvl.rate_hz"] = v.sensors.dvl.rate_hz
+            for key, rate in rates.items():
+                _check_rate(phys, rate, f"vehicles[{i}].{key}")
+        if self.spill is not None:
+            _check_rate(phys, self.spill.update_hz, "spill.update_hz")
         if self.coordination is not None:
             _check_rate(phys, self.coordination.trigger_rate_hz, "coordination.trigger_rate_hz")
-            try:
-                graph = CommunicationGraph(names, self.coordination.edges)
-            except GraphError as exc:
-                raise ValueError(f"coordination.edges: {exc}") from None
-            linked = {frozenset(e[:2]) for e in graph.edges}
-            for k, link in enumerate(self.network.links):
-                if frozenset(link.between) not in linked:
-                    raise ValueError(
-                        f"network.links[{k}].between: {list(link.between)} is not an edge of "
-                        "coordination.edges"
-                    )
-        return self
+
+    def _check_graph(self, names: list[str]) -> None:
+        assert self.coordination is not None
+        try:
+            graph = CommunicationGraph(names, self.coordination.edges)
+        except GraphError as exc:
+            raise ValueError(f"coordination.edges: {exc}") from None
+        linked = {frozenset(e[:2]) for e in graph.edges}
+        for k, link in enumerate(self.network.links):
+            if frozenset(link.between) not in linked:
+                raise ValueError(
+                    f"network.links[{k}].between: {list(link.between)} is not an edge of "
+                    "coordination.edges"
+                )
 
     def graph(self) -> CommunicationGraph | None:
         if self.coordination is None:
             return None
         return CommunicationGraph([v.name for v in self.vehicles], self.coordination.edges)
 
-    def link_config(self, a: str, b: str) -> LinkSpec:
+    def link_config(self, a: str, b: str) -> LinkConfig:
         for link in self.network.links:
             if set(link.between) == {a, b}:
-                return link
+                return link.config()
         return self.network.default_link
+
+    def current_gradient(self) -> np.ndarray:
+        return np.asarray(self.world.current_gradient, dtype=float)
+
+
+def spill_outline(scenario: Scenario) -> tuple[np.ndarray, tuple[float, float] | None]:
+    """The spill's initial outline in the local frame and the WGS84 origin used (if any)."""
+    import math
+
+    from encircle.io.outline import read_outline
+    from encircle.world.shapes import irregular_spill
+
+    spill = scenario.spill
+    if spill is None:
+        raise ValueError("spill: the scenario has no spill")
+    origin = scenario.world.origin
+    given = (origin.lat, origin.lon) if origin is not None else None
+    if spill.outline is not None:
+        return read_outline(spill.outline, given)
+    outline = irregular_spill(
+        spill.length_m,
+        spill.width_m,
+        spill.center,
+        crease_depth=spill.crease_depth,
+        rotation=math.radians(spill.rotation_deg),
+    )
+    return outline, given

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from encircle.sim.scenario import (
+from encircle.config.scenario import (
     ASVSpec,
     CoordinationSpec,
     InitialSpec,

@@ -1,0 +1,218 @@
+"""The encircling mission (paper sec. 8.3): search, first sight, 1 Hz re-planning, path sharing.
+
+The world's part: the spill evolves at its own rate; at the planner's rate the drone's camera
+takes a frame from the drone's true pose (the only use of the truth for a vehicle: what its
+camera sees). The onboard parts (``missions/boundary_follower.py`` on the drone,
+``coordination/path_sharing.py`` on every vehicle) plan, follow and share the path from what
+the drone's sensors give. The true boundary serves the metrics (boundary distances, laps) and
+the stopping rule only.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+import shapely
+
+from encircle import registry
+from encircle.analysis.laps import LapCounter
+from encircle.config.scenario import Scenario, spill_outline
+from encircle.coordination.messages import PathUpdate
+from encircle.coordination.path_sharing import PathSharing
+from encircle.geometry.paths import Path
+from encircle.missions.boundary_follower import BoundaryFollower, PlanOutcome
+from encircle.missions.search import auto_search
+from encircle.perception.camera import Camera, CameraPose
+from encircle.perception.rendering import CameraSensor
+from encircle.planning.planner import BoundaryPlanner
+from encircle.records import CameraFrame, EncirclingRecord, WorldSample
+from encircle.sim.clock import period
+from encircle.sim.context import Environment, TickContext
+
+log = logging.getLogger(__name__)
+
+BOUNDARY_SNAPSHOT_S = 60.0  # true boundary kept for the figures this often [s]
+
+
+class EncirclingMission:
+    def __init__(self, scenario: Scenario, environment: Environment, seed: int) -> None:
+        self.scenario = sc = scenario
+        assert sc.spill is not None
+        self.outline, self.origin = spill_outline(sc)
+        spill = sc.spill
+        self.spill = registry.build(
+            "spill_model",
+            spill.model,
+            "spill.model",
+            outline=self.outline,
+            config=spill.field_config(),
+            current=environment.spill_current(),
+            wind=environment.wind,
+        )
+        self.threshold = spill.threshold
+        search = sc.mission.search
+        self._reference = (
+            auto_search(self.outline, search) if search.auto else sc.mission.path.build()
+        )
+        self.drone_spec = next(v for v in sc.vehicles if v.kind == "quadrotor")
+        self.camera = Camera.from_config(self.drone_spec.camera)
+        rng = np.random.default_rng(np.random.SeedSequence([seed, 7919]))
+        self.camera_sensor = CameraSensor(self.camera, rng, self.drone_spec.camera.render)
+        hz = sc.simulation.physics_hz
+        self.physics_hz = hz
+        self.p_field = period(hz, spill.update_hz)
+        self.p_plan = period(hz, sc.planner.rate_hz)
+        self.record = EncirclingRecord()
+        self.laps = LapCounter(sc.mission.spill_side)
+        self.boundary_version = 0
+        self.path_version = 0
+        self._path_samples: tuple[int, np.ndarray | None] = (-1, None)
+        self.last_frame: CameraFrame | None = None
+        self._update_boundary(0.0)
+
+    # -- wiring ----------------------------------------------------------------------------
+    def reference(self) -> Path:
+        return self._reference
+
+    def attach(self, agents: list) -> None:
+        """Every vehicle shares the path; the drone gets its detector and planner."""
+        self.agents = agents
+        side = 1.0 if self.scenario.mission.spill_side == "right" else -1.0
+        for agent in agents:
+            sharing = PathSharing(agent)
+            agent.path_sharing = sharing
+            agent.handlers[PathUpdate] = lambda msg, src, ctx, s=sharing: s.on_update(
+                msg, src, ctx.network, ctx.t
+            )
+            self.record.signed_distance[agent.name] = []
+            self.record.desired_offset_m[agent.name] = side * float(agent.spec.mu[1])
+        self.drone = next(a for a in agents if a.kind == "quadrotor")
+        spec = self.drone.spec
+        detector = registry.build("detector", spec.detector, f"vehicles.{spec.name}.detector")
+        planner = BoundaryPlanner(
+            self.scenario.planner,
+            self.camera,
+            spill_side=self.scenario.mission.spill_side,
+            travel_speed_mps=self.scenario.mission.speed_mps,
+        )
+        self.follower = BoundaryFollower(self.drone, detector, planner, self.drone.path_sharing)
+
+    # -- the world -------------------------------------------------------------------------
+    def _update_boundary(self, t: float) -> None:
+        lines = self.spill.boundary()
+        self.boundary = lines[0] if lines else np.zeros((0, 2))
+        self.boundary_version += 1
+        if len(self.boundary) >= 4:
+            self.ring = shapely.LinearRing(self.boundary)
+            self.polygon = shapely.Polygon(self.boundary)
+            self.centroid = np.array(self.polygon.centroid.coords[0])
+        rec = self.record
+        if not rec.boundary_times or t - rec.boundary_times[-1] >= BOUNDARY_SNAPSHOT_S:
+            rec.boundary_times.append(t)
+            rec.boundaries.append(self.boundary.copy())
+
+    def signed_distance(self, xy) -> float:
+        """Horizontal distance to the true boundary [m], negative inside the spill."""
+        point = shapely.Point(float(xy[0]), float(xy[1]))
+        d = float(self.ring.distance(point))
+        return -d if self.polygon.contains(point) else d
+
+    def on_tick(self, ctx: TickContext) -> None:
+        k, t = ctx.k, ctx.t
+        if k > 0 and k % self.p_field == 0:
+            self.spill.step(self.p_field / self.physics_hz)
+            self._update_boundary(t)
+        if k % self.p_plan == 0:
+            self._take_frame(ctx)
+
+    def _take_frame(self, ctx: TickContext) -> None:
+        t = ctx.t
+        s = self.drone.state
+        true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
+        t0 = time.perf_counter()
+        image = self.camera_sensor.capture(
+            true_pose, t, self.spill.c, self.spill.grid_to_world(), self.threshold
+        )
+        render_ms = 1e3 * (time.perf_counter() - t0)
+        outcome = self.follower.on_frame(image, t, ctx.network)
+        self.last_frame = CameraFrame(t, image, outcome.detection.pixels)
+        self._note(outcome, image, render_ms, t)
+
+    def _note(self, outcome: PlanOutcome, image: np.ndarray, render_ms: float, t: float) -> None:
+        """Keep account of a frame's outcome for the metrics and the figures."""
+        rec, result = self.record, outcome.result
+        if not result.updated:
+            if not outcome.first:
+                rec.replans.append({"t": t, "updated": False, "reason": result.reason})
+            log.debug("t=%.1f s: plan refused: %s", t, result.reason)
+            return
+        spline = self.follower.planner.spline
+        assert spline is not None
+        self.path_version += 1
+        if outcome.first:
+            rec.detected_at_s = t
+        rec.replans.append(
+            {
+                "t": t,
+                "updated": True,
+                "latency_ms": outcome.planner_ms,
+                "detection_ms": outcome.detection_ms,
+                "render_ms": render_ms,
+                "fit_rms_m": result.fit_rms_m,
+                "points": len(result.points),
+                "control_points": len(spline.control_points),
+                "gamma_offset": spline.gamma_offset,
+            }
+        )
+        since = t - (t if rec.detected_at_s is None else rec.detected_at_s)
+        if (len(rec.snapshots) == 0 and since >= 30.0) or (
+            len(rec.snapshots) == 1 and since >= 150.0
+        ):
+            assert result.path is not None
+            rec.snapshots.append(
+                {
+                    "t": t,
+                    "points": result.points.copy(),
+                    "ordered": result.ordered.copy(),
+                    "path": result.path.position(np.linspace(*result.seen_span, 200)),
+                }
+            )
+        if rec.frame is None and since >= 20.0:
+            rec.frame = {"t": t, "image": image, "pixels": outcome.detection.pixels.copy()}
+
+    # -- records ---------------------------------------------------------------------------
+    def on_record(self, t: float) -> WorldSample:
+        rec = self.record
+        for a in self.agents:
+            rec.signed_distance[a.name].append(self.signed_distance(a.position_xy))
+        if rec.detected_at_s is not None:
+            self.laps.update(self.drone.state.position[:2], self.centroid)
+        return WorldSample(
+            self.boundary, self.boundary_version, self._path(), self.path_version, self.last_frame
+        )
+
+    def _path(self) -> np.ndarray | None:
+        version, samples = self._path_samples
+        if version != self.path_version:
+            samples = self.follower.path_samples(10)
+            self._path_samples = (self.path_version, samples)
+        return samples
+
+    def done(self) -> bool:
+        return self.laps.laps >= self.scenario.mission.laps
+
+    def result(self) -> EncirclingRecord:
+        rec = self.record
+        rec.laps = self.laps.laps
+        rec.covered_bins = self.laps.covered_bins
+        rec.path_messages = sum(a.path_sharing.messages_sent for a in self.agents)
+        rec.path_bytes = sum(a.path_sharing.bytes_sent for a in self.agents)
+        rec.path_gaps = sum(a.path_sharing.gaps for a in self.agents)
+        spline = self.follower.planner.spline
+        if spline is not None:
+            path = spline.path()
+            n = 40 * int(path.gamma_max - path.gamma_min + 1)
+            rec.final_path = path.position(np.linspace(path.gamma_min, path.gamma_max, n))
+        return rec

@@ -1,0 +1,128 @@
+"""What a run emits and what it leaves: plain data shared by the engine and its recorders.
+
+The engine emits a :class:`RecordEvent` at every record tick to the recorders that subscribe
+(the time series behind the metrics, the MCAP log, a live view); at the end it returns a
+:class:`SimulationResult`. Nothing here refers to the engine, so ``io/`` and ``analysis/``
+depend on these types only.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: Recorded columns, the same for every vehicle (z and the third estimate are 0 for an ASV).
+RECORD_FIELDS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "yaw",
+    "speed",
+    "gamma",
+    "gamma_dot",
+    "v_d",
+    "pd_x",
+    "pd_y",
+    "cross_track",
+    "along_track",
+    "pf_error",
+    "speed_error",
+    "e_gamma",
+    "est_x",
+    "est_y",
+    "est_z",
+    "cmd_0",
+    "cmd_1",
+    "v_coord",
+)
+
+
+@dataclass(frozen=True)
+class VehicleSample:
+    """One vehicle at a record tick: its true pose and its recorded row (RECORD_FIELDS)."""
+
+    name: str
+    kind: str
+    position: tuple[float, float, float]  # [m] ENU
+    attitude: tuple[float, float, float]  # roll, pitch, yaw [rad] (Z-Y-X)
+    row: tuple[float, ...]
+
+
+@dataclass(frozen=True)
+class CameraFrame:
+    """A frame the drone's camera took: the image and the boundary pixels detected in it."""
+
+    t: float
+    image: np.ndarray
+    pixels: np.ndarray
+
+
+@dataclass(frozen=True)
+class WorldSample:
+    """What a mission shows of the world at a record tick (for logs and live views).
+
+    ``boundary`` and ``path`` change rarely: their versions tell a recorder when to log them.
+    """
+
+    boundary: np.ndarray  # the true boundary (M, 2) [m]
+    boundary_version: int
+    path: np.ndarray | None  # the planned path, sampled (K, 2) [m]
+    path_version: int
+    frame: CameraFrame | None  # the latest camera frame
+
+
+@dataclass(frozen=True)
+class RecordEvent:
+    """Everything a recorder gets at one record tick."""
+
+    t: float
+    vehicles: tuple[VehicleSample, ...]
+    broadcasts: tuple[tuple[str, float], ...]  # (vehicle, time) since the previous event
+    separations: tuple[float, ...]  # along-path separation errors of the linked pairs [m]
+    world: WorldSample | None = None
+
+
+@dataclass
+class CoordinationRecord:
+    """What the team did together: pair separations, broadcast times, link counters."""
+
+    edges: list[tuple[str, str]]
+    separation_m: dict[str, np.ndarray]  # "a-b" -> along-path separation error [m] over time
+    broadcast_times: dict[str, list[float]]
+    link_stats: dict[str, dict]
+
+
+@dataclass
+class EncirclingRecord:
+    """What an encircling mission adds to a run's record (truth-side figures for metrics)."""
+
+    detected_at_s: float | None = None
+    boundary_times: list[float] = field(default_factory=list)
+    boundaries: list[np.ndarray] = field(default_factory=list)  # true boundary snapshots
+    signed_distance: dict[str, list[float]] = field(default_factory=dict)  # > 0 outside
+    desired_offset_m: dict[str, float] = field(default_factory=dict)
+    laps: float = 0.0
+    covered_bins: np.ndarray = field(default_factory=lambda: np.zeros(360, dtype=bool))
+    replans: list[dict] = field(default_factory=list)
+    snapshots: list[dict] = field(default_factory=list)  # point cloud + spline at instants
+    frame: dict | None = None  # one camera frame with its detected pixels
+    path_messages: int = 0
+    path_bytes: int = 0
+    path_gaps: int = 0
+    final_path: np.ndarray | None = None
+
+
+@dataclass
+class SimulationResult:
+    """Recorded time series: ``series[vehicle][field]`` is a 1-D array over record times."""
+
+    scenario: Any  # config.scenario.Scenario
+    series: dict[str, dict[str, np.ndarray]]
+    sim_time_s: float
+    reference_samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    coordination: CoordinationRecord | None = None
+    encircling: EncirclingRecord | None = None
+    faults: dict | None = None  # what was injected and what it did

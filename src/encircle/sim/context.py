@@ -1,0 +1,61 @@
+"""What a component gets each tick, and the world's fields every vehicle moves in."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from encircle.coordination.network import LinkConfig, Network
+
+
+class NullNetwork(Network):
+    """A team without a radio: nobody to send to, nothing delivered."""
+
+    def __init__(self) -> None:
+        super().__init__(np.random.default_rng(0))
+
+    def connect(self, a: str, b: str, config: LinkConfig | None = None) -> None:
+        raise ValueError("a team without coordination has no radio links")
+
+
+@dataclass(frozen=True)
+class TickContext:
+    """One physics tick: its index, time [s] and step [s], and the team's radio."""
+
+    k: int
+    t: float
+    dt: float
+    network: Network
+
+
+class Environment:
+    """Ocean current (uniform plus an optional linear gradient) and wind, in the world frame.
+
+    ``current_at`` is what moves a vessel; ``current_field`` is the same field over arrays of
+    positions (for the spill); ``wind`` is the wind at 10 m [m/s].
+    """
+
+    def __init__(self, current, current_gradient, wind) -> None:
+        self.current = (float(current[0]), float(current[1]))
+        self.gradient = np.asarray(current_gradient, dtype=float).reshape(2, 2)
+        self.uniform = not np.any(self.gradient)
+        self.wind = (float(wind[0]), float(wind[1]))
+
+    def current_at(self, xy) -> tuple[float, float]:
+        if self.uniform:
+            return self.current
+        u, v = self.current + self.gradient @ np.asarray(xy, dtype=float)
+        return float(u), float(v)
+
+    def current_field(self, x, y, t):
+        g = self.gradient
+        return (
+            self.current[0] + g[0, 0] * x + g[0, 1] * y,
+            self.current[1] + g[1, 0] * x + g[1, 1] * y,
+        )
+
+    def spill_current(self) -> tuple[float, float] | Callable:
+        """What the spill drifts with: the uniform current, or the field when it varies."""
+        return self.current if self.uniform else self.current_field
