@@ -52,7 +52,8 @@ class EncirclingMission:
             wind=environment.wind,
         )
         self.threshold = spill.threshold
-        search = sc.mission.search
+        self.target_laps = sc.mission.laps
+        self.search = search = sc.mission.search
         self._reference = (
             auto_search(self.outline, search) if search.auto else sc.mission.path.build()
         )
@@ -201,7 +202,7 @@ class EncirclingMission:
         return samples
 
     def done(self) -> bool:
-        return self.laps.laps >= self.scenario.mission.laps
+        return self.laps.laps >= self.target_laps
 
     def result(self) -> EncirclingRecord:
         rec = self.record

@@ -43,6 +43,7 @@ class Simulation:
         sim = scenario.simulation
         self.physics_hz = sim.physics_hz
         self.dt = 1.0 / sim.physics_hz
+        self.duration_s = scenario.duration_s
         world = scenario.world
         self.environment = Environment(world.current, world.current_gradient, world.wind)
         self.mission = registry.build(
@@ -126,7 +127,7 @@ class Simulation:
         recorders: Sequence[Recorder] = (),
     ) -> SimulationResult:
         """Simulate; every recorder gets a :class:`RecordEvent` at every record tick."""
-        duration = self.scenario.duration_s if duration_s is None else duration_s
+        duration = self.duration_s if duration_s is None else duration_s
         n_steps = round(duration * self.physics_hz)
         series = SeriesRecorder()
         subscribers = [series, *recorders]

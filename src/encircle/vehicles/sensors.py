@@ -33,7 +33,6 @@ class DVLConfig(Settings):
 class AHRSConfig(Settings):
     rate_hz: float = Field(5.0, gt=0, description="sample rate [Hz] (lab ASV: 5 Hz)")
     angle_std_deg: float = Field(0.3, ge=0, description="roll, pitch and yaw std [deg]")
-    rate_std_dps: float = Field(0.2, ge=0, description="angular rate std [deg/s]")
 
 
 class IMUConfig(Settings):

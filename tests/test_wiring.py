@@ -1,0 +1,418 @@
+"""Every field of every scenario section reaches the component it configures.
+
+For each leaf of a full scenario (paper-encircle with a link override and a fault), a valid
+non-default value is set, the simulation is built, and the component that the field configures
+is asked what it holds. A field nobody reads, or one wired to the wrong place (the planner's
+settings once went in by position and ``mission.speed_mps`` landed in ``consistency_span_m``),
+fails here. A new field fails too until it is wired and listed below.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+from encircle import registry
+from encircle.analysis.metrics import mission_metrics
+from encircle.config.loading import load_scenario, validate_scenario
+from encircle.control.asv_path_following import ASVPathFollowing
+from encircle.control.quadrotor_path_following import QuadrotorPathFollowing
+from encircle.errors import ScenarioError
+from encircle.perception.detection import RedThresholdCanny
+from encircle.sim.engine import Simulation
+from encircle.vehicles.quadrotor import Quadrotor
+from encircle.world.spill import SpillField
+
+
+class _Aircraft(Quadrotor):
+    pass
+
+
+class _AircraftLaw(QuadrotorPathFollowing):
+    pass
+
+
+class _VesselLaw(ASVPathFollowing):
+    pass
+
+
+class _Detector(RedThresholdCanny):
+    pass
+
+
+class _Spill(SpillField):
+    pass
+
+
+ALTERNATIVES = {
+    ("aircraft_model", "px4_lag"): ("wiring_aircraft", _Aircraft),
+    ("aircraft_guidance", "lyapunov"): ("wiring_aircraft_law", _AircraftLaw),
+    ("vessel_guidance", "lyapunov"): ("wiring_vessel_law", _VesselLaw),
+    ("detector", "red_hsv_canny"): ("wiring_detector", _Detector),
+    ("spill_model", "advection_diffusion"): ("wiring_spill", _Spill),
+}
+for (kind, _), (name, factory) in ALTERNATIVES.items():
+    registry.register(kind, name, factory)
+
+
+def base_data(path: tuple = ()) -> dict:
+    data = load_scenario("paper-encircle").model_dump(mode="json")
+    if path[:2] != ("network", "default_link"):  # an override would hide the default link
+        data["network"]["links"] = [{"between": ["iris", "medusa"], "latency_s": 0.1}]
+    data["faults"] = [{"kind": "glare", "start_s": 5.0, "duration_s": 2.0}]
+    return data
+
+
+def leaves(node: Any, path: tuple = ()):
+    """Leaf paths; lists are values, except the vehicles; a path spec is one value."""
+    if isinstance(node, dict) and path != ("mission", "path"):
+        for key, value in node.items():
+            yield from leaves(value, (*path, key))
+    elif isinstance(node, list) and path == ("vehicles",):
+        for i, value in enumerate(node):
+            yield from leaves(value, (*path, i))
+    else:
+        yield path
+
+
+def _get(data: dict, path: tuple) -> Any:
+    for p in path:
+        data = data[p]
+    return data
+
+
+def _set(data: dict, path: tuple, value: Any) -> None:
+    for p in path[:-1]:
+        data = data[p]
+    data[path[-1]] = value
+
+
+# -- values to try ---------------------------------------------------------------------------
+SPECIAL: dict[tuple, list] = {
+    ("mission", "kind"): ["follow"],
+    ("mission", "path"): [{"type": "circle", "center": [3.0, 4.0], "radius_m": 70.0}],
+    ("mission", "spill_side"): ["left"],
+    ("world", "origin"): [{"lat": 38.7, "lon": -9.1}],
+    ("coordination", "mode"): ["continuous"],
+    ("coordination", "edges"): [[["iris", "medusa", 2.5]]],
+    ("network", "links"): [[{"between": ["iris", "medusa"], "latency_s": 0.3}]],
+    ("faults",): [[{"kind": "pixel_noise", "start_s": 1.0, "fraction": 0.02}]],
+    ("name",): ["renamed"],
+    ("spill", "outline"): ["OUTLINE"],
+}
+
+
+def _renamed(data: Any, old: str, new: str) -> Any:
+    """The scenario with a vehicle renamed everywhere it is named (values, not keys)."""
+    if isinstance(data, dict):
+        return {k: _renamed(v, old, new) for k, v in data.items()}
+    if isinstance(data, list):
+        return [_renamed(v, old, new) for v in data]
+    return new if data == old else data
+
+
+def candidates(path: tuple, default: Any) -> list:
+    if path[-1] == "name" and path[0] == "vehicles":
+        return [f"{default}-renamed"]
+    if path in SPECIAL:
+        return SPECIAL[path]
+    leaf = path[-1]
+    if path == ("spill", "model", "type"):
+        return ["wiring_spill"]
+    if path[-2:-1] in (("model",), ("guidance",), ("detector",)) and leaf == "type":
+        kind = {
+            ("vehicles", 0, "model"): "aircraft_model",
+            ("vehicles", 0, "guidance"): "aircraft_guidance",
+            ("vehicles", 1, "model"): "vessel_model",
+            ("vehicles", 1, "guidance"): "vessel_guidance",
+            ("vehicles", 0, "detector"): "detector",
+        }[path[:-1]]
+        if (kind, default) in ALTERNATIVES:
+            return [ALTERNATIVES[(kind, default)][0]]
+        return ["kinematic"]
+    if isinstance(default, bool):
+        return [not default]
+    if leaf == "frame":
+        return ["world"]
+    if isinstance(default, int):
+        return [default * 2, default + 1, default - 1, max(default // 2, 1)]
+    if isinstance(default, float):
+        if default == 0.0:
+            return [0.3, 0.05, -0.3]
+        return [default * 2.0, default * 0.5, default * 1.25, default * 0.8, default + 0.1]
+    if default is None:
+        return [5.0, 0.5]
+    if isinstance(default, list) and default and all(isinstance(x, int | float) for x in default):
+        return [[x + 0.7 for x in default], [x * 0.5 for x in default]]
+    if isinstance(default, list) and default and isinstance(default[0], list):
+        return [[[x + 0.001 for x in row] for row in default]]
+    raise KeyError(f"no candidate values for {path} (default {default!r})")
+
+
+# -- what the built components hold ----------------------------------------------------------
+def _quad(sim):
+    return sim.agents[0]
+
+
+def _asv(sim):
+    return sim.agents[1]
+
+
+def _link(sim):
+    return sim.network.link_config("iris", "medusa")
+
+
+SECTIONS = {
+    ("simulation",): None,
+    ("world",): None,
+    ("mission", "search"): lambda sim: sim.mission.search,
+    ("vehicles", 0, "gains", "kp"): lambda sim: _quad(sim).law.gains.kp,
+    ("vehicles", 0, "gains", "kv"): lambda sim: _quad(sim).law.gains.kv,
+    ("vehicles", 0, "gains", "k1"): lambda sim: _quad(sim).law.gains.k1,
+    ("vehicles", 0, "gains"): lambda sim: _quad(sim).law.gains,
+    ("vehicles", 0, "observer", "kd"): lambda sim: _quad(sim).law.observer.gains.kd,
+    ("vehicles", 0, "observer"): lambda sim: _quad(sim).law.observer.gains,
+    ("vehicles", 0, "params"): lambda sim: _quad(sim).model.params,
+    ("vehicles", 0, "sensors", "gnss"): lambda sim: _quad(sim).gnss.config,
+    ("vehicles", 0, "sensors", "imu"): lambda sim: _quad(sim).imu.config,
+    ("vehicles", 0, "sensors", "ahrs"): lambda sim: _quad(sim).ahrs.config,
+    ("vehicles", 0, "camera", "intrinsics"): lambda sim: sim.mission.camera.intrinsics,
+    ("vehicles", 0, "camera", "mount"): lambda sim: sim.mission.camera.mount,
+    ("vehicles", 0, "camera", "render"): lambda sim: sim.mission.camera_sensor.renderer.config,
+    ("vehicles", 0, "detector"): lambda sim: sim.mission.follower.detector,
+    ("vehicles", 1, "gains", "kp"): lambda sim: _asv(sim).law.gains.kp,
+    ("vehicles", 1, "gains"): lambda sim: _asv(sim).law.gains,
+    ("vehicles", 1, "observer"): lambda sim: _asv(sim).observer.gains,
+    ("vehicles", 1, "limits"): lambda sim: _asv(sim).model.limits,
+    ("vehicles", 1, "medusa"): lambda sim: _asv(sim).model.params,
+    ("vehicles", 1, "sensors", "gnss"): lambda sim: _asv(sim).gnss.config,
+    ("vehicles", 1, "sensors", "dvl"): lambda sim: _asv(sim).dvl_sensor.config,
+    ("vehicles", 1, "sensors", "ahrs"): lambda sim: _asv(sim).ahrs.config,
+    ("coordination", "gains"): lambda sim: _asv(sim).coordinator.gains,
+    ("network", "default_link"): _link,
+    ("planner",): lambda sim: sim.mission.follower.planner.config,
+}
+
+
+def _outline_print(sim) -> float:
+    return round(float(np.abs(sim.mission.outline).sum()), 6)
+
+
+def _pose(agent):
+    s = agent.state
+    if agent.kind == "asv":
+        return [s.x, s.y, s.psi]
+    return [float(s.position[0]), float(s.position[1]), s.yaw]
+
+
+#: leaves held by several components or under another name: each must hold the value set
+HOLDS = {
+    ("duration_s",): lambda sim: [sim.duration_s],
+    ("name",): lambda sim: [sim.scenario.name],
+    ("simulation", "physics_hz"): lambda sim: [sim.physics_hz],
+    ("simulation", "record_hz"): lambda sim: [sim.physics_hz / sim.record_period],
+    ("simulation", "sensor_noise"): lambda sim: [s.enabled for s in _sensors(sim)],
+    ("world", "current"): lambda sim: [sim.environment.current],
+    ("world", "wind"): lambda sim: [sim.environment.wind, sim.mission.spill.wind],
+    ("mission", "speed_mps"): lambda sim: [
+        sim.profile.speed_mps,
+        sim.mission.follower.planner.travel_speed_mps,
+    ],
+    ("mission", "laps"): lambda sim: [sim.mission.target_laps],
+    ("mission", "spill_side"): lambda sim: [sim.mission.follower.planner.spill_side],
+    ("vehicles", 0, "name"): lambda sim: [_quad(sim).name],
+    ("vehicles", 1, "name"): lambda sim: [_asv(sim).name],
+    ("vehicles", 0, "altitude_m"): lambda sim: [_quad(sim).path.altitude],
+    ("vehicles", 1, "mu"): lambda sim: [_asv(sim).path.mu],
+    ("vehicles", 0, "disturbance_mps2"): lambda sim: [_quad(sim).model.disturbance],
+    ("vehicles", 0, "initial", "gamma"): lambda sim: [_quad(sim).law.gamma],
+    ("vehicles", 1, "initial", "gamma"): lambda sim: [_asv(sim).law.gamma],
+    ("seed",): lambda sim: [int(_asv(sim).gnss.rng.bit_generator.seed_seq.entropy)],
+}
+for _leaf in (
+    "resolution_m",
+    "margin_m",
+    "threshold",
+    "diffusivity_m2ps",
+    "wind_drift_factor",
+    "edge_width_m",
+):
+    HOLDS[("spill", _leaf)] = lambda sim, f=_leaf: [getattr(sim.mission.spill.config, f)]
+
+#: leaves whose effect is not a value held as given: the observed effect must change
+DIRECT = {
+    ("faults",): lambda sim: [f.kind for f in sim.faults.faults],
+    ("world", "current_gradient"): lambda sim: sim.environment.gradient.tolist(),
+    ("world", "origin"): lambda sim: sim.mission.origin,
+    ("mission", "kind"): lambda sim: type(sim.mission).__name__,
+    ("mission", "path"): lambda sim: sim.reference.position(0.0).tolist(),
+    ("vehicles", 0, "mu"): lambda sim: [*_quad(sim).path.planar.mu[:2], _quad(sim).path.altitude],
+    ("vehicles", 0, "model", "type"): lambda sim: type(_quad(sim).model).__name__,
+    ("vehicles", 1, "model", "type"): lambda sim: type(_asv(sim).model).__name__,
+    ("vehicles", 0, "guidance", "type"): lambda sim: type(_quad(sim).law).__name__,
+    ("vehicles", 1, "guidance", "type"): lambda sim: type(_asv(sim).law).__name__,
+    ("vehicles", 0, "detector", "type"): lambda sim: type(sim.mission.follower.detector).__name__,
+    ("vehicles", 0, "rates", "control_hz"): lambda sim: _quad(sim).p_ctrl,
+    ("vehicles", 1, "rates", "control_hz"): lambda sim: _asv(sim).p_ctrl,
+    ("vehicles", 1, "rates", "inner_loop_hz"): lambda sim: _asv(sim).p_inner,
+    ("vehicles", 0, "sensors", "gnss", "rate_hz"): lambda sim: _quad(sim).p_gnss,
+    ("vehicles", 1, "sensors", "gnss", "rate_hz"): lambda sim: _asv(sim).p_gnss,
+    ("vehicles", 1, "sensors", "dvl", "rate_hz"): lambda sim: _asv(sim).p_dvl,
+    ("vehicles", 1, "sensors", "ahrs", "rate_hz"): lambda sim: _asv(sim).p_ahrs,
+    ("coordination", "mode"): lambda sim: _asv(sim).coordinator.continuous,
+    ("coordination", "edges"): lambda sim: _asv(sim).coordinator.neighbours,
+    ("coordination", "trigger_rate_hz"): lambda sim: sim.coord_period,
+    ("network", "links"): lambda sim: _link(sim).latency_s,
+    ("spill", "model", "type"): lambda sim: type(sim.mission.spill).__name__,
+    ("spill", "update_hz"): lambda sim: sim.mission.p_field,
+}
+for _leaf in ("outline", "length_m", "width_m", "center", "rotation_deg", "crease_depth"):
+    DIRECT[("spill", _leaf)] = _outline_print
+for _leaf in ("frame", "position", "heading_deg"):
+    DIRECT[("vehicles", 0, "initial", _leaf)] = lambda sim: _pose(_quad(sim))
+    DIRECT[("vehicles", 1, "initial", _leaf)] = lambda sim: _pose(_asv(sim))
+
+#: read by the run's outputs or its metrics, not by a simulation component: tested below
+ELSEWHERE = {
+    ("description",): "documentation only",
+    ("vehicles", 0, "kind"): "the discriminator of the vehicle type",
+    ("vehicles", 1, "kind"): "the discriminator of the vehicle type",
+    ("simulation", "convergence_threshold_m"): "metrics: test_thresholds_reach_the_metrics",
+    ("coordination", "separation_threshold_m"): "metrics: test_thresholds_reach_the_metrics",
+    ("outputs", "mcap"): "runner: test_outputs_settings_reach_the_writers",
+    ("outputs", "log_image_every_s"): "runner: test_outputs_settings_reach_the_writers",
+    ("outputs", "animation"): "runner: test_outputs_settings_reach_the_writers",
+    ("outputs", "animation_frames"): "runner: test_outputs_settings_reach_the_writers",
+}
+
+
+def _sensors(sim) -> list:
+    quad, asv = _quad(sim), _asv(sim)
+    return [quad.gnss, quad.imu, quad.ahrs, asv.gnss, asv.dvl_sensor, asv.ahrs]
+
+
+def observe(sim, path: tuple) -> Any:
+    if path in HOLDS:
+        return HOLDS[path](sim)
+    if path in DIRECT:
+        return DIRECT[path](sim)
+    for n in range(len(path) - 1, 0, -1):
+        getter = SECTIONS.get(path[:n])
+        if getter is not None:
+            return getattr(getter(sim), path[-1])
+    raise KeyError(path)
+
+
+def _normal(value: Any) -> Any:
+    if isinstance(value, tuple | list):
+        return [_normal(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _normal(value.tolist())
+    if isinstance(value, float) and math.isfinite(value):
+        return round(value, 9)
+    if isinstance(value, dict):
+        return {k: _normal(v) for k, v in value.items()}
+    return value
+
+
+@pytest.fixture(scope="module")
+def outline_file(tmp_path_factory):
+    from encircle.world.shapes import irregular_spill
+
+    path = tmp_path_factory.mktemp("outline") / "slick.csv"
+    xy = irregular_spill(90.0, 30.0, center=(10.0, 5.0))
+    path.write_text("x,y\n" + "\n".join(f"{x:.3f},{y:.3f}" for x, y in xy))
+    return str(path)
+
+
+def _build(data: dict):
+    return Simulation(validate_scenario(data))
+
+
+def test_every_field_reaches_its_component(outline_file):
+    base = base_data()
+    default_sim = _build(base)
+    link_sim = _build(base_data(("network", "default_link")))
+    unwired, unchanged = [], []
+    checked = 0
+    for path in leaves(base):
+        if path in ELSEWHERE:
+            continue
+        default = _get(base, path)
+        reference = link_sim if path[:2] == ("network", "default_link") else default_sim
+        try:
+            before = _normal(observe(reference, path))
+        except (KeyError, AttributeError) as exc:
+            unwired.append(f"{path}: {exc!r}")
+            continue
+        for value in candidates(path, default):
+            value = outline_file if value == "OUTLINE" else value
+            if value == default:
+                continue
+            data = base_data(path)
+            if path == ("mission", "path"):
+                data["mission"]["search"]["auto"] = False
+            if path[-1] == "name" and path[0] == "vehicles":
+                data = _renamed(data, default, value)
+            _set(data, path, value)
+            try:
+                sim = _build(data)
+            except ScenarioError:
+                continue  # not a valid value here: try the next
+            after = _normal(observe(sim, path))
+            held = after if path in HOLDS else [after]
+            if after == before:
+                unchanged.append(f"{path}: {default!r} -> {value!r} left {before!r}")
+            elif path not in DIRECT and any(h != _normal(value) for h in held):
+                unchanged.append(f"{path}: set {value!r}, the components hold {after!r}")
+            checked += 1
+            break
+        else:
+            unwired.append(f"{path}: no valid non-default value among the candidates")
+    assert not unwired, "\n".join(unwired)
+    assert not unchanged, "\n".join(unchanged)
+    assert checked >= 170
+
+
+def test_thresholds_reach_the_metrics():
+    sc = load_scenario("paper-lawnmower-2asv", duration_s=30.0)
+    base = mission_metrics(Simulation(sc).run(), 1.0)
+    wide = load_scenario(
+        "paper-lawnmower-2asv",
+        ["simulation.convergence_threshold_m=100", "coordination.separation_threshold_m=100"],
+        duration_s=30.0,
+    )
+    loose = mission_metrics(Simulation(wide).run(), 1.0)
+    assert base["vehicles"]["medusa1"]["convergence_time_s"] > 5.0
+    assert loose["vehicles"]["medusa1"]["convergence_time_s"] == 0.0
+    assert base["coordination"]["convergence_time_s"] > 5.0
+    assert loose["coordination"]["convergence_time_s"] == 0.0
+
+
+def test_outputs_settings_reach_the_writers(tmp_path):
+    from encircle.runner import run_scenario
+
+    sc = load_scenario(
+        "paper-encircle",
+        ["outputs.mcap=false", "outputs.animation=false"],
+        duration_s=3.0,
+    )
+    run_scenario(sc, tmp_path / "a")
+    assert not (tmp_path / "a" / "run.mcap").exists()
+    assert not (tmp_path / "a" / "mission.gif").exists()
+    sc = load_scenario(
+        "paper-encircle",
+        ["outputs.animation_frames=3", "outputs.log_image_every_s=1"],
+        duration_s=3.0,
+    )
+    run_scenario(sc, tmp_path / "b")
+    from mcap.reader import make_reader
+    from PIL import Image
+
+    with open(tmp_path / "b" / "run.mcap", "rb") as fh:
+        images = sum(1 for _ in make_reader(fh).iter_messages(topics=["/camera/image"]))
+    assert images == 3  # frames at 0, 1, 2 s (every 1 s), not every 5 s
+    assert Image.open(tmp_path / "b" / "mission.gif").n_frames == 3
