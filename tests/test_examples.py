@@ -28,3 +28,43 @@ def test_example_runs_and_meets_its_figure(example, capsys):
     assert label in out
     value = float(out.rsplit(label, 1)[1].split()[0])
     assert value < bound
+
+
+def test_custom_parts_from_a_scenario_file(tmp_path):
+    """examples/custom_parts.yaml: a user's detector and vessel model, named by file:Class."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from encircle.cli import app
+
+    scenario = Path(__file__).parent.parent / "examples" / "custom_parts.yaml"
+    out = tmp_path / "run"
+    res = CliRunner().invoke(
+        app, ["run", str(scenario), "--duration", "200", "--out", str(out), "-q"]
+    )
+    assert res.exit_code == 0, res.output
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["vehicles"]["boat"]["model"].endswith("first_order_boat.py:FirstOrderBoat")
+    assert "lab_detector.py:LabDetector" in (out / "scenario.yaml").read_text()
+    # the Lab detector found the spill and the first-order boat followed the drone's path
+    assert m["encircling"]["boundary_detected_at_s"] < 100.0
+    assert m["vehicles"]["iris"]["boundary_distance_m"]["p95"] < 0.5  # 0.25 m over 600 s
+    assert m["vehicles"]["boat"]["boundary_offset_error_m"]["p95"] < 2.0  # 1.25 m over 600 s
+
+
+def test_a_plugin_with_a_wrong_parameter_is_refused_with_its_name(tmp_path):
+    import yaml
+
+    from encircle.config.loading import load_scenario
+    from encircle.errors import ScenarioError
+
+    src = Path(__file__).parent.parent / "examples" / "custom_parts.yaml"
+    data = yaml.safe_load(src.read_text())
+    for part in (data["vehicles"][0]["detector"], data["vehicles"][1]["model"]):
+        part["type"] = str(src.parent / part["type"])  # absolute: the file is in tmp_path
+    data["vehicles"][1]["model"]["surge_time_constant_s"] = -1
+    path = tmp_path / "bad_parts.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ScenarioError, match=r"vehicles\[1\]\.model\.surge_time_constant_s"):
+        load_scenario(str(path))

@@ -124,19 +124,53 @@ def register(kind: str, name: str, factory: Callable[..., Any]) -> None:
 
 
 def _import(path: str, where: str) -> Any:
-    module_name, _, attr = path.partition(":")
+    """``module:attribute`` or ``path/to/file.py:attribute``."""
+    module_name, _, attr = path.rpartition(":")
     if not module_name or not attr:
-        raise PluginError(f"{where}: {path!r} is not 'module:attribute'")
-    try:
-        module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise PluginError(f"{where}: cannot import {module_name!r} ({exc})") from None
+        raise PluginError(f"{where}: {path!r} is not 'module:attribute' or 'file.py:attribute'")
+    if module_name.endswith(".py"):
+        module = _import_file(module_name, where)
+    else:
+        try:
+            module = importlib.import_module(module_name)
+        except ImportError as exc:
+            raise PluginError(f"{where}: cannot import {module_name!r} ({exc})") from None
     obj: Any = module
     for part in attr.split("."):
         if not hasattr(obj, part):
             raise PluginError(f"{where}: {module_name!r} has no attribute {attr!r}")
         obj = getattr(obj, part)
     return obj
+
+
+def _import_file(file: str, where: str) -> Any:
+    """A plug-in module given by its file (relative paths: to the scenario file, see loading)."""
+    import hashlib
+    import importlib.util
+    import sys
+    from pathlib import Path
+
+    path = Path(file)
+    if not path.is_file():
+        raise PluginError(f"{where}: no such plug-in file {file!r}")
+    name = (
+        f"encircle_plugin_{path.stem}_{hashlib.sha1(str(path.resolve()).encode()).hexdigest()[:8]}"
+    )
+    if name in sys.modules:
+        return sys.modules[name]
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise PluginError(f"{where}: cannot load {file!r} as a Python module")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module
+    try:
+        spec.loader.exec_module(module)
+    except Exception as exc:  # the user's module failed to import: their input
+        del sys.modules[name]
+        raise PluginError(
+            f"{where}: {file!r} failed to import ({type(exc).__name__}: {exc})"
+        ) from None
+    return module
 
 
 def names(kind: str) -> list[str]:

@@ -132,6 +132,28 @@ def load_scenario_data(name_or_path: str) -> tuple[dict, str]:
     return data, str(path)
 
 
+def _plugin_files_relative_to(data: Any, base: FsPath) -> None:
+    """Plug-ins given as ``file.py:Class`` are found beside the scenario file that names them."""
+    if isinstance(data, list):
+        for item in data:
+            _plugin_files_relative_to(item, base)
+        return
+    if not isinstance(data, dict):
+        return
+    for key, value in data.items():
+        if key == "type" and isinstance(value, str) and ".py:" in value:
+            file, _, attr = value.rpartition(":")
+            if not FsPath(file).is_absolute() and (base / file).is_file():
+                data[key] = f"{(base / file).resolve()}:{attr}"
+        elif (
+            key in ("model", "guidance", "detector") and isinstance(value, str) and ".py:" in value
+        ):
+            data[key] = {"type": value}
+            _plugin_files_relative_to(data[key], base)
+        else:
+            _plugin_files_relative_to(value, base)
+
+
 _KEY = re.compile(r"([^.\[\]]+)|\[([^\]]+)\]")
 
 
@@ -220,11 +242,13 @@ def load_scenario(
         data["seed"] = seed
     if duration_s is not None:
         data["duration_s"] = duration_s
+    base = FsPath(name_or_path).parent if FsPath(name_or_path).exists() else FsPath(".")
+    if base != FsPath("."):
+        _plugin_files_relative_to(data, base)
     scenario = validate_scenario(data, source)
     if scenario.spill is not None and scenario.spill.outline is not None:
         from encircle.io.outline import read_outline
 
-        base = FsPath(name_or_path).parent if FsPath(name_or_path).exists() else FsPath(".")
         outline = FsPath(scenario.spill.outline)
         if not outline.is_absolute() and not outline.exists() and (base / outline).exists():
             outline = base / outline  # a path relative to the scenario file
