@@ -133,27 +133,13 @@ def run(
         sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration, faults=faults)
     except ScenarioError as exc:
         _fail(str(exc))
-    from encircle.runner import run_scenario
-
     if out is None:
         stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
         out = FsPath("runs") / f"{sc.name}-{stamp}"
     if out.exists() and not out.is_dir():
         _fail(f"--out {out}: exists and is not a folder")
     try:
-        if quiet:
-            _, metrics = run_scenario(sc, out)
-        else:
-            with Progress(
-                TextColumn("[bold]{task.description}"),
-                BarColumn(),
-                TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
-                TimeRemainingColumn(),
-                console=err_console,
-                transient=True,
-            ) as bar:
-                task = bar.add_task(sc.name, total=sc.duration_s)
-                _, metrics = run_scenario(sc, out, progress=lambda t: bar.update(task, completed=t))
+        metrics = _run_with_progress(sc, out, quiet)
     except KeyboardInterrupt:
         err_console.print(
             f"interrupted: {out / 'run.mcap'} holds the run so far; no metrics were written",
@@ -163,6 +149,23 @@ def run(
     if not quiet:
         out_console.print(_summary_table(metrics))
         log.info("outputs in %s", out)
+
+
+def _run_with_progress(sc, out: FsPath, quiet: bool) -> dict:
+    from encircle.runner import run_scenario
+
+    if quiet:
+        return run_scenario(sc, out)[1]
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(sc.name, total=sc.duration_s)
+        return run_scenario(sc, out, progress=lambda t: bar.update(task, completed=t))[1]
 
 
 @scenarios_app.callback(invoke_without_command=True)
@@ -286,19 +289,10 @@ def sweep(
     if out is None:
         out = FsPath("runs") / f"sweep-{_dt.datetime.now().strftime('%Y%m%d-%H%M%S')}"
     out.mkdir(parents=True, exist_ok=True)
-    with Progress(
-        TextColumn("[bold]sweep"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeRemainingColumn(),
-        console=err_console,
-        transient=True,
-    ) as bar:
-        task = bar.add_task("sweep", total=len(jobs))
-        try:
-            rows = sw.run_sweep(jobs, backend, address, workers, lambda: bar.advance(task))
-        except sw.SweepError as exc:
-            _fail(str(exc))
+    try:
+        rows = _sweep_with_progress(sw, jobs, backend, address, workers)
+    except sw.SweepError as exc:
+        _fail(str(exc))
     try:
         table_path = sw.write_table(rows, out, fmt)
     except sw.SweepError as exc:
@@ -309,6 +303,19 @@ def sweep(
         f"{len(rows)} missions ({failed} failed) -> {table_path}"
         + (f", {len(plots)} plot(s)" if plots else "")
     )
+
+
+def _sweep_with_progress(sw, jobs, backend, address, workers) -> list[dict]:
+    with Progress(
+        TextColumn("[bold]sweep"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("sweep", total=len(jobs))
+        return sw.run_sweep(jobs, backend, address, workers, lambda: bar.advance(task))
 
 
 @app.command()
@@ -328,32 +335,17 @@ def bench(
     if what not in benchmarks.BENCHMARKS:
         _fail(f"bench: unknown benchmark {what!r} (known: {', '.join(benchmarks.BENCHMARKS)})")
     results = benchmarks.run(what)
+    out_console.print(_bench_table(what, results))
+    if json_file is not None:
+        json_file.write_text(json.dumps(results, indent=2) + "\n")
+
+
+def _bench_table(what: str, results: dict) -> Table:
     table = Table(title=f"encircle bench {what}")
     table.add_column("measure")
     table.add_column("value", justify="right")
     if "planner" in results:
-        fit, step = results["planner"]["fit"], results["planner"]["step"]
-        order = results["planner"]["ordering"]
-        table.add_row(
-            f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form / SLSQP [ms]",
-            f"{fit['closed_form_ms']:.3f} / {fit['slsqp_ms']:.1f}",
-        )
-        table.add_row("fit: speed-up (SLSQP / closed form)", f"{fit['speedup']:.0f}x")
-        table.add_row(
-            "fit: max control-point difference [m]", f"{fit['max_control_point_difference_m']:.1e}"
-        )
-        table.add_row(
-            f"ordering K={order['points']}: sparse / dense O(K^2) [ms]",
-            f"{order['sparse_ms']:.2f} / {order['dense_ms']:.1f} ({order['speedup']:.0f}x)",
-        )
-        ms = step["planner_step_ms"]
-        table.add_row(
-            "planner step, pixels to path: median / p95 [ms]",
-            f"{ms['median']:.2f} / {ms['p95']:.2f}",
-        )
-        table.add_row(
-            "detection (threshold + Canny): median [ms]", f"{step['detection_ms']['median']:.2f}"
-        )
+        _bench_planner_rows(table, results["planner"])
     if "sim" in results:
         sim = results["sim"]
         table.add_row(
@@ -371,17 +363,38 @@ def bench(
             f"{results['scaling']['cost_growth_vs_linear']:.2f}",
         )
     if "laps" in results:
-        laps = results["laps"]
-        for row in laps["per_lap"]:
+        for row in results["laps"]["per_lap"]:
             table.add_row(
                 f"lap {row['lap']}: control points held (max) / planner median [ms]",
                 f"{row['control_points_max']} / {row['latency_ms_median']:.2f}",
             )
     m = results["machine"]
     table.caption = f"{m['cpu']}, {m['cores']} cores, Python {m['python']}, numpy {m['numpy']}"
-    out_console.print(table)
-    if json_file is not None:
-        json_file.write_text(json.dumps(results, indent=2) + "\n")
+    return table
+
+
+def _bench_planner_rows(table: Table, planner: dict) -> None:
+    fit, step, order = planner["fit"], planner["step"], planner["ordering"]
+    table.add_row(
+        f"fit N_C={fit['n_control']}, K={fit['n_points']}: closed form / SLSQP [ms]",
+        f"{fit['closed_form_ms']:.3f} / {fit['slsqp_ms']:.1f}",
+    )
+    table.add_row("fit: speed-up (SLSQP / closed form)", f"{fit['speedup']:.0f}x")
+    table.add_row(
+        "fit: max control-point difference [m]", f"{fit['max_control_point_difference_m']:.1e}"
+    )
+    table.add_row(
+        f"ordering K={order['points']}: sparse / dense O(K^2) [ms]",
+        f"{order['sparse_ms']:.2f} / {order['dense_ms']:.1f} ({order['speedup']:.0f}x)",
+    )
+    ms = step["planner_step_ms"]
+    table.add_row(
+        "planner step, pixels to path: median / p95 [ms]",
+        f"{ms['median']:.2f} / {ms['p95']:.2f}",
+    )
+    table.add_row(
+        "detection (threshold + Canny): median [ms]", f"{step['detection_ms']['median']:.2f}"
+    )
 
 
 def main() -> None:

@@ -222,14 +222,30 @@ class BoundaryPlanner:
         cfg = self.config
         if t is not None and self._last_t is not None and t - self._last_t < 1.0 / cfg.rate_hz:
             return PlanResult(None, "rate: too soon since the last re-plan")
-        pts = (
-            np.asarray(points, dtype=float).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
-        )
-        pts = pts[np.isfinite(pts).all(axis=1)]
-        if not math.isfinite(gamma_drone):
-            return PlanResult(None, "gamma of the drone is not finite", points=pts)
-        if len(pts) < cfg.min_points:
-            return PlanResult(None, f"too few boundary points ({len(pts)})", points=pts)
+        pts = _finite_points(points)
+        try:
+            if not math.isfinite(gamma_drone):
+                raise _Refused("gamma of the drone is not finite")
+            if len(pts) < cfg.min_points:
+                raise _Refused(f"too few boundary points ({len(pts)})")
+            start = self._replanning_start(current_path, gamma_drone, first_gamma)
+            ahead = self._algorithm_2(pts, start)
+            ordered = self._algorithm_3(ahead, start, inside_point)
+            if check_consistency and self.spline is not None and len(ordered) > 2:
+                self._check_consistency(ordered, start)
+            if len(ordered) - 1 < cfg.min_points:
+                raise _Refused(f"ordered chain too short ({len(ordered) - 1} points)", ordered)
+            ordered = self._predict_drift(ordered, drift_mps)
+            fit = self._fit(ordered, start)
+            self._check_curvature(fit.control_points, ordered)
+        except _Refused as refusal:
+            return PlanResult(None, refusal.reason, points=pts, ordered=refusal.ordered)
+        return self._grow(fit, start, pts, ordered, t)
+
+    def _replanning_start(self, current_path: Path, gamma_drone: float, first_gamma: int):
+        """``gamma_s`` (eq. 60), ``p_s``, its heading and the three held points (eq. 62); at
+        first sight, the drone's virtual target on its current path starts the spline."""
+        cfg = self.config
         if self.spline is None:
             p, d1 = current_path.derivatives(gamma_drone, 1)
             p_s, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
@@ -238,47 +254,62 @@ class BoundaryPlanner:
             gamma_s = int(first_gamma)
         else:
             gamma_s, fixed = self.spline.replanning_start(gamma_drone)
-            path = self.spline.path()
-            p, d1 = path.derivatives(float(gamma_s), 1)
+            p, d1 = self.spline.path().derivatives(float(gamma_s), 1)
             p_s, heading = p[:2], math.atan2(d1[1], d1[0])
         if not (np.all(np.isfinite(fixed)) and math.isfinite(heading)):
-            return PlanResult(None, "the re-planning point is not finite", points=pts)
-        # only points the camera could have seen from near p_s (this also keeps absurd
-        # coordinates out of the KD-tree)
+            raise _Refused("the re-planning point is not finite")
+        return _Start(gamma_s, fixed, p_s, heading)
+
+    def _algorithm_2(self, pts: np.ndarray, start: _Start) -> np.ndarray:
+        """Algorithm 2: the points ahead of ``p_s`` (eq. 53), among those the camera could have
+        seen from near ``p_s`` (this also keeps absurd coordinates out of the KD-tree)."""
+        cfg, p_s = self.config, start.p_s
         with np.errstate(over="ignore", invalid="ignore"):
             near = np.hypot(pts[:, 0] - p_s[0], pts[:, 1] - p_s[1]) <= cfg.max_range_m + 50.0
-        ahead = remove_behind(pts[near], p_s, heading)
+        ahead = remove_behind(pts[near], p_s, start.heading)
         if len(ahead) < cfg.min_points:
-            return PlanResult(None, f"too few points ahead of p_s ({len(ahead)})", points=pts)
-        chain = order_points(ahead, p_s, cfg.neighbour_radius_m, inside_point, self.spill_side)
+            raise _Refused(f"too few points ahead of p_s ({len(ahead)})")
+        return ahead
+
+    def _algorithm_3(self, ahead: np.ndarray, start: _Start, inside_point) -> np.ndarray:
+        """Algorithm 3: the chain ordered from ``p_s``; at first sight, only a boundary close
+        enough ahead starts the encircling."""
+        cfg = self.config
+        chain = order_points(
+            ahead, start.p_s, cfg.neighbour_radius_m, inside_point, self.spill_side
+        )
         if self.spline is None and chain.link_m > cfg.acquisition_range_m:
-            reason = (
+            raise _Refused(
                 f"boundary seen {chain.link_m:.0f} m ahead; closer than "
                 f"{cfg.acquisition_range_m:g} m needed to start"
             )
-            return PlanResult(None, reason, points=pts)
-        ordered = chain.points
-        if check_consistency and self.spline is not None and len(ordered) > 2:
-            jump = self._jump_from_last_plan(ordered[1:], gamma_s)
-            if jump > cfg.consistency_m:
-                return PlanResult(
-                    None,
-                    f"boundary {jump:.1f} m from the last plan: not the same region",
-                    points=pts,
-                    ordered=ordered,
-                )
-        if len(ordered) - 1 < cfg.min_points:
-            return PlanResult(
-                None,
-                f"ordered chain too short ({len(ordered) - 1} points)",
-                points=pts,
-                ordered=ordered,
+        return chain.points
+
+    def _check_consistency(self, ordered: np.ndarray, start: _Start) -> None:
+        jump = self._jump_from_last_plan(ordered[1:], start.gamma_s)
+        if jump > self.config.consistency_m:
+            raise _Refused(
+                f"boundary {jump:.1f} m from the last plan: not the same region", ordered
             )
-        if cfg.drift_compensation and drift_mps is not None and np.all(np.isfinite(drift_mps)):
-            ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
-            lead_s = ahead_m / self.travel_speed_mps
-            ordered = ordered.copy()
-            ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
+
+    def _predict_drift(self, ordered: np.ndarray, drift_mps) -> np.ndarray:
+        """Beyond the paper: each point moved to where the drift will have taken it when the
+        drone gets there (``s`` metres ahead at the travel speed)."""
+        if not (
+            self.config.drift_compensation
+            and drift_mps is not None
+            and np.all(np.isfinite(drift_mps))
+        ):
+            return ordered
+        ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
+        lead_s = ahead_m / self.travel_speed_mps
+        ordered = ordered.copy()
+        ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
+        return ordered
+
+    def _fit(self, ordered: np.ndarray, start: _Start):
+        """Eqs. 54-59 and 62: chord-length parameters, N_C, the constrained regularised fit."""
+        cfg = self.config
         n_control = min(
             number_of_control_points(chord_length(ordered), cfg.rho_m)
             + cfg.held_control_points_extra,
@@ -289,18 +320,25 @@ class BoundaryPlanner:
             n_control,
             cfg.lam,
             cfg.beta,
-            fixed=fixed,
+            fixed=start.fixed,
             gamma=chord_parameters(ordered, n_control),
         )
-        control = fit.control_points
-        if not np.all(np.isfinite(control)):
-            return PlanResult(None, "fit is not finite", points=pts, ordered=ordered)
+        if not np.all(np.isfinite(fit.control_points)):
+            raise _Refused("fit is not finite", ordered)
+        return fit
+
+    def _check_curvature(self, control: np.ndarray, ordered: np.ndarray) -> None:
+        """A fit that bends tighter than ``max_curvature_per_m`` is a kink: refused."""
         check = BSplinePath(control)
         g = np.linspace(0.0, check.gamma_max, 20 * (len(control) - 3) + 1)
         curvature = np.abs(check.curvature(g))
-        if not np.all(np.isfinite(curvature)) or curvature.max() > cfg.max_curvature_per_m:
-            reason = f"kink: curvature {curvature.max():.2f} 1/m > {cfg.max_curvature_per_m:g}"
-            return PlanResult(None, reason, points=pts, ordered=ordered)
+        limit = self.config.max_curvature_per_m
+        if not np.all(np.isfinite(curvature)) or curvature.max() > limit:
+            raise _Refused(f"kink: curvature {curvature.max():.2f} 1/m > {limit:g}", ordered)
+
+    def _grow(self, fit, start: _Start, pts, ordered, t) -> PlanResult:
+        """Algorithm 4 (eqs. 63-66): the first spline, or the old one grown from ``gamma_s``."""
+        control, gamma_s = fit.control_points, start.gamma_s
         if self.spline is None:
             self.spline = GrowingSpline(control, gamma_offset=gamma_s)
             appended = control.copy()
@@ -311,3 +349,27 @@ class BoundaryPlanner:
         return PlanResult(
             self.spline.path(), "updated", gamma_s, appended, pts, ordered, fit.rms_m, span
         )
+
+
+@dataclass(frozen=True)
+class _Start:
+    """Where a re-plan starts: ``gamma_s``, the held control points, ``p_s`` and its heading."""
+
+    gamma_s: int
+    fixed: np.ndarray
+    p_s: np.ndarray
+    heading: float
+
+
+class _Refused(Exception):
+    """A stage refused the re-plan; the old path stays."""
+
+    def __init__(self, reason: str, ordered: np.ndarray | None = None) -> None:
+        super().__init__(reason)
+        self.reason = reason
+        self.ordered = np.zeros((0, 2)) if ordered is None else ordered
+
+
+def _finite_points(points) -> np.ndarray:
+    pts = np.asarray(points, dtype=float).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
+    return pts[np.isfinite(pts).all(axis=1)]

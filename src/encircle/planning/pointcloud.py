@@ -48,6 +48,48 @@ def _chain(pred: np.ndarray, leaf: int) -> list[int]:
     return chain[::-1]
 
 
+def _spanning_tree(pts: np.ndarray, p_s: np.ndarray, radius_m: float, link_k: int):
+    """The radius graph of the points plus ``p_s`` (node 0) linked to its ``link_k`` nearest,
+    and its minimum spanning tree. ``None`` when ``p_s`` has no neighbour at all."""
+    tree = cKDTree(pts)
+    pairs = tree.query_pairs(radius_m, output_type="ndarray")
+    link_d, nearest = tree.query(p_s, k=min(link_k, len(pts)))
+    link_d, nearest = np.atleast_1d(link_d), np.atleast_1d(nearest)
+    found = (nearest < len(pts)) & np.isfinite(link_d)  # the tree pads missing neighbours
+    if not found.any():
+        return None
+    link_d, nearest = link_d[found], nearest[found]
+    n = len(pts) + 1  # node 0 is p_s, node j + 1 is pts[j]
+    i = np.concatenate((np.zeros(len(nearest), dtype=np.intp), pairs[:, 0] + 1))
+    j = np.concatenate((nearest + 1, pairs[:, 1] + 1))
+    all_nodes = np.vstack((p_s, pts))
+    w = np.linalg.norm(all_nodes[i] - all_nodes[j], axis=1) + 1e-9  # 0 would mean "no edge"
+    graph = sp.coo_matrix((w, (i, j)), shape=(n, n)).tocsr()
+    return all_nodes, minimum_spanning_tree(graph), int(nearest[0]) + 1, float(link_d[0])
+
+
+def _depths_and_arms(order, pred, all_nodes, split: int, inside_point, side_check_m: float):
+    """Depth of every node in the tree from ``p_s``, and (with a side hint) the arm of the
+    boundary it lies on as seen from the point nearest p_s: the boundary's two directions there
+    fall on either side of the line from that point into the spill. A node inherits its
+    parent's arm; the arms are decided at ``side_check_m`` from the split, clear of the noise
+    around it. Breadth-first order puts every parent before its children."""
+    n = len(all_nodes)
+    depth = np.zeros(n, dtype=np.int64)
+    arm = np.zeros(n, dtype=np.int8)
+    if inside_point is not None:
+        inward = np.asarray(inside_point, dtype=float) - all_nodes[split]
+        rel = all_nodes - all_nodes[split]
+        sign = np.sign(inward[0] * rel[:, 1] - inward[1] * rel[:, 0]).astype(np.int8)
+        far = np.hypot(rel[:, 0], rel[:, 1]) >= side_check_m
+    for node in order[1:]:
+        parent = pred[node]
+        depth[node] = depth[parent] + 1
+        if inside_point is not None:
+            arm[node] = arm[parent] if arm[parent] else (sign[node] if far[node] else 0)
+    return depth, arm
+
+
 def order_points(
     points: np.ndarray,
     p_s,
@@ -64,50 +106,18 @@ def order_points(
     p_s = np.asarray(p_s, dtype=float)
     if len(pts) == 0:
         return OrderedPoints(p_s[None, :].copy(), 0, math.nan)
-    tree = cKDTree(pts)
-    pairs = tree.query_pairs(radius_m, output_type="ndarray")
-    k = min(link_k, len(pts))
-    link_d, nearest = tree.query(p_s, k=k)
-    link_d, nearest = np.atleast_1d(link_d), np.atleast_1d(nearest)
-    found = (nearest < len(pts)) & np.isfinite(link_d)  # the tree pads missing neighbours
-    if not found.any():
+    built = _spanning_tree(pts, p_s, radius_m, link_k)
+    if built is None:
         return OrderedPoints(p_s[None, :].copy(), len(pts), math.inf)
-    link_d, nearest = link_d[found], nearest[found]
-    k = len(nearest)
-    link_m = float(link_d[0])
-    n = len(pts) + 1  # node 0 is p_s, node j + 1 is pts[j]
-    i = np.concatenate((np.zeros(k, dtype=np.intp), pairs[:, 0] + 1))
-    j = np.concatenate((nearest + 1, pairs[:, 1] + 1))
-    all_nodes = np.vstack((p_s, pts))
-    w = np.linalg.norm(all_nodes[i] - all_nodes[j], axis=1) + 1e-9  # 0 would mean "no edge"
-    graph = sp.coo_matrix((w, (i, j)), shape=(n, n)).tocsr()
-    mst = minimum_spanning_tree(graph)
+    all_nodes, mst, split, link_m = built
     order, pred = breadth_first_order(mst, 0, directed=False, return_predecessors=True)
     pred = np.where(pred < 0, -1, pred)
-    depth = np.zeros(n, dtype=np.int64)
-    # With a side hint, every node gets the arm of the boundary it lies on as seen from the
-    # point nearest p_s: the boundary's two directions there fall on either side of the line
-    # from that point into the spill. A node inherits its parent's arm; the arms are decided
-    # at ``side_check_m`` from the split, clear of the noise around it.
-    arm = np.zeros(n, dtype=np.int8)
-    if inside_point is not None:
-        split = all_nodes[int(nearest[0]) + 1]
-        inward = np.asarray(inside_point, dtype=float) - split
-        rel = all_nodes - split
-        sign = np.sign(inward[0] * rel[:, 1] - inward[1] * rel[:, 0]).astype(np.int8)
-        far = np.hypot(rel[:, 0], rel[:, 1]) >= side_check_m
-    for node in order[1:]:
-        parent = pred[node]
-        depth[node] = depth[parent] + 1
-        if inside_point is not None:
-            arm[node] = arm[parent] if arm[parent] else (sign[node] if far[node] else 0)
+    depth, arm = _depths_and_arms(order, pred, all_nodes, split, inside_point, side_check_m)
     reached = order[1:]
     if inside_point is not None:
         want = 1 if spill_side == "right" else -1  # spill on the right: inward x travel > 0
         reached = reached[arm[reached] == want]
     if len(reached) == 0:
-        return OrderedPoints(p_s[None, :].copy(), len(pts), float(link_m))
-    leaf = int(reached[np.argmax(depth[reached])])
-    chain = _chain(pred, leaf)
-    ordered = all_nodes[chain]
-    return OrderedPoints(ordered, len(pts) - (len(chain) - 1), float(link_m))
+        return OrderedPoints(p_s[None, :].copy(), len(pts), link_m)
+    chain = _chain(pred, int(reached[np.argmax(depth[reached])]))
+    return OrderedPoints(all_nodes[chain], len(pts) - (len(chain) - 1), link_m)
