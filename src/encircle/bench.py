@@ -197,7 +197,9 @@ def convoy_scenario(n_asv: int, duration_s: float):
     )
 
     names = ["iris"] + [f"asv{i}" for i in range(1, n_asv + 1)]
-    vehicles = [QuadrotorSpec(name="iris", initial=InitialSpec(gamma=0.1))]
+    vehicles: list[QuadrotorSpec | ASVSpec] = [
+        QuadrotorSpec(name="iris", initial=InitialSpec(gamma=0.1))
+    ]
     vehicles += [
         ASVSpec(name=n, mu=(-8.0 * i, 5.0, 0.0), initial=InitialSpec(gamma=0.1))
         for i, n in enumerate(names[1:], start=1)
@@ -257,6 +259,7 @@ def bench_laps(laps: float = 10.0) -> dict:
     res = Simulation(sc).run()
     wall = time.perf_counter() - t0
     rec = res.encircling
+    assert rec is not None
     done = [r for r in rec.replans if r.get("updated")]
     per_lap = []
     if done:

@@ -101,7 +101,12 @@ class AircraftGuidance(GuidanceLaw, Protocol):
     disturbance_estimate: np.ndarray
 
     def step(
-        self, position: Any, velocity: Any, dt: float, v_coord: float = 0.0, v_coord_dot=0.0
+        self,
+        position: Any,
+        velocity: Any,
+        dt: float,
+        v_coord: float = 0.0,
+        v_coord_dot: float = 0.0,
     ) -> Any:
         """``accel_mps2`` and ``yaw_rad``; advances gamma and the observer by ``dt``."""
 

@@ -84,7 +84,7 @@ def make_jobs(
 ) -> list[Job]:
     grid = [parse_param(p) for p in params]
     keys = [k for k, _ in grid]
-    jobs = []
+    jobs: list[Job] = []
     for combo in itertools.product(*[vals for _, vals in grid]) if grid else [()]:
         for seed in range(first_seed, first_seed + seeds):
             sets = tuple(overrides) + tuple(
@@ -265,8 +265,8 @@ def plot_summary(
         for ax, metric in zip(axes[:, 0], chosen, strict=True):
             means, stds = [], []
             for v in values:
-                ys = [r.get(metric) for r in ok if r[param] == v]
-                ys = np.array([y for y in ys if isinstance(y, int | float) and math.isfinite(y)])
+                got = [r.get(metric) for r in ok if r[param] == v]
+                ys = np.array([y for y in got if isinstance(y, int | float) and math.isfinite(y)])
                 means.append(ys.mean() if ys.size else np.nan)
                 stds.append(ys.std() if ys.size else np.nan)
             ax.errorbar(xs, means, yerr=stds, marker="o", capsize=3)

@@ -12,10 +12,12 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from encircle.analysis.plots import COLOURS
+from encircle.records import SimulationResult
 
 
-def plot_coordination(result, path: FsPath, snapshots: int = 8) -> FsPath:
+def plot_coordination(result: SimulationResult, path: FsPath, snapshots: int = 8) -> FsPath:
     rec = result.coordination
+    assert rec is not None
     names = list(result.series)
     t = result.series[names[0]]["t"]
     fig = plt.figure(figsize=(12, 8))

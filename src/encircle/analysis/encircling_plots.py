@@ -11,11 +11,13 @@ import cv2
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.axes import Axes
 
 from encircle.analysis.plots import COLOURS
+from encircle.records import EncirclingRecord, SimulationResult
 
 
-def _boundaries(ax, rec, every: int = 1):
+def _boundaries(ax: Axes, rec: EncirclingRecord, every: int = 1) -> None:
     n = len(rec.boundaries)
     for i, b in enumerate(rec.boundaries):
         if len(b) and (i % every == 0 or i == n - 1):
@@ -29,8 +31,9 @@ def _boundaries(ax, rec, every: int = 1):
             )
 
 
-def plot_encircling_xy(result, path: FsPath) -> FsPath:
+def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
     rec = result.encircling
+    assert rec is not None
     fig, ax = plt.subplots(figsize=(8, 7))
     _boundaries(ax, rec)
     ref = result.reference_samples
@@ -62,8 +65,9 @@ def plot_encircling_xy(result, path: FsPath) -> FsPath:
     return path
 
 
-def plot_boundary_distances(result, path: FsPath) -> FsPath:
+def plot_boundary_distances(result: SimulationResult, path: FsPath) -> FsPath:
     rec = result.encircling
+    assert rec is not None
     t = next(iter(result.series.values()))["t"]
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for i, (name, d) in enumerate(rec.signed_distance.items()):
@@ -90,8 +94,9 @@ def plot_boundary_distances(result, path: FsPath) -> FsPath:
     return path
 
 
-def plot_point_clouds(result, path: FsPath) -> FsPath:
+def plot_point_clouds(result: SimulationResult, path: FsPath) -> FsPath:
     rec = result.encircling
+    assert rec is not None
     shots = rec.snapshots or []
     fig, axes = plt.subplots(1, max(len(shots), 1), figsize=(6 * max(len(shots), 1), 5.5))
     axes = np.atleast_1d(axes)
@@ -133,7 +138,8 @@ def plot_point_clouds(result, path: FsPath) -> FsPath:
     return path
 
 
-def save_camera_frame(result, path: FsPath) -> FsPath | None:
+def save_camera_frame(result: SimulationResult, path: FsPath) -> FsPath | None:
+    assert result.encircling is not None
     frame = result.encircling.frame
     if frame is None:
         return None
@@ -154,8 +160,9 @@ def save_camera_frame(result, path: FsPath) -> FsPath | None:
     return path
 
 
-def save_animation(result, path: FsPath, frames: int = 60) -> FsPath:
+def save_animation(result: SimulationResult, path: FsPath, frames: int = 60) -> FsPath:
     rec = result.encircling
+    assert rec is not None
     names = list(result.series)
     t = result.series[names[0]]["t"]
     idx = np.linspace(0, len(t) - 1, frames).astype(int)
@@ -176,7 +183,7 @@ def save_animation(result, path: FsPath, frames: int = 60) -> FsPath:
     ax.legend(fontsize=7, loc="upper right")
     times = np.asarray(rec.boundary_times)
 
-    def draw(k):
+    def draw(k: int) -> list:
         j = idx[k]
         b = rec.boundaries[max(int(np.searchsorted(times, t[j], side="right")) - 1, 0)]
         boundary.set_data(b[:, 0], b[:, 1])

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 
 class LapCounter:
@@ -20,9 +21,10 @@ class LapCounter:
         self.covered_bins = np.zeros(360, dtype=bool)
         self._last_angle: float | None = None
 
-    def update(self, position_xy, centroid) -> None:
-        p0 = float(position_xy[0]) - float(centroid[0])
-        p1 = float(position_xy[1]) - float(centroid[1])
+    def update(self, position_xy: ArrayLike, centroid: ArrayLike) -> None:
+        xy, c = np.asarray(position_xy, dtype=float), np.asarray(centroid, dtype=float)
+        p0 = float(xy[0]) - float(c[0])
+        p1 = float(xy[1]) - float(c[1])
         angle = math.atan2(p1, p0)
         if self._last_angle is not None:
             step = (angle - self._last_angle + math.pi) % (2 * math.pi) - math.pi

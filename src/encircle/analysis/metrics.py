@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from encircle.records import SimulationResult
+
 
 def summary(values: np.ndarray) -> dict[str, float | None]:
     """``{"mean", "p95", "max"}`` of ``|values|`` (finite samples only; None when empty)."""
@@ -37,7 +39,10 @@ def convergence_time(t: np.ndarray, error: np.ndarray, threshold: float) -> floa
 
 
 def vehicle_metrics(
-    series: dict[str, np.ndarray], kind: str, threshold: float, truth_estimate=None
+    series: dict[str, np.ndarray],
+    kind: str,
+    threshold: float,
+    truth_estimate: tuple[float, ...] | None = None,
 ) -> dict:
     t = series["t"]
     t_conv = convergence_time(t, series["pf_error"], threshold)
@@ -69,7 +74,7 @@ def vehicle_metrics(
     return out
 
 
-def coordination_metrics(result, pf_threshold: float) -> dict:
+def coordination_metrics(result: SimulationResult, pf_threshold: float) -> dict:
     """The ``coordination`` section: team convergence, final error, broadcasts, bytes.
 
     Convergence is the first time after which, to the end, every vehicle's path-following error
@@ -77,6 +82,7 @@ def coordination_metrics(result, pf_threshold: float) -> dict:
     scenario's ``separation_threshold_m``.
     """
     rec = result.coordination
+    assert rec is not None
     scenario = result.scenario
     names = list(result.series)
     t = result.series[names[0]]["t"]
@@ -87,7 +93,7 @@ def coordination_metrics(result, pf_threshold: float) -> dict:
     duration = float(result.sim_time_s)
     third = duration / 3.0
 
-    def rate(lo, hi):
+    def rate(lo: float, hi: float) -> float | None:
         count = sum(
             ((np.asarray(v) >= lo) & (np.asarray(v) < hi)).sum()
             for v in rec.broadcast_times.values()
@@ -111,19 +117,20 @@ def coordination_metrics(result, pf_threshold: float) -> dict:
     }
 
 
-def encircling_metrics(result, settle_s: float = 60.0) -> tuple[dict, dict, dict]:
+def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tuple[dict, dict, dict]:
     """``(encircling, planner, per-vehicle boundary figures)`` of an encircling run.
 
     Boundary distances are horizontal distances to the true boundary (the iso-contour of the
     spill field at the detection threshold), taken from first detection + ``settle_s``.
     """
     rec = result.encircling
+    assert rec is not None
     t = next(iter(result.series.values()))["t"]
     detected = rec.detected_at_s
     window = t >= (detected + settle_s) if detected is not None else np.zeros(len(t), bool)
     per_vehicle = {}
-    for name, d in rec.signed_distance.items():
-        d = np.asarray(d, dtype=float)
+    for name, distances in rec.signed_distance.items():
+        d = np.asarray(distances, dtype=float)
         per_vehicle[name] = {
             "boundary_distance_m": summary(d[window]),
             "boundary_offset_error_m": summary((d - rec.desired_offset_m[name])[window]),
@@ -131,7 +138,7 @@ def encircling_metrics(result, settle_s: float = 60.0) -> tuple[dict, dict, dict
         }
     done = [r for r in rec.replans if r.get("updated")]
 
-    def stat(key):
+    def stat(key: str) -> dict[str, float | None]:
         x = np.array([r[key] for r in done], dtype=float)
         return (
             {"median": float(np.median(x)), "p95": float(np.percentile(x, 95))}
@@ -159,7 +166,7 @@ def encircling_metrics(result, settle_s: float = 60.0) -> tuple[dict, dict, dict
     return encircling, planner, per_vehicle
 
 
-def mission_metrics(result, wall_time_s: float) -> dict:
+def mission_metrics(result: SimulationResult, wall_time_s: float) -> dict:
     scenario = result.scenario
     threshold = scenario.simulation.convergence_threshold_m
     vehicles = {}

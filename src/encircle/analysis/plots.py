@@ -10,10 +10,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from encircle.records import SimulationResult
+
 COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 
 
-def plot_xy(result, path: FsPath) -> FsPath:
+def plot_xy(result: SimulationResult, path: FsPath) -> FsPath:
     fig, ax = plt.subplots(figsize=(7, 6))
     ref = result.reference_samples
     ax.plot(ref[:, 0], ref[:, 1], color="0.6", lw=1.0, ls="--", label="reference path")
@@ -35,7 +37,7 @@ def plot_xy(result, path: FsPath) -> FsPath:
     return path
 
 
-def plot_errors(result, path: FsPath) -> FsPath:
+def plot_errors(result: SimulationResult, path: FsPath) -> FsPath:
     fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
     for i, (name, s) in enumerate(result.series.items()):
         c = COLOURS[i % len(COLOURS)]

@@ -43,7 +43,7 @@ def load_metrics(folder: Path) -> dict:
         raise ReportError(f"{path}: not valid JSON ({exc})") from None
 
 
-def _value(v) -> str:
+def _value(v: object) -> str:
     if isinstance(v, float):
         return f"{v:.4g}"
     return html.escape(str(v))

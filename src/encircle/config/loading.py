@@ -27,7 +27,7 @@ def scenario_to_yaml(scenario: Scenario) -> str:
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
 
 
-def _describe(err: dict, data: Any) -> str:
+def _describe(err: Any, data: Any) -> str:
     """One line for one pydantic error, with the location written as a path."""
     parts: list[str] = []
     node = data
@@ -51,7 +51,7 @@ def _describe(err: dict, data: Any) -> str:
         where += f".{ctx.get('discriminator', 'type').strip(chr(39))}"
         got = ctx.get("tag")
 
-    def num(key):
+    def num(key: str) -> str:
         value = ctx.get(key)
         return f"{value:g}" if isinstance(value, int | float) else str(value)
 

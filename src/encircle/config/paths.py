@@ -96,7 +96,7 @@ class LawnMowerSpec(_Spec):
 
     @field_validator("leg_length_m")
     @classmethod
-    def _positive(cls, v):
+    def _positive(cls, v: float | list[float]) -> float | list[float]:
         values = v if isinstance(v, list) else [v]
         if not values or any(not x > 0 for x in values):
             raise ValueError("every leg length must be > 0")

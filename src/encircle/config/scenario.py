@@ -220,7 +220,9 @@ class QuadrotorSpec(Section):
     rates: QuadRatesSpec = Field(default_factory=QuadRatesSpec)
     camera: CameraSpec = Field(default_factory=CameraSpec)
     detector: Plugin = Field(
-        default_factory=lambda: PluginSpec(type="red_hsv_canny", largest_only=False),
+        default_factory=lambda: PluginSpec.model_validate(
+            {"type": "red_hsv_canny", "largest_only": False}
+        ),
         description="boundary detector: red_hsv_canny (sec. 7) or a plug-in; every red region "
         "goes on by default (a concave spill can show as several: a crescent's horns)",
     )

@@ -10,6 +10,7 @@ the bytes this bus delivers.
 from __future__ import annotations
 
 import heapq
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -36,6 +37,8 @@ class LinkConfig(Settings):
         description="most messages per second; faster ones are dropped (null: none)",
     )
 
+
+log = logging.getLogger(__name__)
 
 #: ``policy(src, dst, t, config) -> (config, up)``: what a link is at time ``t`` (faults).
 LinkPolicy = Callable[[str, str, float, LinkConfig], tuple[LinkConfig, bool]]
@@ -94,6 +97,7 @@ class Network:
         st.bytes_sent += len(data)
         if cfg.max_rate_hz is not None and t - link.last_sent < 1.0 / cfg.max_rate_hz - 1e-9:
             st.dropped_rate += 1
+            log.debug("t=%.2f s %s -> %s: dropped, over the link's rate", t, src, dst)
             return False
         link.last_sent = t
         # Gilbert-Elliott state change, then the loss draw of the current state
@@ -104,6 +108,9 @@ class Network:
         p_loss = cfg.burst_loss if link.bad else cfg.loss
         if not up or (p_loss > 0 and self.rng.random() < p_loss):
             st.dropped_loss += 1
+            log.debug(
+                "t=%.2f s %s -> %s: lost (%s)", t, src, dst, "link down" if not up else "loss"
+            )
             return False
         delay = cfg.latency_s + (self.rng.uniform(0.0, cfg.jitter_s) if cfg.jitter_s else 0.0)
         heapq.heappush(self._queue, (t + delay, self._seq, src, dst, data))

@@ -306,7 +306,7 @@ def lawn_mower(
         raise ValueError(f"first_turn must be 'left' or 'right', got {first_turn!r}")
     lengths = (
         [float(leg_length_m)] * n_legs
-        if np.ndim(leg_length_m) == 0
+        if isinstance(leg_length_m, int | float)
         else [float(v) for v in leg_length_m]
     )
     if len(lengths) != n_legs:

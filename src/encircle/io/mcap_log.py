@@ -11,6 +11,7 @@ runner whatever happens, so an interrupted or failed run still leaves a valid fi
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import cv2
 import foxglove
@@ -36,7 +37,9 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> fm.Quaternion:
     )
 
 
-def _line_entity(entity_id: str, t: float, points: np.ndarray, rgba, closed: bool):
+def _line_entity(
+    entity_id: str, t: float, points: np.ndarray, rgba: tuple[float, ...], closed: bool
+) -> fm.SceneUpdate:
     pts = [fm.Point3(x=float(x), y=float(y), z=0.0) for x, y in points]
     if closed and pts:
         pts.append(pts[0])
@@ -59,7 +62,7 @@ def _stamp(t: float) -> fm.Timestamp:
 class McapLog:
     """A recorder: every :class:`RecordEvent` becomes messages on the channels above."""
 
-    def __init__(self, path, vehicles: list[str], image_every_s: float = 5.0) -> None:
+    def __init__(self, path: str | Path, vehicles: list[str], image_every_s: float = 5.0) -> None:
         self.context = foxglove.Context()
         self.writer = foxglove.open_mcap(str(path), allow_overwrite=True, context=self.context)
         ctx = self.context

@@ -14,9 +14,11 @@ import csv
 import json
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import shapely
+from numpy.typing import ArrayLike
 
 from encircle.errors import OutlineError
 
@@ -24,7 +26,9 @@ WGS84_A = 6378137.0
 WGS84_E2 = 6.69437999014e-3
 
 
-def lonlat_to_enu(lon, lat, origin_lat: float, origin_lon: float) -> np.ndarray:
+def lonlat_to_enu(
+    lon: ArrayLike, lat: ArrayLike, origin_lat: float, origin_lon: float
+) -> np.ndarray:
     """Local tangent-plane ENU metres of WGS84 lon/lat [deg] about the origin."""
     phi = math.radians(origin_lat)
     s = math.sin(phi)
@@ -35,7 +39,7 @@ def lonlat_to_enu(lon, lat, origin_lat: float, origin_lon: float) -> np.ndarray:
     return np.column_stack((east, north))
 
 
-def _polygon_from_geojson(data, source: str) -> np.ndarray:
+def _polygon_from_geojson(data: Any, source: str) -> np.ndarray:
     if not isinstance(data, dict) or "type" not in data:
         raise OutlineError(f"{source}: not a GeoJSON object (no 'type')")
     kind = data["type"]
@@ -112,7 +116,9 @@ def validate_outline(points: np.ndarray, source: str) -> np.ndarray:
     return pts
 
 
-def read_outline(path, origin: tuple[float, float] | None = None):
+def read_outline(
+    path: str | Path, origin: tuple[float, float] | None = None
+) -> tuple[np.ndarray, tuple[float, float] | None]:
     """``(outline_enu (N, 2), origin (lat, lon) or None)`` from a .geojson/.json or .csv file.
 
     For GeoJSON, ``origin`` (lat, lon) defaults to the outline's centroid; CSV is already metres.

@@ -13,15 +13,20 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
+from encircle.contracts import Detector
 from encircle.coordination.messages import PathUpdate
 from encircle.coordination.network import Network
 from encircle.coordination.path_sharing import KEEP_BEHIND_SEGMENTS, PathSharing
 from encircle.perception.camera import CameraPose
 from encircle.perception.detection import Detection
 from encircle.planning.planner import BoundaryPlanner, PlanResult
+
+if TYPE_CHECKING:
+    from encircle.sim.agents import QuadrotorAgent
 
 
 @dataclass
@@ -38,7 +43,13 @@ class PlanOutcome:
 class BoundaryFollower:
     """Detector + planner + path publishing on the drone (its agent gives navigation)."""
 
-    def __init__(self, drone, detector, planner: BoundaryPlanner, sharing: PathSharing) -> None:
+    def __init__(
+        self,
+        drone: QuadrotorAgent,
+        detector: Detector,
+        planner: BoundaryPlanner,
+        sharing: PathSharing,
+    ) -> None:
         self.drone = drone
         self.detector = detector
         self.planner = planner
@@ -51,7 +62,7 @@ class BoundaryFollower:
         detection = self.detector.detect(image)
         t2 = time.perf_counter()
         position, attitude = drone.estimated_pose()
-        pose = CameraPose(position, *attitude)
+        pose = CameraPose((position[0], position[1], position[2]), *attitude)
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None
         drift = drone.current_estimate()

@@ -114,7 +114,7 @@ class EncirclingMission:
             rec.boundary_times.append(t)
             rec.boundaries.append(self.boundary.copy())
 
-    def signed_distance(self, xy) -> float:
+    def signed_distance(self, xy: tuple[float, float]) -> float:
         """Horizontal distance to the true boundary [m], negative inside the spill."""
         point = shapely.Point(float(xy[0]), float(xy[1]))
         d = float(self.ring.distance(point))

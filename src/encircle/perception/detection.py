@@ -38,12 +38,13 @@ def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True
     regions = 1
     if min_area_px > 1 or largest_only:
         _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-        area = stats[:, cv2.CC_STAT_AREA].copy()
-        area[0] = 0  # the background
-        regions = int(np.count_nonzero(area >= max(min_area_px, 1)))
-        drop = np.flatnonzero(area < min_area_px)
-        if largest_only and len(area) > 2:
-            drop = np.union1d(drop, np.setdiff1d(np.arange(1, len(area)), [int(np.argmax(area))]))
+        areas = stats[:, cv2.CC_STAT_AREA].copy()
+        areas[0] = 0  # the background
+        regions = int(np.count_nonzero(areas >= max(min_area_px, 1)))
+        drop = np.flatnonzero(areas < min_area_px)
+        if largest_only and len(areas) > 2:
+            keep = [int(np.argmax(areas))]
+            drop = np.union1d(drop, np.setdiff1d(np.arange(1, len(areas)), keep))
         drop = drop[drop != 0]
         if drop.size:
             mask[np.isin(labels, drop)] = 0
@@ -87,7 +88,7 @@ class RedThresholdCanny(Settings):
         hi1 = np.array([self.hue_width, 255, 255], dtype=np.uint8)
         lo2 = np.array([180 - self.hue_width, self.min_saturation, self.min_value], dtype=np.uint8)
         hi2 = np.array([180, 255, 255], dtype=np.uint8)
-        mask = cv2.inRange(hsv, lo1, hi1) | cv2.inRange(hsv, lo2, hi2)
+        mask = cv2.bitwise_or(cv2.inRange(hsv, lo1, hi1), cv2.inRange(hsv, lo2, hi2))
         # close pinholes left by noise and glare before taking edges
         return cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
 

@@ -95,7 +95,7 @@ class FrameRenderer:
 
     def _finish(self, img: np.ndarray, pose: CameraPose) -> np.ndarray:
         img[~horizon_mask(self.camera, pose)] = SKY_BGR
-        if self._bank:
+        if self._bank and self.rng is not None:
             k = int(self.rng.integers(len(self._bank)))
             img = np.clip(img.astype(np.int16) + self._bank[k], 0, 255).astype(np.uint8)
         return img

@@ -173,6 +173,7 @@ class BoundaryPlanner:
         the part of the chain the last plan covers (0 when they do not overlap)."""
         from scipy.spatial import cKDTree
 
+        assert self.spline is not None
         path = self.spline.path()
         if path.gamma_max - gamma_s < 1.0:
             return 0.0

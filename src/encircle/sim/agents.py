@@ -56,7 +56,7 @@ def initial_pose(path: Path, initial: InitialSpec) -> tuple[np.ndarray, float]:
     return pos, tangent + initial.heading_deg * DEG
 
 
-def _frame_errors(path: Path, gamma: float, error_world: np.ndarray):
+def _frame_errors(path: Path, gamma: float, error_world: np.ndarray) -> tuple[float, float, float]:
     """Along- and cross-track components of a horizontal error in the path's tangent frame."""
     d1 = path.first_derivative(gamma)[:2]
     t = d1 / max(float(np.linalg.norm(d1)), 1e-12)
@@ -65,7 +65,7 @@ def _frame_errors(path: Path, gamma: float, error_world: np.ndarray):
     return along, cross, float(np.linalg.norm(d1))
 
 
-def _no_fault(t: float, fix):
+def _no_fault(t: float, fix: np.ndarray) -> np.ndarray | None:
     return fix
 
 
@@ -81,7 +81,9 @@ class VehicleAgent:
     law: Any
     model: Any
 
-    def _init_common(self, spec, reference: Path, profile: SpeedProfile, agent_id: int) -> None:
+    def _init_common(
+        self, spec: Any, reference: Path, profile: SpeedProfile, agent_id: int
+    ) -> None:
         self.spec, self.name, self.agent_id = spec, spec.name, agent_id
         self.reference, self.profile = reference, profile
         self.path = self._own_path(reference)
@@ -91,7 +93,7 @@ class VehicleAgent:
         self.coordinator: EventTriggeredCoordinator | None = None
         self.path_sharing: Any = None  # a PathSharing, when the mission shares a path
         self.handlers: dict[type, Handler] = {GammaBroadcast: self._on_gamma}
-        self.gnss_filter: Callable[[float, Any], Any] = _no_fault  # fault hook
+        self.gnss_filter: Callable[[float, np.ndarray], np.ndarray | None] = _no_fault  # fault hook
         self.available: Callable[[float], bool] = _always  # fault hook (dropout)
         self.broadcast_times: list[float] = []
         self.dropped_messages = 0
@@ -104,18 +106,34 @@ class VehicleAgent:
         raise NotImplementedError
 
     @property
-    def state(self):
+    def state(self) -> Any:
         return self.model.state
 
     @property
     def position_xy(self) -> tuple[float, float]:
         raise NotImplementedError
 
+    def on_tick(self, ctx: TickContext) -> None:
+        """Sensors, observers and the law, each at its own rate."""
+        raise NotImplementedError
+
+    def physics(self, dt: float, env: Environment) -> None:
+        raise NotImplementedError
+
+    def sample(self, t: float, env: Environment) -> VehicleSample:
+        raise NotImplementedError
+
+    def stop(self) -> None:
+        """The vehicle dropped out: hold still."""
+        raise NotImplementedError
+
     def tangent_norm(self, gamma: float) -> float:
         d1 = self.reference.first_derivative(gamma)
         return float(math.hypot(d1[0], d1[1]))
 
-    def set_reference(self, reference: Path, rebase: tuple[float, float, float] | None = None):
+    def set_reference(
+        self, reference: Path, rebase: tuple[float, float, float] | None = None
+    ) -> None:
         """Follow a new reference curve. ``rebase = (old_gamma, new_gamma, scale)`` maps gamma
         from the old curve's scale to the new one's (``new + (gamma - old) * scale``); without it
         the new curve shares the old one's gamma (a grown spline)."""
@@ -147,7 +165,9 @@ class VehicleAgent:
             self.receive_gamma(sender, msg.gamma, msg.epoch, msg.send_time, ctx.t)
         self.report_current(sender, msg.current)
 
-    def receive_gamma(self, sender: str, gamma: float, epoch: int, send_time: float, t: float):
+    def receive_gamma(
+        self, sender: str, gamma: float, epoch: int, send_time: float, t: float
+    ) -> None:
         """A neighbour's broadcast, mapped onto this vehicle's current path if it was sent
         before a path switch this vehicle has already made (one sent after a switch this
         vehicle has not yet made is dropped: the path update comes with or before it)."""
@@ -161,7 +181,7 @@ class VehicleAgent:
         assert self.coordinator is not None
         self.coordinator.on_message(sender, gamma, send_time, t)
 
-    def report_current(self, sender: str, current) -> None:
+    def report_current(self, sender: str, current: tuple[float, float]) -> None:
         if all(math.isfinite(c) for c in current):
             self.team_current[sender] = (float(current[0]), float(current[1]))
 
@@ -192,7 +212,18 @@ class VehicleAgent:
             self.broadcast_times.append(t)
 
     # -- records ---------------------------------------------------------------------------
-    def _row(self, t, xyz, yaw, speed, gamma, p_d, err_xy, err_norm, estimate):
+    def _row(
+        self,
+        t: float,
+        xyz: tuple[float, float, float],
+        yaw: float,
+        speed: float,
+        gamma: float,
+        p_d: np.ndarray,
+        err_xy: np.ndarray,
+        err_norm: float,
+        estimate: tuple[float, ...],
+    ) -> tuple[float, ...]:
         """One recorded row (RECORD_FIELDS) from the vehicle-specific measurements."""
         along, cross, tangent_norm = _frame_errors(self.path, gamma, err_xy)
         v_d = float(self.profile(gamma)[0]) + self.v_coord
@@ -363,8 +394,10 @@ class QuadrotorAgent(VehicleAgent):
         agent_id: int = 0,
     ) -> None:
         self._init_common(spec, reference, profile, agent_id)
-        pos, psi = initial_pose(self.path.planar, spec.initial)
-        state = QuadrotorState(position=np.array([pos[0], pos[1], self.path.altitude]), yaw=psi)
+        elevated = self.path
+        assert isinstance(elevated, Elevated)
+        pos, psi = initial_pose(elevated.planar, spec.initial)
+        state = QuadrotorState(position=np.array([pos[0], pos[1], elevated.altitude]), yaw=psi)
         where = f"vehicles.{spec.name}"
         self.model = registry.build(
             "aircraft_model", spec.model, f"{where}.model", state=state, params=spec.params
@@ -436,7 +469,7 @@ class QuadrotorAgent(VehicleAgent):
         p_d = self.path.position(gamma)
         err = s.position - p_d
         est = self.law.disturbance_estimate
-        position = tuple(float(v) for v in s.position)
+        position = (float(s.position[0]), float(s.position[1]), float(s.position[2]))
         row = self._row(
             t,
             position,
@@ -455,4 +488,6 @@ class QuadrotorAgent(VehicleAgent):
         self.model.set_reference(-self.model.state.velocity, self.model.state.yaw)
 
 
-AGENTS: dict[str, type[VehicleAgent]] = {"asv": ASVAgent, "quadrotor": QuadrotorAgent}
+#: vehicle kind -> agent class, each built as ``cls(spec, reference, profile, physics_hz, rng,
+#: noise, agent_id=)``
+AGENTS: dict[str, Callable[..., VehicleAgent]] = {"asv": ASVAgent, "quadrotor": QuadrotorAgent}

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from encircle.coordination.network import LinkConfig, Network
 
@@ -37,19 +38,23 @@ class Environment:
     positions (for the spill); ``wind`` is the wind at 10 m [m/s].
     """
 
-    def __init__(self, current, current_gradient, wind) -> None:
+    def __init__(
+        self, current: Sequence[float], current_gradient: ArrayLike, wind: Sequence[float]
+    ) -> None:
         self.current = (float(current[0]), float(current[1]))
         self.gradient = np.asarray(current_gradient, dtype=float).reshape(2, 2)
         self.uniform = not np.any(self.gradient)
         self.wind = (float(wind[0]), float(wind[1]))
 
-    def current_at(self, xy) -> tuple[float, float]:
+    def current_at(self, xy: ArrayLike) -> tuple[float, float]:
         if self.uniform:
             return self.current
         u, v = self.current + self.gradient @ np.asarray(xy, dtype=float)
         return float(u), float(v)
 
-    def current_field(self, x, y, t):
+    def current_field(
+        self, x: np.ndarray, y: np.ndarray, t: float
+    ) -> tuple[np.ndarray, np.ndarray]:
         g = self.gradient
         return (
             self.current[0] + g[0, 0] * x + g[0, 1] * y,

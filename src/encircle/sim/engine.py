@@ -17,6 +17,7 @@ Components get the tick's context as an argument; none holds a reference to the 
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -28,6 +29,7 @@ from encircle.contracts import Recorder
 from encircle.coordination.event_triggered import EventTriggeredCoordinator
 from encircle.coordination.messages import decode
 from encircle.coordination.network import Network
+from encircle.errors import MessageError
 from encircle.geometry.formation import SpeedProfile
 from encircle.records import CoordinationRecord, RecordEvent, SimulationResult
 from encircle.registry import PluginSpec
@@ -35,6 +37,8 @@ from encircle.sim.agents import AGENTS, VehicleAgent
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, NullNetwork, TickContext
 from encircle.sim.faults import FaultInjector
+
+log = logging.getLogger(__name__)
 
 
 class Simulation:
@@ -93,8 +97,8 @@ class Simulation:
         for agent in self.agents:
             agent.coordinator = EventTriggeredCoordinator(
                 graph.neighbours(agent.name),
-                lambda g, a=agent: a.profile(g),  # the agent's current reference
-                lambda g, a=agent: a.tangent_norm(g),
+                _profile_of(agent),  # the agent's current reference, whichever it follows
+                agent.tangent_norm,
                 coord.gains,
                 gamma0=agent.spec.initial.gamma,
                 continuous=coord.mode == "continuous",
@@ -149,7 +153,7 @@ class Simulation:
             if k == n_steps:
                 break
             for src, dst, data in network.deliver(t):
-                self.by_name[dst].receive(decode(data), src, ctx)
+                self._deliver(src, dst, data, ctx)
             mission.on_tick(ctx)
             active = []
             for agent in agents:
@@ -167,6 +171,16 @@ class Simulation:
             if progress is not None and k % progress_every == 0:
                 progress(t)
         return self._result(series, last * self.dt)
+
+    def _deliver(self, src: str, dst: str, data: bytes, ctx: TickContext) -> None:
+        receiver = self.by_name[dst]
+        try:
+            message = decode(data)
+        except MessageError as exc:  # malformed bytes are dropped and counted, never acted on
+            receiver.dropped_messages += 1
+            log.debug("t=%.2f s %s -> %s: malformed message dropped (%s)", ctx.t, src, dst, exc)
+            return
+        receiver.receive(message, src, ctx)
 
     def _result(self, series: SeriesRecorder, sim_time_s: float) -> SimulationResult:
         g = np.linspace(self.reference.gamma_min, self.reference.gamma_max, 2000)
@@ -188,3 +202,12 @@ class Simulation:
             self.mission.result(),
             self.faults.report() if self.scenario.faults else None,
         )
+
+
+def _profile_of(agent: VehicleAgent) -> Callable[[float], tuple[float, float]]:
+    """``v_L`` of whatever reference the agent follows now (it changes with the path)."""
+
+    def profile(gamma: float) -> tuple[float, float]:
+        return agent.profile(gamma)
+
+    return profile

@@ -5,13 +5,17 @@ the agents (availability) offer; what they did is counted for ``metrics.json``.
 
 from __future__ import annotations
 
+import logging
 import math
 
 import cv2
 import numpy as np
 
 from encircle.coordination.network import LinkConfig, Network
+from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.rendering import CameraSensor
+
+log = logging.getLogger(__name__)
 
 FRAME_FAULTS = {"detection_dropout", "false_blobs", "glare", "pixel_noise"}
 
@@ -44,6 +48,7 @@ class FaultInjector:
 
     def _count(self, key: str, n: int = 1) -> None:
         self.counts[key] = self.counts.get(key, 0) + n
+        log.debug("fault: %s (+%d)", key, n)
 
     def active(self, kind: str, t: float, vehicle: str | None = None) -> list:
         return [
@@ -88,7 +93,7 @@ class FaultInjector:
         return bool(self.active("dropout", t, vehicle))
 
     # -- navigation ------------------------------------------------------------------------
-    def gnss(self, vehicle: str, t: float, fix):
+    def gnss(self, vehicle: str, t: float, fix: np.ndarray) -> np.ndarray | None:
         """The fix a vehicle gets now: None in an outage, offset during a jump."""
         if self.active("gnss_outage", t, vehicle):
             self._count("gnss_fixes_withheld")
@@ -100,7 +105,9 @@ class FaultInjector:
         return fix
 
     # -- perception ------------------------------------------------------------------------
-    def spoil_frame(self, image: np.ndarray, t: float, camera, pose) -> np.ndarray:
+    def spoil_frame(
+        self, image: np.ndarray, t: float, camera: Camera, pose: CameraPose
+    ) -> np.ndarray:
         if self.active("detection_dropout", t):
             self._count("frames_blanked")
             image = image.copy()

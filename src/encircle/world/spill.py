@@ -111,7 +111,7 @@ class SpillField:
         """The true boundary now: closed iso-contours at the threshold, largest first."""
         xs, ys = self.cell_centres()
         gen = contour_generator(xs, ys, self.c, line_type="Separate")
-        lines = [ln for ln in gen.lines(self.config.threshold) if len(ln) >= 4]
+        lines = [np.asarray(ln) for ln in gen.lines(self.config.threshold) if len(ln) >= 4]
         lines.sort(key=lambda ln: -abs(_area(ln)))
         return lines
 
