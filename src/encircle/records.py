@@ -126,3 +126,5 @@ class SimulationResult:
     coordination: CoordinationRecord | None = None
     encircling: EncirclingRecord | None = None
     faults: dict | None = None  # what was injected and what it did
+    #: vehicle -> (what its observer estimates, e.g. "current_estimate", and the true value)
+    estimates: dict[str, tuple[str, tuple[float, ...]]] = field(default_factory=dict)

@@ -43,6 +43,7 @@ def vehicle_metrics(
     kind: str,
     threshold: float,
     truth_estimate: tuple[float, ...] | None = None,
+    estimate_name: str = "estimate",
 ) -> dict:
     t = series["t"]
     t_conv = convergence_time(t, series["pf_error"], threshold)
@@ -61,11 +62,10 @@ def vehicle_metrics(
         est = np.column_stack([series["est_x"], series["est_y"], series["est_z"]])
         truth = np.zeros(3)
         truth[: len(truth_estimate)] = truth_estimate
-        name = "current_estimate" if kind == "asv" else "disturbance_estimate"
         final = est[-1, : len(truth_estimate)]
         err = float(np.linalg.norm(est[-1] - truth))
         norm = float(np.linalg.norm(truth))
-        out[name] = {
+        out[estimate_name] = {
             "final": [float(x) for x in final],
             "true": [float(x) for x in truth_estimate],
             "final_error": err,
@@ -171,10 +171,11 @@ def mission_metrics(result: SimulationResult, wall_time_s: float) -> dict:
     threshold = scenario.simulation.convergence_threshold_m
     vehicles = {}
     for spec in scenario.vehicles:
-        truth = scenario.world.current if spec.kind == "asv" else spec.disturbance_mps2
-        vehicles[spec.name] = vehicle_metrics(result.series[spec.name], spec.kind, threshold, truth)
-        if spec.kind == "asv":
-            vehicles[spec.name]["model"] = spec.model.type
+        label, truth = result.estimates[spec.name]
+        vehicles[spec.name] = vehicle_metrics(
+            result.series[spec.name], spec.kind, threshold, truth, label
+        )
+        vehicles[spec.name]["model"] = spec.model.type
     sim_time = float(result.sim_time_s)
     out = {
         "scenario": scenario.name,

@@ -46,10 +46,10 @@ class FormationPath(Path):
         self.gamma_min, self.gamma_max = reference.gamma_min, reference.gamma_max
         self.periodic = reference.periodic
 
-    def _eval(self, gamma, order):
+    def evaluate(self, gamma, order):
         if order > 2:
             raise NotImplementedError("a formation path provides derivatives up to order 2")
-        ref = self.reference._eval(gamma, order + 1)
+        ref = self.reference.evaluate(gamma, order + 1)
         if gamma.size == 1 and self.dim == 2:
             return self._eval_one(ref, order)
         c = [arr[:, :2] for arr in ref]

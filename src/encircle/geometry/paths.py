@@ -37,8 +37,9 @@ class Path(ABC):
     periodic: bool = False
 
     @abstractmethod
-    def _eval(self, gamma: np.ndarray, order: int) -> list[np.ndarray]:
-        """``[p, p', ...]`` up to ``order`` for a 1-D array of gamma; each ``(q, dim)``."""
+    def evaluate(self, gamma: np.ndarray, order: int) -> list[np.ndarray]:
+        """``[p, p', ...]`` up to ``order`` for a 1-D array of gamma; each ``(q, dim)``
+        (what every path implements; :meth:`derivatives` is the convenient form)."""
 
     def derivatives(self, gamma, order: int = 2) -> list[np.ndarray]:
         """``[p_d, p_d', ..., p_d^(order)]`` at ``gamma`` (scalar gives ``(dim,)`` arrays)."""
@@ -46,7 +47,7 @@ class Path(ABC):
             raise ValueError(f"order must be in 0..{MAX_ORDER}, got {order}")
         scalar = np.ndim(gamma) == 0
         g = np.asarray(gamma, dtype=float).reshape(-1)
-        out = self._eval(g, order)
+        out = self.evaluate(g, order)
         return [a[0] for a in out] if scalar else out
 
     def position(self, gamma) -> np.ndarray:
@@ -101,7 +102,7 @@ class Line(Path):
             raise ValueError("a line needs distinct start and end points")
         self.dim = 2
 
-    def _eval(self, gamma, order):
+    def evaluate(self, gamma, order):
         q = gamma.size
         delta = self.end - self.start
         out = [self.start + gamma[:, None] * delta]
@@ -143,7 +144,7 @@ class Arc(Path):
     def end_heading(self) -> float:
         return self.start_angle + self.sweep + math.copysign(math.pi / 2.0, self.sweep)
 
-    def _eval(self, gamma, order):
+    def evaluate(self, gamma, order):
         theta = self.start_angle + self.sweep * gamma
         c, s = np.cos(theta), np.sin(theta)
         r, w = self.radius, self.sweep
@@ -194,7 +195,7 @@ class Lemniscate(Path):
         self.rotation = float(rotation)
         self.dim = 2
 
-    def _eval(self, gamma, order):
+    def evaluate(self, gamma, order):
         w = 2.0 * math.pi
         t = w * gamma
         ct, st = np.cos(t), np.sin(t)
@@ -234,7 +235,7 @@ class BSplinePath(Path):
     def control_points(self) -> np.ndarray:
         return self.spline.control_points
 
-    def _eval(self, gamma, order):
+    def evaluate(self, gamma, order):
         local = gamma - self.gamma_offset
         if local.size == 1:  # one gamma: the controllers' per-step call
             rows = self.spline.evaluate_orders(float(local[0]), order)
@@ -268,21 +269,21 @@ class PathSequence(Path):
         idx = np.searchsorted(self.breaks, g, side="right") - 1
         return np.clip(idx, 0, len(self.sections) - 1)
 
-    def _eval(self, gamma, order):
+    def evaluate(self, gamma, order):
         if self.periodic:
             gamma = np.mod(gamma, self.gamma_max)
         if gamma.size == 1:  # one gamma: find its section without array bookkeeping
             g = float(gamma[0])
             k = min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
             section = self.sections[k]
-            return section._eval(gamma - self.breaks[k] + section.gamma_min, order)
+            return section.evaluate(gamma - self.breaks[k] + section.gamma_min, order)
         idx = self.section_at(gamma)
         out = [np.empty((gamma.size, self.dim)) for _ in range(order + 1)]
         for k in np.unique(idx):
             mask = idx == k
             section = self.sections[k]
             local = gamma[mask] - self.breaks[k] + section.gamma_min
-            for arr, val in zip(out, section._eval(local, order), strict=True):
+            for arr, val in zip(out, section.evaluate(local, order), strict=True):
                 arr[mask] = val
         return out
 
@@ -342,8 +343,8 @@ class Elevated(Path):
         self.gamma_min, self.gamma_max = planar.gamma_min, planar.gamma_max
         self.periodic = planar.periodic
 
-    def _eval(self, gamma, order):
-        planar = self.planar._eval(gamma, order)
+    def evaluate(self, gamma, order):
+        planar = self.planar.evaluate(gamma, order)
         out = []
         for k, arr in enumerate(planar):
             z = np.full((gamma.size, 1), self.altitude if k == 0 else 0.0)

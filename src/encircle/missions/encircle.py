@@ -18,7 +18,7 @@ import shapely
 
 from encircle import registry
 from encircle.analysis.laps import LapCounter
-from encircle.config.scenario import Scenario, spill_outline
+from encircle.config.scenario import QuadrotorSpec, Scenario, spill_outline
 from encircle.coordination.messages import PathUpdate
 from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
@@ -57,7 +57,9 @@ class EncirclingMission:
         self._reference = (
             auto_search(self.outline, search) if search.auto else sc.mission.path.build()
         )
-        self.drone_spec = next(v for v in sc.vehicles if v.kind == "quadrotor")
+        self.drone_spec: QuadrotorSpec = next(
+            v for v in sc.vehicles if isinstance(v, QuadrotorSpec)
+        )  # the vehicle with the camera
         self.camera = Camera.from_config(self.drone_spec.camera)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 7919]))
         self.camera_sensor = CameraSensor(self.camera, rng, self.drone_spec.camera.render)
@@ -89,7 +91,7 @@ class EncirclingMission:
             )
             self.record.signed_distance[agent.name] = []
             self.record.desired_offset_m[agent.name] = side * float(agent.spec.mu[1])
-        self.drone = next(a for a in agents if a.kind == "quadrotor")
+        self.drone = next(a for a in agents if a.spec is self.drone_spec)
         spec = self.drone.spec
         detector = registry.build("detector", spec.detector, f"vehicles.{spec.name}.detector")
         planner = BoundaryPlanner(

@@ -123,6 +123,12 @@ class VehicleAgent:
     def sample(self, t: float, env: Environment) -> VehicleSample:
         raise NotImplementedError
 
+    estimate_name = "estimate"
+
+    def estimate_truth(self, env: Environment) -> tuple[float, ...]:
+        """The true value of what this vehicle's observer estimates (for the metrics)."""
+        raise NotImplementedError
+
     def stop(self) -> None:
         """The vehicle dropped out: hold still."""
         raise NotImplementedError
@@ -255,6 +261,7 @@ class ASVAgent(VehicleAgent):
     """An ASV: a vessel model, GNSS/DVL/AHRS, the eq. 19 observer and the eqs. 21-22 law."""
 
     kind = "asv"
+    estimate_name = "current_estimate"  # eq. 19's ocean current
 
     def __init__(
         self,
@@ -372,6 +379,10 @@ class ASVAgent(VehicleAgent):
         )
         return VehicleSample(self.name, self.kind, (s.x, s.y, 0.0), (0.0, 0.0, s.psi), row)
 
+    def estimate_truth(self, env: Environment) -> tuple[float, ...]:
+        """What the observer should find: the (uniform part of the) ocean current."""
+        return env.current
+
     def stop(self) -> None:
         """Dropped out: no more commands; the inner loops hold zero speed and turn rate."""
         self.model.set_reference(0.0, 0.0)
@@ -382,6 +393,7 @@ class QuadrotorAgent(VehicleAgent):
     """A quadrotor: eq. 10 with a PX4-like inner loop, GNSS + IMU navigation filter, eqs. 23-38."""
 
     kind = "quadrotor"
+    estimate_name = "disturbance_estimate"  # eqs. 30-34's disturbance d
 
     def __init__(
         self,
@@ -482,6 +494,10 @@ class QuadrotorAgent(VehicleAgent):
             tuple(float(v) for v in est),
         )
         return VehicleSample(self.name, self.kind, position, (s.roll, s.pitch, s.yaw), row)
+
+    def estimate_truth(self, env: Environment) -> tuple[float, ...]:
+        """What the observer should find: the disturbance acting on the model."""
+        return tuple(float(d) for d in self.model.disturbance)
 
     def stop(self) -> None:
         """Dropped out: the inner loop holds a hover where the drone is."""

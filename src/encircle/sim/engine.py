@@ -201,6 +201,7 @@ class Simulation:
             coordination,
             self.mission.result(),
             self.faults.report() if self.scenario.faults else None,
+            {a.name: (a.estimate_name, a.estimate_truth(self.environment)) for a in self.agents},
         )
 
 
