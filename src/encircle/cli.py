@@ -15,6 +15,7 @@ from rich.table import Table
 
 from encircle.config.builtins import BUILTINS
 from encircle.config.loading import ScenarioError, load_scenario, scenario_to_yaml
+from encircle.errors import EncircleError
 
 app = typer.Typer(
     help="A quadrotor and a team of ASVs find the boundary of a chemical spill and encircle it.",
@@ -140,6 +141,8 @@ def run(
         _fail(f"--out {out}: exists and is not a folder")
     try:
         metrics = _run_with_progress(sc, out, quiet)
+    except EncircleError as exc:  # e.g. a plug-in that fails to build
+        _fail(str(exc))
     except KeyboardInterrupt:
         err_console.print(
             f"interrupted: {out / 'run.mcap'} holds the run so far; no metrics were written",
