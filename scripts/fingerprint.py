@@ -66,7 +66,14 @@ CASES: dict[str, list[str]] = {
     ],
 }
 
-TIMING_KEYS = {"wall_time_s", "real_time_factor", "latency_ms", "detection_ms", "render_ms"}
+TIMING_KEYS = {
+    "wall_time_s",
+    "real_time_factor",
+    "timing_s",
+    "latency_ms",
+    "detection_ms",
+    "render_ms",
+}
 
 
 def _strip(node):

@@ -56,7 +56,7 @@ def test_short_mission_is_deterministic():
     a = mission_metrics(Simulation(sc).run(), 1.0)
     b = mission_metrics(Simulation(sc).run(), 1.0)
     for m in (a, b):
-        m.pop("wall_time_s"), m.pop("real_time_factor"), m.pop("planner")
+        m.pop("wall_time_s"), m.pop("real_time_factor"), m.pop("planner"), m.pop("timing_s")
     assert a == b
     assert a["encircling"]["boundary_detected_at_s"] is not None
 

@@ -24,7 +24,7 @@ from encircle.errors import ScenarioError
 from encircle.perception.detection import RedThresholdCanny
 from encircle.sim.engine import Simulation
 from encircle.vehicles.quadrotor import Quadrotor
-from encircle.world.spill import SpillField
+from encircle.world.boundary_spill import LagrangianSpill
 
 
 class _Aircraft(Quadrotor):
@@ -43,7 +43,7 @@ class _Detector(RedThresholdCanny):
     pass
 
 
-class _Spill(SpillField):
+class _Spill(LagrangianSpill):
     pass
 
 
@@ -52,7 +52,7 @@ ALTERNATIVES = {
     ("aircraft_guidance", "lyapunov"): ("wiring_aircraft_law", _AircraftLaw),
     ("vessel_guidance", "lyapunov"): ("wiring_vessel_law", _VesselLaw),
     ("detector", "red_hsv_canny"): ("wiring_detector", _Detector),
-    ("spill_model", "advection_diffusion"): ("wiring_spill", _Spill),
+    ("spill_model", "lagrangian"): ("wiring_spill", _Spill),
 }
 for (kind, _), (name, factory) in ALTERNATIVES.items():
     registry.register(kind, name, factory)
@@ -102,6 +102,7 @@ SPECIAL: dict[tuple, list] = {
     ("faults",): [[{"kind": "pixel_noise", "start_s": 1.0, "fraction": 0.02}]],
     ("name",): ["renamed"],
     ("spill", "outline"): ["OUTLINE"],
+    ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
 }
 
 
@@ -239,6 +240,7 @@ for _leaf in (
     "diffusivity_m2ps",
     "wind_drift_factor",
     "edge_width_m",
+    "spreading_mps",
 ):
     HOLDS[("spill", _leaf)] = lambda sim, f=_leaf: [getattr(sim.mission.spill.config, f)]
 

@@ -129,16 +129,13 @@ class SpillModel(Protocol):
     The true boundary serves rendering, metrics and the stopping rule only: no vehicle reads it.
     """
 
-    c: np.ndarray  # the concentration raster (rows = y)
     t: float
 
     def step(self, dt: float) -> None: ...
 
     def boundary(self) -> list[np.ndarray]:
-        """Closed iso-contours at the detection threshold, largest first, world metres."""
-
-    def grid_to_world(self) -> np.ndarray:
-        """3 x 3 affine map from raster (column, row, 1) to world (x, y, 1)."""
+        """The edge: closed rings at the detection threshold, largest first, world metres
+        (what the camera renders and the metrics measure against)."""
 
     def concentration(self, points: Any) -> np.ndarray: ...
 

@@ -128,3 +128,4 @@ class SimulationResult:
     faults: dict | None = None  # what was injected and what it did
     #: vehicle -> (what its observer estimates, e.g. "current_estimate", and the true value)
     estimates: dict[str, tuple[str, tuple[float, ...]]] = field(default_factory=dict)
+    timing_s: dict[str, float] = field(default_factory=dict)  # wall time per engine phase

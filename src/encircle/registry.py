@@ -98,7 +98,10 @@ KINDS: dict[str, Kind] = {
         "spill_model",
         contracts.SpillModel,
         ("outline", "config", "current", "wind"),
-        {"advection_diffusion": "encircle.world.spill:SpillField"},
+        {
+            "lagrangian": "encircle.world.boundary_spill:LagrangianSpill",
+            "advection_diffusion": "encircle.world.spill:SpillField",
+        },
     ),
     "mission": Kind(
         "mission",

@@ -183,6 +183,7 @@ def mission_metrics(result: SimulationResult, wall_time_s: float) -> dict:
         "sim_time_s": sim_time,
         "wall_time_s": float(wall_time_s),
         "real_time_factor": sim_time / wall_time_s if wall_time_s > 0 else None,
+        "timing_s": {k: float(v) for k, v in result.timing_s.items()},
         "vehicles": vehicles,
     }
     if result.coordination is not None:

@@ -104,7 +104,9 @@ class SpillSpec(SpillFieldConfig):
     model_config = ConfigDict(frozen=False)
 
     model: Plugin = plugin_field(
-        "advection_diffusion", "the spill model: advection_diffusion or a plug-in"
+        "lagrangian",
+        "the spill model: lagrangian (its edge as material points, world/boundary_spill.py), "
+        "advection_diffusion (a concentration raster, world/spill.py) or a plug-in",
     )
     outline: str | None = Field(
         None,

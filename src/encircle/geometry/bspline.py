@@ -182,10 +182,13 @@ def combine(first: np.ndarray, vt: np.ndarray, control_points: np.ndarray) -> np
 
 
 def scalar_basis(t: float, order: int) -> np.ndarray:
-    """Rows ``d^k/dt^k [B_i .. B_i+3]`` for ``k = 0..order`` at one local parameter (eq. 6).
+    """Rows ``d^k/dt^k [B_i .. B_i+3]`` for ``k = 0..order`` at one local parameter (eq. 6)."""
+    return np.array(scalar_basis_rows(t, order))
 
-    The per-call fast path of the controllers, which evaluate one gamma at a time.
-    """
+
+def scalar_basis_rows(t: float, order: int) -> list[list[float]]:
+    """:func:`scalar_basis` in plain floats: the per-call fast path of the controllers, which
+    evaluate one gamma at a time (numpy's per-call cost exceeds the arithmetic here)."""
     u = 1.0 - t
     t2 = t * t
     rows = [
@@ -202,7 +205,7 @@ def scalar_basis(t: float, order: int) -> np.ndarray:
         rows.append([u, 3.0 * t - 2.0, 1.0 - 3.0 * t, t])
     if order >= 3:
         rows.append([-1.0, 3.0, -3.0, 1.0])
-    return np.array(rows)
+    return rows
 
 
 class UniformCubicBSpline:

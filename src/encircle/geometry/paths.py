@@ -22,7 +22,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from encircle.geometry.bspline import UniformCubicBSpline
+from encircle.geometry.bspline import UniformCubicBSpline, scalar_basis_rows
 
 MAX_ORDER = 3
 
@@ -35,6 +35,9 @@ class Path(ABC):
     gamma_max: float = 1.0
     #: Closed paths repeat with period ``gamma_max - gamma_min``.
     periodic: bool = False
+    #: the last scalar evaluation ``(gamma, order, [p, p', ...])``: a vehicle's law, its speed
+    #: profile, its coordination and the recorder ask for the same gamma within a tick
+    _memo: tuple[float, int, list[np.ndarray]] | None = None
 
     @abstractmethod
     def evaluate(self, gamma: np.ndarray, order: int) -> list[np.ndarray]:
@@ -45,10 +48,17 @@ class Path(ABC):
         """``[p_d, p_d', ..., p_d^(order)]`` at ``gamma`` (scalar gives ``(dim,)`` arrays)."""
         if not 0 <= order <= MAX_ORDER:
             raise ValueError(f"order must be in 0..{MAX_ORDER}, got {order}")
-        scalar = np.ndim(gamma) == 0
-        g = np.asarray(gamma, dtype=float).reshape(-1)
-        out = self.evaluate(g, order)
-        return [a[0] for a in out] if scalar else out
+        if isinstance(gamma, float) or np.ndim(gamma) == 0:
+            g = float(gamma)
+            memo = self._memo
+            if memo is not None and memo[0] == g and memo[1] >= order:
+                return memo[2][: order + 1]
+            values = [a[0] for a in self.evaluate(np.array([g]), order)]
+            for a in values:
+                a.setflags(write=False)  # shared with the next caller at this gamma
+            self._memo = (g, order, values)
+            return list(values)
+        return self.evaluate(np.asarray(gamma, dtype=float).reshape(-1), order)
 
     def position(self, gamma) -> np.ndarray:
         return self.derivatives(gamma, 0)[0]
@@ -227,6 +237,7 @@ class BSplinePath(Path):
     def __init__(self, control_points, gamma_offset: int = 0) -> None:
         self.spline = UniformCubicBSpline(control_points)
         self.dim = self.spline.control_points.shape[1]
+        self._points = [tuple(float(v) for v in p) for p in self.spline.control_points]
         self.gamma_offset = int(gamma_offset)
         self.gamma_min = float(self.gamma_offset)
         self.gamma_max = self.gamma_offset + self.spline.gamma_max
@@ -237,10 +248,19 @@ class BSplinePath(Path):
 
     def evaluate(self, gamma, order):
         local = gamma - self.gamma_offset
-        if local.size == 1:  # one gamma: the controllers' per-step call
-            rows = self.spline.evaluate_orders(float(local[0]), order)
-            return [rows[k : k + 1] for k in range(order + 1)]
+        if local.size == 1:  # one gamma: the controllers' per-step call, in plain floats
+            return self._evaluate_one(float(local[0]), order)
         return [self.spline.evaluate(local, der=k) for k in range(order + 1)]
+
+    def _evaluate_one(self, g: float, order: int) -> list[np.ndarray]:
+        pts = self._points
+        i = min(max(math.floor(g), 0), len(pts) - 4)
+        p0, p1, p2, p3 = pts[i], pts[i + 1], pts[i + 2], pts[i + 3]
+        out = []
+        for b0, b1, b2, b3 in scalar_basis_rows(g - i, order):
+            row = [b0 * p0[d] + b1 * p1[d] + b2 * p2[d] + b3 * p3[d] for d in range(self.dim)]
+            out.append(np.array([row]))
+        return out
 
 
 class PathSequence(Path):
@@ -347,6 +367,8 @@ class Elevated(Path):
         planar = self.planar.evaluate(gamma, order)
         out = []
         for k, arr in enumerate(planar):
-            z = np.full((gamma.size, 1), self.altitude if k == 0 else 0.0)
-            out.append(np.hstack((arr, z)))
+            full = np.empty((arr.shape[0], 3))
+            full[:, :2] = arr
+            full[:, 2] = self.altitude if k == 0 else 0.0
+            out.append(full)
         return out

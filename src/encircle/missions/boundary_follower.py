@@ -57,9 +57,16 @@ class BoundaryFollower:
         self.seq = 0
 
     def on_frame(self, image: np.ndarray, t: float, network: Network) -> PlanOutcome:
-        drone = self.drone
+        """A camera image: detect the boundary in it, then :meth:`on_detection`."""
         t1 = time.perf_counter()
         detection = self.detector.detect(image)
+        return self.on_detection(detection, t, network, 1e3 * (time.perf_counter() - t1))
+
+    def on_detection(
+        self, detection: Detection, t: float, network: Network, detection_ms: float = 0.0
+    ) -> PlanOutcome:
+        """A detection (from the image, or computed from geometry): re-plan, follow, share."""
+        drone = self.drone
         t2 = time.perf_counter()
         position, attitude = drone.estimated_pose()
         pose = CameraPose((position[0], position[1], position[2]), *attitude)
@@ -70,7 +77,7 @@ class BoundaryFollower:
             detection, pose, drone.reference, gamma_d, t=t, drift_mps=drift
         )
         t3 = time.perf_counter()
-        outcome = PlanOutcome(detection, result, first, 1e3 * (t2 - t1), 1e3 * (t3 - t2))
+        outcome = PlanOutcome(detection, result, first, detection_ms, 1e3 * (t3 - t2))
         if result.updated:
             self._follow_and_share(result, gamma_d, first, t, network)
         return outcome

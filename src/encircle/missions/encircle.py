@@ -51,7 +51,6 @@ class EncirclingMission:
             current=environment.spill_current(),
             wind=environment.wind,
         )
-        self.threshold = spill.threshold
         self.target_laps = sc.mission.laps
         self.search = search = sc.mission.search
         self._reference = (
@@ -62,7 +61,10 @@ class EncirclingMission:
         )  # the vehicle with the camera
         self.camera = Camera.from_config(self.drone_spec.camera)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 7919]))
-        self.camera_sensor = CameraSensor(self.camera, rng, self.drone_spec.camera.render)
+        min_area = int(self.drone_spec.detector.params.get("min_area_px", 30))
+        self.camera_sensor = CameraSensor(
+            self.camera, rng, self.drone_spec.camera.render, min_area_px=min_area
+        )
         hz = sc.simulation.physics_hz
         self.physics_hz = hz
         self.p_field = period(hz, spill.update_hz)
@@ -105,6 +107,7 @@ class EncirclingMission:
     # -- the world -------------------------------------------------------------------------
     def _update_boundary(self, t: float) -> None:
         lines = self.spill.boundary()
+        self.boundaries = lines
         self.boundary = lines[0] if lines else np.zeros((0, 2))
         self.boundary_version += 1
         if len(self.boundary) >= 4:
@@ -134,16 +137,23 @@ class EncirclingMission:
         t = ctx.t
         s = self.drone.state
         true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
+        sensor = self.camera_sensor
         t0 = time.perf_counter()
-        image = self.camera_sensor.capture(
-            true_pose, t, self.spill.c, self.spill.grid_to_world(), self.threshold
-        )
-        render_ms = 1e3 * (time.perf_counter() - t0)
-        outcome = self.follower.on_frame(image, t, ctx.network)
-        self.last_frame = CameraFrame(t, image, outcome.detection.pixels)
+        if sensor.geometric:
+            detection = sensor.detect_geometric(true_pose, t, self.boundaries)
+            render_ms = 1e3 * (time.perf_counter() - t0)
+            outcome = self.follower.on_detection(detection, t, ctx.network)
+            image = None
+        else:
+            image = sensor.capture(true_pose, t, self.boundaries)
+            render_ms = 1e3 * (time.perf_counter() - t0)
+            outcome = self.follower.on_frame(image, t, ctx.network)
+            self.last_frame = CameraFrame(t, image, outcome.detection.pixels)
         self._note(outcome, image, render_ms, t)
 
-    def _note(self, outcome: PlanOutcome, image: np.ndarray, render_ms: float, t: float) -> None:
+    def _note(
+        self, outcome: PlanOutcome, image: np.ndarray | None, render_ms: float, t: float
+    ) -> None:
         """Keep account of a frame's outcome for the metrics and the figures."""
         rec, result = self.record, outcome.result
         if not result.updated:
@@ -183,6 +193,10 @@ class EncirclingMission:
                 }
             )
         if rec.frame is None and since >= 20.0:
+            if image is None:  # geometry mode: one rendered frame for the figure
+                s = self.drone.state
+                pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
+                image = self.camera_sensor.renderer.render_polygons(pose, self.boundaries)
             rec.frame = {"t": t, "image": image, "pixels": outcome.detection.pixels.copy()}
 
     # -- records ---------------------------------------------------------------------------

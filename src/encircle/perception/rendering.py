@@ -13,12 +13,14 @@ frame picks one, so a frame costs a warp and an add, and a seeded run is still r
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Literal
 
 import cv2
 import numpy as np
 from pydantic import Field
 
 from encircle.perception.camera import Camera, CameraPose
+from encircle.perception.detection import Detection
 from encircle.schema import Settings
 
 SEA_BGR = (110, 70, 20)
@@ -57,7 +59,15 @@ def clip_polygon_to_front(
 
 
 class RenderConfig(Settings):
-    """How the simulated camera's frames look: sea texture and pixel noise."""
+    """How the simulated camera makes its frames: a rendered image, or the detector's output
+    computed from geometry (large evaluations), and how a rendered frame looks."""
+
+    mode: Literal["image", "geometry"] = Field(
+        "image",
+        description="image: render the frame and run the detector on it; geometry: project the "
+        "true boundary into the image and take its edge pixels (no image; the detector "
+        "plug-in is skipped; about 10x cheaper, see perception/geometric.py)",
+    )
 
     noise_std: float = Field(4.0, ge=0, description="pixel noise std [grey levels]")
     texture_std: float = Field(8.0, ge=0, description="sea texture std [grey levels]")
@@ -153,29 +163,50 @@ def render_polygons(
 
 #: ``filter(image, t, camera, true_pose) -> image``: something that spoils a frame (faults)
 FrameFilter = Callable[[np.ndarray, float, Camera, CameraPose], np.ndarray]
+#: ``filter(polygons, t, camera, true_pose) -> polygons or None``: the same, for geometry mode
+#: (None: nothing detected, e.g. a detection dropout)
+SceneFilter = Callable[[list, float, Camera, CameraPose], list | None]
 
 
 class CameraSensor:
     """The simulated camera: a frame of the spill field from the drone's true pose, then the
-    frame filters (a hook: faults spoil frames through it). Frames are rendered only when
-    asked for (the planner's rate, and the figures)."""
+    frame filters (a hook: faults spoil frames through it); or, in geometry mode, the
+    detector's output computed from the true boundary and the scene filters. Frames are made
+    only when asked for (the planner's rate, and the figures)."""
 
     def __init__(
-        self, camera: Camera, rng: np.random.Generator, config: RenderConfig | None = None
+        self,
+        camera: Camera,
+        rng: np.random.Generator,
+        config: RenderConfig | None = None,
+        min_area_px: int = 30,
     ) -> None:
         self.camera = camera
-        self.renderer = FrameRenderer(camera, rng, config)
+        self.config = config or RenderConfig()
+        self.renderer = FrameRenderer(camera, rng, self.config)
+        self.min_area_px = min_area_px
         self.filters: list[FrameFilter] = []
+        self.scene_filters: list[SceneFilter] = []
 
-    def capture(
-        self,
-        true_pose: CameraPose,
-        t: float,
-        concentration: np.ndarray,
-        grid_to_world: np.ndarray,
-        threshold: float,
-    ) -> np.ndarray:
-        frame = self.renderer.render_field(true_pose, concentration, grid_to_world, threshold)
+    @property
+    def geometric(self) -> bool:
+        return self.config.mode == "geometry"
+
+    def capture(self, true_pose: CameraPose, t: float, boundaries: list[np.ndarray]) -> np.ndarray:
+        """A frame of the spill (its edge's rings, filled red) from the drone's true pose."""
+        frame = self.renderer.render_polygons(true_pose, boundaries)
         for spoil in self.filters:
             frame = spoil(frame, t, self.camera, true_pose)
         return frame
+
+    def detect_geometric(
+        self, true_pose: CameraPose, t: float, boundaries: list[np.ndarray]
+    ) -> Detection:
+        from encircle.perception.geometric import geometric_detection
+
+        scene: list | None = list(boundaries)
+        for spoil in self.scene_filters:
+            scene = spoil(scene, t, self.camera, true_pose) if scene is not None else None
+        if not scene:
+            return Detection.empty()
+        return geometric_detection(self.camera, true_pose, scene, self.min_area_px)

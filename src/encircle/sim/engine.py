@@ -18,6 +18,7 @@ Components get the tick's context as an argument; none holds a reference to the 
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -39,6 +40,12 @@ from encircle.sim.context import Environment, NullNetwork, TickContext
 from encircle.sim.faults import FaultInjector
 
 log = logging.getLogger(__name__)
+
+#: what the wall time of a run is spent on (``SimulationResult.timing_s``): the recorders
+#: (metrics series, log), message delivery, the mission's world part (spill, camera frames and
+#: the drone's planner), the trigger checks and broadcasts, the vehicles' sensors and laws, and
+#: the physics
+PHASES = ("record", "network", "mission", "coordination", "control", "physics")
 
 
 class Simulation:
@@ -139,10 +146,13 @@ class Simulation:
         sent = {a.name: 0 for a in self.agents}
         agents, mission, network = self.agents, self.mission, self.network
         coordinated = any(a.coordinator is not None for a in agents)
+        clock = time.perf_counter
+        spent = dict.fromkeys(PHASES, 0.0)  # wall time per phase [s]
         last = n_steps
         for k in range(n_steps + 1):
             t = k * self.dt
             ctx = TickContext(k, t, self.dt, network)
+            t0 = clock()
             if k % self.record_period == 0:
                 event = self._event(t, sent)
                 for recorder in subscribers:
@@ -152,9 +162,12 @@ class Simulation:
                     break
             if k == n_steps:
                 break
+            t1 = clock()
             for src, dst, data in network.deliver(t):
                 self._deliver(src, dst, data, ctx)
+            t2 = clock()
             mission.on_tick(ctx)
+            t3 = clock()
             active = []
             for agent in agents:
                 if agent.available(t):
@@ -164,13 +177,24 @@ class Simulation:
             if coordinated and k % self.coord_period == 0:
                 for agent in active:
                     agent.coordinate(ctx)
+            t4 = clock()
             for agent in active:
                 agent.on_tick(ctx)
+            t5 = clock()
             for agent in agents:
                 agent.physics(self.dt, self.environment)
+            t6 = clock()
+            spent["record"] += t1 - t0
+            spent["network"] += t2 - t1
+            spent["mission"] += t3 - t2
+            spent["coordination"] += t4 - t3
+            spent["control"] += t5 - t4
+            spent["physics"] += t6 - t5
             if progress is not None and k % progress_every == 0:
                 progress(t)
-        return self._result(series, last * self.dt)
+        result = self._result(series, last * self.dt)
+        result.timing_s = spent
+        return result
 
     def _deliver(self, src: str, dst: str, data: bytes, ctx: TickContext) -> None:
         receiver = self.by_name[dst]

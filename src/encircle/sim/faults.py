@@ -45,6 +45,7 @@ class FaultInjector:
                 agent.available = lambda t, name=name: not self.dropped(name, t)
         if camera_sensor is not None and any(f.kind in FRAME_FAULTS for f in self.faults):
             camera_sensor.filters.append(self.spoil_frame)
+            camera_sensor.scene_filters.append(self.spoil_scene)
 
     def _count(self, key: str, n: int = 1) -> None:
         self.counts[key] = self.counts.get(key, 0) + n
@@ -105,17 +106,10 @@ class FaultInjector:
         return fix
 
     # -- perception ------------------------------------------------------------------------
-    def spoil_frame(
-        self, image: np.ndarray, t: float, camera: Camera, pose: CameraPose
-    ) -> np.ndarray:
-        if self.active("detection_dropout", t):
-            self._count("frames_blanked")
-            image = image.copy()
-            image[..., 2] = np.minimum(image[..., 2], 80)  # no red left anywhere
-            return image
-        h, w = image.shape[:2]
+    def _false_blobs(self, t: float, camera: Camera, pose: CameraPose) -> list[np.ndarray]:
+        """Red discs on the sea that are not the spill, 15-45 m ahead of the camera."""
+        blobs = []
         for f in self.active("false_blobs", t):
-            hom = camera.plane_homography(pose)
             r_cu, t_cu = camera.extrinsics(pose)
             centre = -r_cu.T @ t_cu
             yaw = pose.yaw
@@ -127,12 +121,37 @@ class FaultInjector:
                     + side * np.array([-math.sin(yaw), math.cos(yaw)])
                 )
                 ang = np.linspace(0, 2 * np.pi, 24, endpoint=False)
-                blob = c + f.radius_m * np.column_stack((np.cos(ang), np.sin(ang)))
+                blobs.append(c + f.radius_m * np.column_stack((np.cos(ang), np.sin(ang))))
+            self._count("false_blobs", f.count)
+        return blobs
+
+    def spoil_scene(
+        self, polygons: list, t: float, camera: Camera, pose: CameraPose
+    ) -> list | None:
+        """Geometry mode: the same faults on the scene's polygons (glare and pixel noise leave
+        a geometric frame as they leave the detector's output: nearly untouched)."""
+        if self.active("detection_dropout", t):
+            self._count("frames_blanked")
+            return None
+        return polygons + self._false_blobs(t, camera, pose)
+
+    def spoil_frame(
+        self, image: np.ndarray, t: float, camera: Camera, pose: CameraPose
+    ) -> np.ndarray:
+        if self.active("detection_dropout", t):
+            self._count("frames_blanked")
+            image = image.copy()
+            image[..., 2] = np.minimum(image[..., 2], 80)  # no red left anywhere
+            return image
+        h, w = image.shape[:2]
+        blobs = self._false_blobs(t, camera, pose)
+        if blobs:
+            hom = camera.plane_homography(pose)
+            for blob in blobs:
                 pix = cv2.perspectiveTransform(blob[None].astype(np.float64), hom)[0]
                 if np.all(np.isfinite(pix)):
                     image = image.copy() if image.base is not None else image
                     cv2.fillPoly(image, [np.round(pix).astype(np.int32)], (30, 30, 200))
-            self._count("false_blobs", f.count)
         for f in self.active("glare", t):
             for _ in range(f.patches):
                 cx, cy = int(self.rng.uniform(0, w)), int(self.rng.uniform(h * 0.3, h))

@@ -29,7 +29,12 @@ from encircle.schema import Settings
 class SpillFieldConfig(Settings):
     """The spill field's settings: raster, detection threshold, spreading and drift."""
 
-    resolution_m: float = Field(0.25, gt=0, description="raster cell size [m]")
+    resolution_m: float = Field(
+        0.25,
+        gt=0,
+        description="raster cell size (advection_diffusion), or spacing of the boundary's "
+        "points (lagrangian) [m]",
+    )
     margin_m: float = Field(
         30.0, ge=0, description="raster border around the initial outline (room to spread) [m]"
     )
@@ -41,7 +46,13 @@ class SpillFieldConfig(Settings):
     edge_width_m: float = Field(
         0.5, ge=0, description="initial smoothing of the outline's indicator (sub-cell edge) [m]"
     )
-    update_hz: float = Field(1.0, gt=0, description="rate at which the field evolves [Hz]")
+    spreading_mps: float = Field(
+        0.0,
+        ge=0,
+        le=0.1,
+        description="outward normal speed of the edge: the slick grows (lagrangian model) [m/s]",
+    )
+    update_hz: float = Field(1.0, gt=0, description="rate at which the spill evolves [Hz]")
 
 
 class SpillField:
