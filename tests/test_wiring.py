@@ -103,6 +103,7 @@ SPECIAL: dict[tuple, list] = {
     ("name",): ["renamed"],
     ("spill", "outline"): ["OUTLINE"],
     ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
+    ("mission", "formation", "kind"): ["paper"],
 }
 
 
@@ -170,6 +171,7 @@ SECTIONS = {
     ("simulation",): None,
     ("world",): None,
     ("mission", "search"): lambda sim: sim.mission.search,
+    ("mission", "formation"): lambda sim: _asv(sim).offset_builder.config,
     ("vehicles", 0, "gains", "kp"): lambda sim: _quad(sim).law.gains.kp,
     ("vehicles", 0, "gains", "kv"): lambda sim: _quad(sim).law.gains.kv,
     ("vehicles", 0, "gains", "k1"): lambda sim: _quad(sim).law.gains.k1,

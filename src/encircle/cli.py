@@ -12,6 +12,7 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
+from rich.text import Text
 
 from encircle.config.builtins import BUILTINS
 from encircle.config.loading import ScenarioError, load_scenario, scenario_to_yaml
@@ -306,6 +307,142 @@ def sweep(
         f"{len(rows)} missions ({failed} failed) -> {table_path}"
         + (f", {len(plots)} plot(s)" if plots else "")
     )
+
+
+@app.command()
+def evaluate(
+    scenario: Annotated[
+        str, typer.Argument(help="built-in scenario name or a YAML file (an encircling one)")
+    ] = "paper-encircle",
+    shapes: Annotated[int, typer.Option(help="generated outlines from the corpus")] = 40,
+    corpus_seed: Annotated[int, typer.Option(help="seed of the generated corpus")] = 0,
+    family: Annotated[
+        list[str] | None, typer.Option(help="only these corpus families (repeatable)")
+    ] = None,
+    outline: Annotated[
+        list[FsPath] | None, typer.Option(help="add an outline file (repeatable)")
+    ] = None,
+    repository: Annotated[
+        bool, typer.Option(help="add the outlines shipped with encircle (data/outlines)")
+    ] = True,
+    seeds: Annotated[int, typer.Option(help="seeds per outline")] = 3,
+    first_seed: Annotated[int, typer.Option(help="the first seed")] = 0,
+    camera: Annotated[str, typer.Option(help="image or geometry (faster)")] = "geometry",
+    calm: Annotated[bool, typer.Option(help="no wind, no current, no deformation")] = False,
+    max_wind: Annotated[float, typer.Option(help="largest wind drawn [m/s]")] = 6.0,
+    max_current: Annotated[float, typer.Option(help="largest current drawn [m/s]")] = 0.1,
+    laps: Annotated[float, typer.Option(help="laps a mission must complete")] = 1.0,
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="an override for every mission")
+    ] = None,
+    backend: Annotated[str, typer.Option(help="local (process pool), dask or ray")] = "local",
+    address: Annotated[str | None, typer.Option(help="Dask or Ray address")] = None,
+    workers: Annotated[int | None, typer.Option(help="local processes (default: cores)")] = None,
+    worst_figures: Annotated[int, typer.Option(help="re-run the worst N with figures")] = 3,
+    out: Annotated[
+        FsPath | None, typer.Option(help="output folder [default: runs/evaluate-<ts>]")
+    ] = None,
+) -> None:
+    """Run a scenario over a corpus of spill outlines times seeds; one table and a summary."""
+    from encircle import evaluate as ev
+
+    if camera not in ("image", "geometry"):
+        _fail(f"--camera: expected image or geometry, got {camera!r}")
+    if seeds < 1 or shapes < 0:
+        _fail("--seeds must be >= 1 and --shapes >= 0")
+    try:
+        base = load_scenario(scenario, set_ or [])
+        drone = next(i for i, v in enumerate(base.vehicles) if v.kind == "quadrotor")
+        outlines = ev.corpus_outlines(shapes, corpus_seed, family) if shapes else []
+        if repository:
+            outlines += ev.repository_outlines()
+        outlines += ev.file_outlines(outline or [])
+    except StopIteration:
+        _fail(f"{scenario}: an evaluation needs an encircling scenario with a quadrotor")
+    except EncircleError as exc:
+        _fail(str(exc))
+    conditions = ev.Conditions(
+        max_wind_mps=0.0 if calm else max_wind,
+        max_current_mps=0.0 if calm else max_current,
+        deforming=not calm,
+    )
+    evaluation = ev.Evaluation(
+        scenario,
+        outlines,
+        range(first_seed, first_seed + seeds),
+        conditions,
+        (*(set_ or []), f"vehicles[{drone}].camera.render.mode={camera}"),
+        laps=laps,
+        speed_mps=base.mission.speed_mps,
+    )
+    if out is None:
+        out = FsPath("runs") / f"evaluate-{_dt.datetime.now().strftime('%Y%m%d-%H%M%S')}"
+    out.mkdir(parents=True, exist_ok=True)
+    total = len(outlines) * seeds
+    with Progress(
+        TextColumn("[bold]evaluate"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} missions"),
+        TimeRemainingColumn(),
+        console=err_console,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("evaluate", total=total)
+        try:
+            rows, summary = ev.run_evaluation(
+                evaluation, out, backend, address, workers, lambda: bar.advance(task)
+            )
+        except EncircleError as exc:
+            _fail(str(exc))
+    ev.plot_distributions(rows, summary, out / "distributions.png")
+    if worst_figures:
+        _worst_figures(ev, rows, summary, evaluation, out, worst_figures)
+    out_console.print(_evaluation_table(summary))
+    log.info("table and summary in %s", out)
+
+
+def _worst_figures(ev, rows, summary, evaluation, out: FsPath, n: int) -> None:
+    """Re-run the worst missions (deterministic) with every output, for their figures."""
+    from encircle.runner import run_scenario
+
+    key = ev.VESSEL_P95.format(vessel=summary["vehicles"]["vessel"])
+    jobs = {j.index: j for j in ev.make_jobs(evaluation, out)}
+    for r in ev.worst(rows, key, n):
+        job = jobs[r["job"]]
+        folder = out / "worst" / f"{job.index:03d}-{dict(job.params)['outline']}-seed{job.seed}"
+        try:
+            sc = load_scenario(
+                job.scenario,
+                [*job.overrides, "outputs.animation=false"],
+                seed=job.seed,
+                duration_s=job.duration_s,
+            )
+            run_scenario(sc, folder)
+        except EncircleError as exc:
+            log.warning("worst case %s: %s", folder.name, exc)
+
+
+def _evaluation_table(summary: dict) -> Table:
+    table = Table(title=f"evaluation: {summary['missions']} missions")
+    for col in ("measure", "median", "p90", "max"):
+        table.add_column(col, justify="left" if col == "measure" else "right")
+    rate = summary["success_rate"]
+    table.add_row("success rate (a lap within the limit)", f"{100 * (rate or 0):.1f} %", "", "")
+    for key, label in (
+        ("drone_boundary_distance_p95_m", "drone boundary distance p95 [m]"),
+        ("vessel_offset_error_p95_m", "vessel offset error p95 [m]"),
+        ("time_to_first_sight_s", "time to first sight [s]"),
+        ("lost_boundary_s", "time without the boundary [s]"),
+        ("refused_plans", "refused plans"),
+        ("real_time_factor", "real-time factor"),
+    ):
+        s = summary[key]
+        table.add_row(Text(label), _fmt(s["median"]), _fmt(s["p90"]), _fmt(s["max"]))
+    table.caption = (
+        f"{summary['failed_to_run']} failed to run; "
+        f"{summary['operating_area_excursions']} operating-area excursions"
+    )
+    return table
 
 
 def _sweep_with_progress(sw, jobs, backend, address, workers) -> list[dict]:

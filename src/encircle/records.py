@@ -113,6 +113,9 @@ class EncirclingRecord:
     path_bytes: int = 0
     path_gaps: int = 0
     final_path: np.ndarray | None = None
+    lost_episodes: list[tuple[float, float]] = field(default_factory=list)  # (start, end) [s]
+    continuations: int = 0  # search turns planned while the boundary was out of view
+    operating_area_excursions: int = 0  # record ticks with a vehicle outside the area
 
 
 @dataclass

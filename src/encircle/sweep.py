@@ -210,7 +210,7 @@ def run_sweep(
     return sorted(rows, key=lambda r: r["job"])
 
 
-def write_table(rows: list[dict], out: Path, fmt: str = "csv") -> Path:
+def write_table(rows: list[dict], out: Path, fmt: str = "csv", name: str = "sweep.csv") -> Path:
     import csv
 
     keys: list[str] = []
@@ -222,10 +222,10 @@ def write_table(rows: list[dict], out: Path, fmt: str = "csv") -> Path:
             import pyarrow.parquet as pq
         except ImportError:
             raise SweepError("--format parquet needs pyarrow: pip install pyarrow") from None
-        path = out / "sweep.parquet"
+        path = out / Path(name).with_suffix(".parquet").name
         pq.write_table(pa.Table.from_pylist([{k: r.get(k) for k in keys} for r in rows]), path)
         return path
-    path = out / "sweep.csv"
+    path = out / name
     with path.open("w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()

@@ -153,6 +153,11 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "path_messages": rec.path_messages,
         "path_bytes": rec.path_bytes,
         "path_gaps": rec.path_gaps,
+        "lost_boundary_episodes": len(rec.lost_episodes),
+        "lost_boundary_s": float(sum(b - a for a, b in rec.lost_episodes)),
+        "longest_lost_s": float(max((b - a for a, b in rec.lost_episodes), default=0.0)),
+        "continuations": rec.continuations,
+        "operating_area_excursions": rec.operating_area_excursions,
     }
     planner = {
         "replans": len(done),

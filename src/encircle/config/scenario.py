@@ -29,6 +29,7 @@ from encircle.errors import GraphError
 from encircle.missions.search import SearchConfig
 from encircle.perception.camera import CameraConfig
 from encircle.perception.rendering import RenderConfig
+from encircle.planning.offset import FormationConfig
 from encircle.planning.planner import PlannerConfig
 from encircle.registry import PluginSpec
 from encircle.schema import Section
@@ -95,6 +96,11 @@ class MissionSpec(Section):
     search: SearchConfig = Field(default_factory=SearchConfig)
     spill_side: Literal["left", "right"] = Field(
         "right", description="encircling: side of the direction of travel where the spill lies"
+    )
+    formation: FormationConfig = Field(
+        default_factory=FormationConfig,
+        description="how the vessels' paths follow a planned path (the search path always uses "
+        "eq. 67)",
     )
 
 

@@ -73,6 +73,14 @@ class QuadrotorPathFollowingGains(Settings):
         Diag3(x=1.5, y=1.5, z=2.0), description="K_1 of the auxiliary error z (eq. 25) [1/s]"
     )
     k_gamma: float = Field(0.5, gt=0, description="virtual-target speed error gain [1/s]")
+    yaw_lookahead_m: float = Field(
+        8.0,
+        ge=0,
+        le=100,
+        description="yaw towards the path point this far ahead, so that the fixed camera looks "
+        "into a tight turn (beyond the paper: round a tip the tangent looks out to sea); 0: "
+        "along the tangent, as the paper [m]",
+    )
 
 
 class DisturbanceObserverGains(Settings):

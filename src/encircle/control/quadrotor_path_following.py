@@ -63,6 +63,20 @@ class QuadrotorPathFollowing:
         if speed_profile is not None:
             self.speed_profile = speed_profile
 
+    def _desired_yaw(self, p_d: np.ndarray, d1: np.ndarray) -> float:
+        """The path's tangent (the paper), or the direction to the path point
+        ``yaw_lookahead_m`` ahead, so that a fixed camera looks into the turn."""
+        speed = math.hypot(d1[0], d1[1])
+        if speed <= 1e-9:
+            return self._yaw
+        lookahead = self.gains.yaw_lookahead_m
+        if lookahead > 0:
+            ahead = self.path.position(self.gamma + lookahead / speed)
+            dx, dy = float(ahead[0] - p_d[0]), float(ahead[1] - p_d[1])
+            if math.hypot(dx, dy) > 0.25 * lookahead:
+                return math.atan2(dy, dx)
+        return math.atan2(d1[1], d1[0])
+
     @property
     def disturbance_estimate(self) -> np.ndarray:
         return self.observer.estimate
@@ -99,7 +113,6 @@ class QuadrotorPathFollowing:
             self.gamma, self.gamma_dot, gamma_ddot, stiffness, g.k_gamma, dt, vehicle_rate
         )
         self.observer.update(z, dt)
-        if math.hypot(d1[0], d1[1]) > 1e-9:
-            self._yaw = math.atan2(d1[1], d1[0])
+        self._yaw = self._desired_yaw(p_d, d1)
         self.e_p, self.e_v, self.v_d = e_p, e_v, v_d
         return QuadrotorCommand(accel_mps2=accel, yaw_rad=self._yaw)

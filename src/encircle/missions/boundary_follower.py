@@ -11,6 +11,8 @@ gammas) are dropped.
 
 from __future__ import annotations
 
+import logging
+import math
 import time
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
@@ -21,12 +23,25 @@ from encircle.contracts import Detector
 from encircle.coordination.messages import PathUpdate
 from encircle.coordination.network import Network
 from encircle.coordination.path_sharing import KEEP_BEHIND_SEGMENTS, PathSharing
+from encircle.geometry.paths import Path
 from encircle.perception.camera import CameraPose
 from encircle.perception.detection import Detection
+from encircle.planning.continuation import search_spiral, turn_towards
 from encircle.planning.planner import BoundaryPlanner, PlanResult
 
 if TYPE_CHECKING:
+    from encircle.missions.search import OperatingArea
     from encircle.sim.agents import QuadrotorAgent
+
+log = logging.getLogger(__name__)
+
+
+def _length(path: Path, lo: float, hi: float) -> float:
+    """Arc length of ``path`` from gamma ``lo`` to ``hi`` [m] (0 if ``hi <= lo``)."""
+    if hi <= lo:
+        return 0.0
+    g = np.linspace(lo, hi, max(2, int(8 * (hi - lo)) + 2))
+    return float(np.sum(np.hypot(*np.diff(path.position(g), axis=0).T)))
 
 
 @dataclass
@@ -49,12 +64,20 @@ class BoundaryFollower:
         detector: Detector,
         planner: BoundaryPlanner,
         sharing: PathSharing,
+        area: OperatingArea | None = None,
     ) -> None:
         self.drone = drone
         self.detector = detector
         self.planner = planner
         self.sharing = sharing
+        self.area = area
         self.seq = 0
+        self.last_seen_t: float | None = None  # the last plan from the boundary
+        self.lost_since: float | None = None  # the boundary is out of view since
+        self.lost_episodes: list[tuple[float, float]] = []
+        self.continuations = 0
+        self.last_inside: np.ndarray | None = None  # where the spill was last seen
+        self._last_frame_t: float | None = None
 
     def on_frame(self, image: np.ndarray, t: float, network: Network) -> PlanOutcome:
         """A camera image: detect the boundary in it, then :meth:`on_detection`."""
@@ -73,14 +96,93 @@ class BoundaryFollower:
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None
         drift = drone.current_estimate()
+        self._drift_area(drift, t)
         result = self.planner.update(
             detection, pose, drone.reference, gamma_d, t=t, drift_mps=drift
         )
+        if result.updated:
+            self._found(t, result)
+        elif not first and self.planner.config.reacquisition:
+            result = self._continue(result, gamma_d, t)
         t3 = time.perf_counter()
         outcome = PlanOutcome(detection, result, first, detection_ms, 1e3 * (t3 - t2))
         if result.updated:
             self._follow_and_share(result, gamma_d, first, t, network)
         return outcome
+
+    # -- lost boundary: search on, inside the operating area ---------------------------------
+    def _found(self, t: float, result: PlanResult) -> None:
+        if result.inside is not None:
+            self.last_inside = result.inside
+        if self.lost_since is not None:
+            self.lost_episodes.append((self.lost_since, t))
+            self.lost_since = None
+            self.planner.reacquiring = False
+        self.last_seen_t = t
+
+    def _drift_area(self, drift: tuple[float, float], t: float) -> None:
+        if self.area is not None and self._last_frame_t is not None and self.detected:
+            self.area.drift(drift, t - self._last_frame_t)
+        self._last_frame_t = t
+
+    def _continue(self, refused: PlanResult, gamma_d: float, t: float) -> PlanResult:
+        """The plan was refused: if the boundary has been out of view for a while, or the path
+        ahead runs out, turn towards where the spill was last seen (the fixed camera looks
+        ahead: heading for the spill brings its edge into view), back into the operating area
+        when near its edge, and on a widening spiral once that place has been reached."""
+        cfg, spline = self.planner.config, self.planner.spline
+        assert spline is not None
+        path = spline.path()
+        ahead_m = _length(path, gamma_d, path.gamma_max)
+        since = t - (self.last_seen_t if self.last_seen_t is not None else t)
+        if self.lost_since is None and (since >= cfg.lost_after_s or ahead_m < cfg.min_ahead_m):
+            self.lost_since = t
+            self.planner.reacquiring = True
+            log.debug("t=%.0f s: boundary lost (%s)", t, refused.reason)
+        if self.lost_since is None or ahead_m >= cfg.min_ahead_m:
+            return refused
+        gamma_s, _ = spline.replanning_start(gamma_d)
+        p, d1 = path.derivatives(float(gamma_s), 1)
+        heading = math.atan2(d1[1], d1[0])
+        side = -1.0 if self.planner.spill_side == "right" else 1.0
+        target = self._search_target(p, cfg.reacquire_radius_m)
+        if target is not None:
+            distance = float(np.hypot(*(target - p[:2])))
+            radius = max(4.0, min(cfg.reacquire_radius_m, 0.4 * distance))
+            guide = turn_towards(p, heading, target, radius, cfg.continuation_m)
+        else:
+            travelled = self.planner.travel_speed_mps * (t - self.lost_since)
+            radius = math.sqrt(
+                cfg.reacquire_radius_m**2 + cfg.reacquire_growth_m * travelled / math.pi
+            )
+            guide = search_spiral(
+                p, heading, side, radius, cfg.reacquire_growth_m, cfg.continuation_m
+            )
+        result = self.planner.plan_through(guide, gamma_d, t)
+        if result.updated:
+            self.continuations += 1
+        return result
+
+    def _search_target(self, p: np.ndarray, radius_m: float) -> np.ndarray | None:
+        """Where a lost drone heads: back into the operating area when near its edge, else to
+        where the spill was last seen until it gets there (then None: spiral)."""
+        if self.area is not None and self.area.distance_to_edge(p) < 2.0 * radius_m:
+            return self.area.centre_now()
+        if self.last_inside is not None:
+            drift = np.asarray(self.drone.current_estimate(), dtype=float)
+            since = (
+                0.0 if self.last_seen_t is None else (self._last_frame_t or 0.0) - self.last_seen_t
+            )
+            target = self.last_inside + (drift * since if np.all(np.isfinite(drift)) else 0.0)
+            if float(np.hypot(*(target - p[:2]))) > radius_m:
+                return target
+        return None
+
+    def finish(self, t: float) -> None:
+        """The run ends: close an open lost-boundary episode."""
+        if self.lost_since is not None:
+            self.lost_episodes.append((self.lost_since, t))
+            self.lost_since = None
 
     def _follow_and_share(
         self, result: PlanResult, gamma_d: float, first: bool, t: float, network: Network

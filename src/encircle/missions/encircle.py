@@ -23,7 +23,7 @@ from encircle.coordination.messages import PathUpdate
 from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
 from encircle.missions.boundary_follower import BoundaryFollower, PlanOutcome
-from encircle.missions.search import auto_search
+from encircle.missions.search import OperatingArea, Report, auto_search
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.rendering import CameraSensor
 from encircle.planning.planner import BoundaryPlanner
@@ -53,9 +53,11 @@ class EncirclingMission:
         )
         self.target_laps = sc.mission.laps
         self.search = search = sc.mission.search
+        self.report = Report.of(self.outline, search, seed)
         self._reference = (
-            auto_search(self.outline, search) if search.auto else sc.mission.path.build()
+            auto_search(self.report, search) if search.auto else sc.mission.path.build()
         )
+        self.area = OperatingArea(self.report, self._reference, search.operating_margin_m)
         self.drone_spec: QuadrotorSpec = next(
             v for v in sc.vehicles if isinstance(v, QuadrotorSpec)
         )  # the vehicle with the camera
@@ -102,7 +104,9 @@ class EncirclingMission:
             spill_side=self.scenario.mission.spill_side,
             travel_speed_mps=self.scenario.mission.speed_mps,
         )
-        self.follower = BoundaryFollower(self.drone, detector, planner, self.drone.path_sharing)
+        self.follower = BoundaryFollower(
+            self.drone, detector, planner, self.drone.path_sharing, self.area
+        )
 
     # -- the world -------------------------------------------------------------------------
     def _update_boundary(self, t: float) -> None:
@@ -204,6 +208,10 @@ class EncirclingMission:
         rec = self.record
         for a in self.agents:
             rec.signed_distance[a.name].append(self.signed_distance(a.position_xy))
+            if not self.area.contains(a.position_xy):
+                rec.operating_area_excursions += 1
+                log.warning("t=%.1f s: %s is outside the operating area", t, a.name)
+        self._t = t
         if rec.detected_at_s is not None:
             self.laps.update(self.drone.state.position[:2], self.centroid)
         return WorldSample(
@@ -222,6 +230,9 @@ class EncirclingMission:
 
     def result(self) -> EncirclingRecord:
         rec = self.record
+        self.follower.finish(getattr(self, "_t", 0.0))
+        rec.lost_episodes = list(self.follower.lost_episodes)
+        rec.continuations = self.follower.continuations
         rec.laps = self.laps.laps
         rec.covered_bins = self.laps.covered_bins
         rec.path_messages = sum(a.path_sharing.messages_sent for a in self.agents)

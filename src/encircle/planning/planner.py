@@ -67,6 +67,13 @@ class PlannerConfig(Settings):
         description="first sight: the red region must cover this much sea (a buoy or a small "
         "red patch is not the spill to encircle) [m^2]",
     )
+    max_link_m: float = Field(
+        15.0,
+        gt=0,
+        description="while encircling, the boundary's nearest point must be this close to the "
+        "re-planning point p_s; farther, it is another part of the spill (across a bay or a "
+        "tip) and the plan is refused [m]",
+    )
     consistency_m: float = Field(
         3.0,
         gt=0,
@@ -75,6 +82,25 @@ class PlannerConfig(Settings):
     )
     consistency_span_m: float = Field(
         20.0, gt=0, description="the consistency check compares the chain's first metres [m]"
+    )
+    reacquisition: bool = Field(
+        True,
+        description="when the boundary is out of view, continue on a search spiral towards the "
+        "spill's side (and back into the operating area) instead of a stale path's straight "
+        "end (beyond the paper)",
+    )
+    lost_after_s: float = Field(
+        6.0, gt=0, description="no accepted plan for this long: the boundary is lost [s]"
+    )
+    min_ahead_m: float = Field(
+        12.0, gt=0, description="a lost drone with less planned path ahead extends it [m]"
+    )
+    continuation_m: float = Field(40.0, gt=0, description="length of each continuation [m]")
+    reacquire_radius_m: float = Field(
+        12.0, gt=0, description="radius of the search spiral's first turn [m]"
+    )
+    reacquire_growth_m: float = Field(
+        25.0, ge=0, description="the search spiral's radius grows this much per turn [m]"
     )
     drift_compensation: bool = Field(
         True,
@@ -96,6 +122,8 @@ class PlanResult:
     fit_rms_m: float = math.nan
     #: gamma of the first and last fitted (seen) points: the span the camera actually saw
     seen_span: tuple[float, float] = (math.nan, math.nan)
+    #: a point inside the spill (the detected region's centroid on the sea), when known
+    inside: np.ndarray | None = None
 
     @property
     def updated(self) -> bool:
@@ -126,6 +154,9 @@ class BoundaryPlanner:
         self.travel_speed_mps = float(travel_speed_mps)
         self.spline: GrowingSpline | None = None
         self._last_t: float | None = None
+        #: the boundary was lost: a plan must meet the first-sight rules again (close ahead,
+        #: enough red, the spill on its side), not only continue the old path
+        self.reacquiring = False
 
     @property
     def path(self) -> BSplinePath | None:
@@ -146,7 +177,8 @@ class BoundaryPlanner:
         ``drift_mps`` (east, north), when known (e.g. the team's current estimate), predicts
         where the boundary will be when the drone reaches each point (beyond the paper)."""
         pixels = np.asarray(detection.pixels, dtype=float).reshape(-1, 2)
-        if self.spline is None and detection.region_centroid is not None:
+        acquiring = self.spline is None or self.reacquiring
+        if acquiring and detection.region_centroid is not None:
             area = self._ground_area(detection, pose)
             if not area >= self.config.acquisition_min_area_m2:
                 return PlanResult(None, f"region of {area:.0f} m^2 too small to be the spill")
@@ -157,7 +189,7 @@ class BoundaryPlanner:
                 np.asarray(detection.region_centroid)[None], pose, 10 * self.config.max_range_m
             )
             inside = c[0] if ok[0] else None
-        return self.update_from_points(
+        result = self.update_from_points(
             points,
             current_path,
             gamma_drone,
@@ -167,6 +199,8 @@ class BoundaryPlanner:
             drift_mps,
             check_consistency=detection.regions > 1,
         )
+        result.inside = inside
+        return result
 
     def _jump_from_last_plan(self, chain: np.ndarray, gamma_s: int) -> float:
         """Median distance from the chain's points to the last plan ahead of ``gamma_s``, over
@@ -243,11 +277,25 @@ class BoundaryPlanner:
             return PlanResult(None, refusal.reason, points=pts, ordered=refusal.ordered)
         return self._grow(fit, start, pts, ordered, t)
 
-    def _replanning_start(self, current_path: Path, gamma_drone: float, first_gamma: int):
+    def plan_through(self, guide: np.ndarray, gamma_drone: float, t: float | None) -> PlanResult:
+        """A path that continues the current one through ``guide`` points (e.g. a search turn
+        while the boundary is out of view), joined C2 like any re-plan (eqs. 60-66)."""
+        if self.spline is None:
+            return PlanResult(None, "no path to continue")
+        try:
+            start = self._replanning_start(None, gamma_drone, 0)
+            ordered = np.vstack((start.p_s, np.asarray(guide, dtype=float).reshape(-1, 2)))
+            fit = self._fit(ordered, start)
+        except _Refused as refusal:
+            return PlanResult(None, refusal.reason)
+        return self._grow(fit, start, ordered[1:], ordered, t)
+
+    def _replanning_start(self, current_path: Path | None, gamma_drone: float, first_gamma: int):
         """``gamma_s`` (eq. 60), ``p_s``, its heading and the three held points (eq. 62); at
         first sight, the drone's virtual target on its current path starts the spline."""
         cfg = self.config
         if self.spline is None:
+            assert current_path is not None
             p, d1 = current_path.derivatives(gamma_drone, 1)
             p_s, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
             tangent = unit(heading)
@@ -279,11 +327,14 @@ class BoundaryPlanner:
         chain = order_points(
             ahead, start.p_s, cfg.neighbour_radius_m, inside_point, self.spill_side
         )
-        if self.spline is None and chain.link_m > cfg.acquisition_range_m:
-            raise _Refused(
-                f"boundary seen {chain.link_m:.0f} m ahead; closer than "
-                f"{cfg.acquisition_range_m:g} m needed to start"
-            )
+        if self.spline is None or self.reacquiring:
+            if chain.link_m > cfg.acquisition_range_m:
+                raise _Refused(
+                    f"boundary seen {chain.link_m:.0f} m ahead; closer than "
+                    f"{cfg.acquisition_range_m:g} m needed to start"
+                )
+        elif chain.link_m > cfg.max_link_m:
+            raise _Refused(f"boundary {chain.link_m:.0f} m from the path: another part of it")
         return chain.points
 
     def _check_consistency(self, ordered: np.ndarray, start: _Start) -> None:

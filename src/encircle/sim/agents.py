@@ -28,7 +28,8 @@ from encircle.coordination.event_triggered import EventTriggeredCoordinator
 from encircle.coordination.messages import GammaBroadcast
 from encircle.geometry.formation import FormationPath, SpeedProfile
 from encircle.geometry.frames import body_to_world, unit
-from encircle.geometry.paths import Elevated, Path
+from encircle.geometry.paths import BSplinePath, Elevated, Path
+from encircle.planning.offset import FormationConfig, OffsetPathBuilder
 from encircle.records import VehicleSample
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, TickContext
@@ -82,9 +83,16 @@ class VehicleAgent:
     model: Any
 
     def _init_common(
-        self, spec: Any, reference: Path, profile: SpeedProfile, agent_id: int
+        self,
+        spec: Any,
+        reference: Path,
+        profile: SpeedProfile,
+        agent_id: int,
+        formation: FormationConfig | None = None,
     ) -> None:
         self.spec, self.name, self.agent_id = spec, spec.name, agent_id
+        self.formation = formation or FormationConfig()
+        self.offset_builder = OffsetPathBuilder(spec.mu[1], spec.mu[0], self.formation)
         self.reference, self.profile = reference, profile
         self.path = self._own_path(reference)
         self.epoch = 0  # path switches so far (see set_reference)
@@ -272,8 +280,9 @@ class ASVAgent(VehicleAgent):
         rng: np.random.Generator,
         noise: bool,
         agent_id: int = 0,
+        formation: FormationConfig | None = None,
     ) -> None:
-        self._init_common(spec, reference, profile, agent_id)
+        self._init_common(spec, reference, profile, agent_id, formation)
         pos, psi = initial_pose(self.path, spec.initial)
         state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
         dt = 1.0 / physics_hz
@@ -313,6 +322,9 @@ class ASVAgent(VehicleAgent):
         self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
 
     def _own_path(self, reference: Path) -> Path:
+        """Eq. 67 on the search path; on a planned path, the offset formation (or eq. 67)."""
+        if isinstance(reference, BSplinePath) and self.formation.kind == "offset":
+            return self.offset_builder.build(reference)
         return FormationPath(reference, self.spec.mu)
 
     def _sample_sensors(self, k: int) -> None:
@@ -404,8 +416,9 @@ class QuadrotorAgent(VehicleAgent):
         rng: np.random.Generator,
         noise: bool,
         agent_id: int = 0,
+        formation: FormationConfig | None = None,
     ) -> None:
-        self._init_common(spec, reference, profile, agent_id)
+        self._init_common(spec, reference, profile, agent_id, formation)
         elevated = self.path
         assert isinstance(elevated, Elevated)
         pos, psi = initial_pose(elevated.planar, spec.initial)

@@ -77,6 +77,7 @@ class Simulation:
                 np.random.default_rng(seed),
                 sim.sensor_noise,
                 agent_id=i,
+                formation=scenario.mission.formation,
             )
             for i, (spec, seed) in enumerate(zip(scenario.vehicles, seeds, strict=False))
         ]

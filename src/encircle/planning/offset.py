@@ -1,0 +1,137 @@
+"""A vessel's own path at a set distance from the boundary (beyond the paper's eq. 67).
+
+The paper puts a vessel at ``C(gamma) + R_T(gamma) mu`` (eq. 67): ``mu_y`` along the normal and
+``mu_x`` along the tangent. On a bend of radius ``R`` that point lies ``sqrt(mu_x^2 + (R +-
+mu_y)^2) -+ R`` from the curve, not ``mu_y``, and on the inside of a tight bend the offset path
+loops. Here the vessel's path is the curve's normal offset by ``mu_y``, taken ``mu_x`` metres
+of arc behind (or ahead), expressed in the same uniform B-spline basis and the same gamma as
+the reference (so the team's gammas, the speed profile of eq. 70 and the coordination are
+unchanged):
+
+* offset points every ``1 / samples_per_segment`` of gamma: ``C(s + mu_x) + mu_y n``, with the
+  arc length ``s`` and the left normal ``n`` of the reference;
+* points that come closer than ``mu_y`` to another part of the curve (a bay narrower than the
+  formation) are left out: the fit bridges the bay's mouth instead of looping into it;
+* a regularised least-squares fit (eqs. 57-59's cost), smoothed more where the result bends
+  tighter than ``min_radius_m`` (a ragged edge must not make the vessel weave);
+* like Algorithm 4 for the drone's path, a grown reference refits only from a few segments
+  before where it changed, holding three control points there: the part of the path a vessel
+  is on never jumps.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+from scipy.spatial import cKDTree
+
+from encircle.geometry.paths import BSplinePath
+from encircle.planning.fitting import fit_bspline
+from encircle.schema import Settings
+
+
+class FormationConfig(Settings):
+    """How the vessels' paths are made from the planned path (the scenario's
+    ``mission.formation``)."""
+
+    kind: Literal["offset", "paper"] = Field(
+        "offset",
+        description="offset: each vessel at its distance mu_y from the planned path along the "
+        "normal, mu_x of arc behind, smoothed (beyond the paper); paper: eq. 67",
+    )
+    min_radius_m: float = Field(
+        4.0, gt=0, description="offset paths bending tighter than this are smoothed [m]"
+    )
+    smoothing: float = Field(
+        0.05, ge=0, description="weight of int |p''|^2 in the offset path's fit (eq. 58's beta)"
+    )
+    samples_per_segment: int = Field(
+        8, ge=2, le=64, description="offset points per spline segment of the reference"
+    )
+
+
+def offset_points(
+    reference: BSplinePath, gamma: np.ndarray, distance_m: float, lag_m: float, lo: float
+) -> np.ndarray:
+    """Offset points (N, 2) at ``gamma``: the reference ``lag_m`` of arc away, ``distance_m``
+    along its left normal; NaN where that lands closer than ``distance_m`` to the reference
+    (a bay too narrow for the formation)."""
+    hi = reference.gamma_max
+    start = max(reference.gamma_min, lo - 4.0)
+    dense = np.linspace(start, hi, max(16, int(24 * (hi - start)) + 1))
+    p, d1 = reference.derivatives(dense, 1)
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+    s_at = np.interp(gamma, dense, s) + lag_m
+    x = np.interp(s_at, s, p[:, 0])
+    y = np.interp(s_at, s, p[:, 1])
+    tx = np.interp(s_at, s, d1[:, 0])
+    ty = np.interp(s_at, s, d1[:, 1])
+    norm = np.maximum(np.hypot(tx, ty), 1e-9)
+    out = np.column_stack((x - distance_m * ty / norm, y + distance_m * tx / norm))
+    if distance_m != 0.0:
+        near, _ = cKDTree(p).query(out)
+        out[near < 0.8 * abs(distance_m)] = np.nan
+    return out
+
+
+class OffsetPathBuilder:
+    """Builds (and grows) one vessel's offset path from the planned reference path."""
+
+    def __init__(self, distance_m: float, lag_m: float, config: FormationConfig) -> None:
+        self.distance_m = float(distance_m)
+        self.lag_m = float(lag_m)
+        self.config = config
+        self._reference: np.ndarray | None = None  # the last reference's control points
+        self._reference_offset = 0
+        self._points: np.ndarray | None = None  # our control points, aligned with them
+
+    def build(self, reference: BSplinePath) -> BSplinePath:
+        ref = reference.control_points
+        offset = reference.gamma_offset
+        k_fit, held = self._refit_from(ref, offset)
+        step = 1.0 / self.config.samples_per_segment
+        gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
+        target = offset_points(reference, gamma, self.distance_m, self.lag_m, float(k_fit))
+        keep = np.isfinite(target).all(axis=1)
+        n_control = len(ref) - (k_fit - offset)
+        control = self._fit(target[keep], gamma[keep] - k_fit, n_control, held)
+        kept = k_fit - offset if held is not None and self._points is not None else 0
+        before = self._points[:kept] if self._points is not None else np.zeros((0, 2))
+        self._points = np.vstack((before, control))
+        self._reference, self._reference_offset = ref.copy(), offset
+        return BSplinePath(self._points, offset)
+
+    def _refit_from(self, ref: np.ndarray, offset: int) -> tuple[int, np.ndarray | None]:
+        """The first control index to refit (global) and the three points held there."""
+        old, points = self._reference, self._points
+        if old is None or points is None or offset < self._reference_offset:
+            return offset, None
+        drop = offset - self._reference_offset  # points dropped from the front since
+        old, points = old[drop:], points[drop:]
+        self._points = points
+        n = min(len(old), len(ref))
+        changed = np.flatnonzero(np.any(old[:n] != ref[:n], axis=1))
+        first = int(changed[0]) if len(changed) else n
+        local = first - 4
+        if local < 0 or local + 3 > len(points):
+            return offset, None
+        return offset + local, points[local : local + 3].copy()
+
+    def _fit(
+        self, target: np.ndarray, gamma: np.ndarray, n_control: int, held: np.ndarray | None
+    ) -> np.ndarray:
+        cfg = self.config
+        beta = cfg.smoothing
+        control = None
+        for _ in range(4):  # smooth more until no bend is tighter than min_radius_m
+            fit = fit_bspline(target, n_control, 0.0, beta, fixed=held, gamma=gamma)
+            control = fit.control_points
+            g = np.linspace(0.0, n_control - 3, 12 * (n_control - 3) + 1)
+            curvature = np.abs(BSplinePath(control).curvature(g))
+            if not np.all(np.isfinite(curvature)) or curvature.max() <= 1.0 / cfg.min_radius_m:
+                break
+            beta = max(4.0 * beta, 0.05)
+        assert control is not None
+        return control
