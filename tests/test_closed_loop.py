@@ -45,15 +45,23 @@ def test_asv_noise_free_estimate_and_errors_converge(model):
 
 
 def test_quadrotor_converges_with_a_constant_disturbance():
+    # gusts off, so the disturbance is the constant d plus the drag of the drone's own motion
     sc = paper_pf_quad()
-    sc = sc.model_copy(update={"duration_s": 60.0})
-    s = Simulation(sc).run().series["iris"]
+    data = sc.model_dump()
+    data["duration_s"] = 60.0
+    data["world"]["gusts"] = {"intensity": 0.0, "min_std_mps": 0.0}
+    sim = Simulation(type(sc).model_validate(data))
+    s = sim.run().series["iris"]
     late = s["t"] >= 20.0
     assert s["pf_error"][0] > 9.0
     assert np.max(np.abs(s["cross_track"][late])) < 0.2
     assert np.max(s["pf_error"][late]) < 0.2
+    # the truth by hand: d + drag, -(k1 + k2 |v|) v in still air (IRIS: k1 0.15 /s, k2 0.0245 /m)
+    v = np.array(sim.by_name["iris"].model.state.velocity[:2])
+    drag = -(0.15 + 0.0245 * np.hypot(*v)) * v
+    truth = np.array([1.0 + drag[0], drag[1], 0.0])
     d_hat = np.array([s["est_x"][-1], s["est_y"][-1], s["est_z"][-1]])
-    assert np.linalg.norm(d_hat - (1.0, 0.0, 0.0)) < 0.05  # within 5 % of |d| = 1 m/s^2
+    assert np.linalg.norm(d_hat - truth) < 0.05  # within 5 % of |d| = 1 m/s^2
     assert np.sqrt(np.mean((s["e_gamma"][s["t"] >= 40.0] * 60.0) ** 2)) < 0.05
 
 
@@ -62,6 +70,7 @@ def test_quadrotor_noise_free_speed_error_vanishes():
     data = sc.model_dump()
     data["duration_s"] = 60.0
     data["simulation"]["sensor_noise"] = False
+    data["world"]["gusts"] = {"intensity": 0.0, "min_std_mps": 0.0}  # calm air: drag only
     s = Simulation(type(sc).model_validate(data)).run().series["iris"]
     assert abs(s["e_gamma"][-1]) < 1e-4
     assert s["pf_error"][-1] < 0.01

@@ -170,6 +170,7 @@ def _link(sim):
 SECTIONS = {
     ("simulation",): None,
     ("world",): None,
+    ("world", "gusts"): lambda sim: sim.environment.gusts.config,
     ("mission", "search"): lambda sim: sim.mission.search,
     ("mission", "formation"): lambda sim: _asv(sim).offset_builder.config,
     ("vehicles", 0, "gains", "kp"): lambda sim: _quad(sim).law.gains.kp,
@@ -229,7 +230,10 @@ HOLDS = {
     ("vehicles", 0, "name"): lambda sim: [_quad(sim).name],
     ("vehicles", 1, "name"): lambda sim: [_asv(sim).name],
     ("vehicles", 0, "altitude_m"): lambda sim: [_quad(sim).path.altitude],
-    ("vehicles", 1, "mu"): lambda sim: [_asv(sim).path.mu],
+    # a vessel's formation is built from mu_x (lag) and mu_y (offset); mu_z has no use on water
+    ("vehicles", 1, "mu"): lambda sim: [
+        [_asv(sim).offset_builder.lag_m, _asv(sim).offset_builder.distance_m, _asv(sim).spec.mu[2]]
+    ],
     ("vehicles", 0, "disturbance_mps2"): lambda sim: [_quad(sim).model.disturbance],
     ("vehicles", 0, "initial", "gamma"): lambda sim: [_quad(sim).law.gamma],
     ("vehicles", 1, "initial", "gamma"): lambda sim: [_asv(sim).law.gamma],

@@ -142,6 +142,8 @@ def make_jobs(ev: Evaluation, out: Path) -> list[Job]:
                 ("perimeter_m", round(outline.perimeter_m, 1)),
                 ("wind_mps", round(float(np.hypot(*wind)), 3)),
                 ("current_mps", round(float(np.hypot(*current)), 3)),
+                ("duration_s", round(duration)),
+                *((k, json.dumps(v)) for k, v in drawn.items()),
             )
             jobs.append(Job(len(jobs), ev.scenario, tuple(sets), params, seed, round(duration)))
     return jobs

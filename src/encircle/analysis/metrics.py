@@ -136,7 +136,7 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
             "boundary_offset_error_m": summary((d - rec.desired_offset_m[name])[window]),
             "desired_boundary_offset_m": rec.desired_offset_m[name],
         }
-    done = [r for r in rec.replans if r.get("updated")]
+    done = [r for r in rec.replans if r.get("updated") and r.get("kind", "boundary") == "boundary"]
 
     def stat(key: str) -> dict[str, float | None]:
         x = np.array([r[key] for r in done], dtype=float)

@@ -38,6 +38,7 @@ from encircle.vehicles.params import expand_named
 from encircle.vehicles.quadrotor import QuadrotorParams
 from encircle.vehicles.sensors import AHRSConfig, DVLConfig, GNSSConfig, IMUConfig
 from encircle.world.spill import SpillFieldConfig
+from encircle.world.wind import GustConfig
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -76,7 +77,12 @@ class WorldSpec(Section):
         description="spatially varying current: [[du/dx, du/dy], [dv/dx, dv/dy]] [1/s]; the "
         "current at (x, y) is current + gradient . (x, y); it moves the spill and the vessels",
     )
-    wind: Vec2 = Field((0.0, 0.0), description="wind at 10 m [east, north] [m/s]")
+    wind: Vec2 = Field(
+        (0.0, 0.0),
+        description="mean wind at 10 m [east, north] [m/s]: it drives the slick (spill."
+        "wind_drift_factor) and, stronger at altitude, pushes the drone (its drag)",
+    )
+    gusts: GustConfig = Field(default_factory=GustConfig, description="gusts on the mean wind")
     origin: OriginSpec | None = Field(
         None, description="WGS84 origin of the ENU frame; null: the outline file's centroid"
     )

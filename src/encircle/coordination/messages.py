@@ -15,7 +15,7 @@ from encircle.errors import MessageError
 
 _HEADER = struct.Struct("<BHd")
 _GAMMA = struct.Struct("<dBff")  # gamma, path epoch, current estimate (east, north)
-_PATH = struct.Struct("<IiHB")  # seq, gamma_s, number of points, has rebase
+_PATH = struct.Struct("<IiHBff")  # seq, gamma_s, points, has rebase, spill drift (east, north)
 _REBASE = struct.Struct("<dd")  # old gamma, scale
 
 GAMMA_BROADCAST = 1
@@ -58,11 +58,14 @@ class PathUpdate:
     gamma_s: int
     control_points: np.ndarray  # (n, 2)
     rebase: tuple[float, float] | None = None
+    #: the drone's estimate of the spill's drift [m/s] (NaN: none): a vessel behind the drone
+    #: reaches each stretch later, when the edge has moved on
+    drift: tuple[float, float] = (math.nan, math.nan)
 
     def encode(self) -> bytes:
         pts = np.asarray(self.control_points, dtype="<f8").reshape(-1, 2)
         head = _HEADER.pack(PATH_UPDATE, self.sender, self.send_time)
-        body = _PATH.pack(self.seq, self.gamma_s, len(pts), self.rebase is not None)
+        body = _PATH.pack(self.seq, self.gamma_s, len(pts), self.rebase is not None, *self.drift)
         if self.rebase is not None:
             body += _REBASE.pack(*self.rebase)
         return head + body + pts.tobytes()
@@ -81,7 +84,7 @@ def decode(data: bytes) -> GammaBroadcast | PathUpdate:
     if kind == PATH_UPDATE:
         if len(body) < _PATH.size:
             raise MessageError("path update: wrong length")
-        seq, gamma_s, n, has_rebase = _PATH.unpack_from(body)
+        seq, gamma_s, n, has_rebase, drift_e, drift_n = _PATH.unpack_from(body)
         rest = body[_PATH.size :]
         rebase = None
         if has_rebase:
@@ -94,5 +97,5 @@ def decode(data: bytes) -> GammaBroadcast | PathUpdate:
         pts = np.frombuffer(rest, dtype="<f8").reshape(n, 2).astype(float)
         if not np.all(np.isfinite(pts)):
             raise MessageError("path update: control points are not finite")
-        return PathUpdate(sender, send_time, seq, gamma_s, pts, rebase)
+        return PathUpdate(sender, send_time, seq, gamma_s, pts, rebase, (drift_e, drift_n))
     raise MessageError(f"unknown message type {kind}")

@@ -31,6 +31,8 @@ class Follower(Protocol):
 
     def set_reference(self, reference: Path, rebase=None) -> None: ...
 
+    def observe_drift(self, drift: tuple[float, float]) -> None: ...
+
     def gamma_at(self, t: float) -> float: ...
 
 
@@ -56,6 +58,7 @@ class PathSharing:
         if msg.seq <= self.seen_seq:
             return
         vehicle = self.vehicle
+        vehicle.observe_drift(msg.drift)
         if self.copy is None:
             if msg.rebase is None:
                 self.gaps += 1

@@ -27,6 +27,7 @@ from encircle.geometry.paths import Path
 from encircle.perception.camera import CameraPose
 from encircle.perception.detection import Detection
 from encircle.planning.continuation import search_spiral, turn_towards
+from encircle.planning.drift import DriftEstimator, drift_prior, wind_at_10m, wind_from_disturbance
 from encircle.planning.planner import BoundaryPlanner, PlanResult
 
 if TYPE_CHECKING:
@@ -53,6 +54,9 @@ class PlanOutcome:
     first: bool  # this was the first accepted plan (the switch from the search path)
     detection_ms: float
     planner_ms: float
+    #: what the accepted plan is: "boundary" (from the frame), "approach" (towards a spill
+    #: seen far ahead), "search" (a turn while the boundary is out of view)
+    kind: str = "boundary"
 
 
 class BoundaryFollower:
@@ -73,11 +77,15 @@ class BoundaryFollower:
         self.area = area
         self.seq = 0
         self.last_seen_t: float | None = None  # the last plan from the boundary
+        self.first_sight_t: float | None = None  # the first plan from the boundary
         self.lost_since: float | None = None  # the boundary is out of view since
         self.lost_episodes: list[tuple[float, float]] = []
         self.continuations = 0
         self.last_inside: np.ndarray | None = None  # where the spill was last seen
         self._last_frame_t: float | None = None
+        cfg = planner.config
+        self.drift_estimator = DriftEstimator(cfg.drift_lag_s, memory_s=cfg.drift_memory_s)
+        self.drift = np.full(2, np.nan)  # the spill's drift [m/s] as the drone estimates it
 
     def on_frame(self, image: np.ndarray, t: float, network: Network) -> PlanOutcome:
         """A camera image: detect the boundary in it, then :meth:`on_detection`."""
@@ -95,35 +103,101 @@ class BoundaryFollower:
         pose = CameraPose((position[0], position[1], position[2]), *attitude)
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None
-        drift = drone.current_estimate()
+        drift = self._drift_now()
         self._drift_area(drift, t)
         result = self.planner.update(
             detection, pose, drone.reference, gamma_d, t=t, drift_mps=drift
         )
+        self._observe_drift(t, result, drift)
+        kind = "boundary"
         if result.updated:
             self._found(t, result)
-        elif not first and self.planner.config.reacquisition:
-            result = self._continue(result, gamma_d, t)
+        elif self.planner.config.reacquisition:
+            refused = result
+            if first or self.first_sight_t is None:
+                result = self._approach(result, gamma_d, t)
+                kind = "approach"
+            else:
+                result = self._continue(result, gamma_d, t)
+                kind = "search"
+            if not result.updated:
+                result, kind = refused, "boundary"
         t3 = time.perf_counter()
-        outcome = PlanOutcome(detection, result, first, detection_ms, 1e3 * (t3 - t2))
+        outcome = PlanOutcome(detection, result, first, detection_ms, 1e3 * (t3 - t2), kind)
         if result.updated:
             self._follow_and_share(result, gamma_d, first, t, network)
         return outcome
 
+    # -- the spill's drift --------------------------------------------------------------------
+    def _prior(self) -> np.ndarray:
+        """The team's water current plus the assumed share of the wind the drone feels."""
+        drone, cfg = self.drone, self.planner.config
+        current = np.asarray(drone.current_estimate(), dtype=float)
+        params = drone.spec.params
+        wind = wind_from_disturbance(
+            drone.law.disturbance_estimate,
+            drone.nav.velocity,
+            params.drag_linear_per_s,
+            params.drag_quadratic_per_m,
+        )
+        wind10 = wind_at_10m(wind, float(drone.nav.position[2]))
+        return drift_prior(current, wind10, cfg.assumed_wind_drift_factor)
+
+    def _drift_now(self) -> tuple[float, float]:
+        if not self.planner.config.drift_estimation:
+            c = self.drone.current_estimate()
+            return float(c[0]), float(c[1])
+        if not np.all(np.isfinite(self.drift)):
+            self.drift = self._prior()
+        return float(self.drift[0]), float(self.drift[1])
+
+    def _observe_drift(self, t: float, result: PlanResult, drift: tuple[float, float]) -> None:
+        if self.planner.config.drift_estimation and len(result.points) >= 10:
+            self.drift = self.drift_estimator.update(t, result.points, self._prior())
+
     # -- lost boundary: search on, inside the operating area ---------------------------------
     def _found(self, t: float, result: PlanResult) -> None:
+        if self.first_sight_t is None:
+            self.first_sight_t = t
         if result.inside is not None:
             self.last_inside = result.inside
         if self.lost_since is not None:
             self.lost_episodes.append((self.lost_since, t))
             self.lost_since = None
-            self.planner.reacquiring = False
+        self.planner.reacquiring = False
         self.last_seen_t = t
 
     def _drift_area(self, drift: tuple[float, float], t: float) -> None:
-        if self.area is not None and self._last_frame_t is not None and self.detected:
-            self.area.drift(drift, t - self._last_frame_t)
+        """The area drifts with the reported drift until first sight, the estimate after."""
+        if self.area is not None and self._last_frame_t is not None:
+            velocity = drift if self.detected else self.area.reported_drift
+            self.area.drift(velocity, t - self._last_frame_t)
         self._last_frame_t = t
+
+    def _approach(self, refused: PlanResult, gamma_d: float, t: float) -> PlanResult:
+        """Before first sight: the spill is in view but too far to start on its edge. Head for
+        the nearest point of its edge seen ahead (the search would pass it by); first sight
+        then comes when the edge is close."""
+        cfg = self.planner.config
+        if refused.inside is None or len(refused.points) < cfg.min_points:
+            return refused
+        path = self.drone.reference
+        p, d1 = path.derivatives(gamma_d, 1)
+        heading = math.atan2(d1[1], d1[0])
+        ahead = refused.points[(refused.points - p[:2]) @ np.array([d1[0], d1[1]]) > 0]
+        if len(ahead) < cfg.min_points:
+            return refused
+        d = np.hypot(*(ahead - p[:2]).T)
+        target = ahead[int(np.argmin(d))]
+        distance = float(d.min())
+        if distance < cfg.acquisition_range_m:
+            return refused  # close enough: first sight is the planner's to decide
+        guide = turn_towards(p[:2], heading, target, cfg.reacquire_radius_m, distance)
+        result = self.planner.plan_through(guide, gamma_d, t, current_path=path)
+        if result.updated:
+            self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules
+            log.debug("t=%.0f s: approaching the spill seen %.0f m ahead", t, distance)
+        return result
 
     def _continue(self, refused: PlanResult, gamma_d: float, t: float) -> PlanResult:
         """The plan was refused: if the boundary has been out of view for a while, or the path
@@ -135,11 +209,13 @@ class BoundaryFollower:
         path = spline.path()
         ahead_m = _length(path, gamma_d, path.gamma_max)
         since = t - (self.last_seen_t if self.last_seen_t is not None else t)
+        just_lost = False
         if self.lost_since is None and (since >= cfg.lost_after_s or ahead_m < cfg.min_ahead_m):
             self.lost_since = t
             self.planner.reacquiring = True
+            just_lost = True  # the rest of the old plan is a guess: replace it now
             log.debug("t=%.0f s: boundary lost (%s)", t, refused.reason)
-        if self.lost_since is None or ahead_m >= cfg.min_ahead_m:
+        if self.lost_since is None or (ahead_m >= cfg.min_ahead_m and not just_lost):
             return refused
         gamma_s, _ = spline.replanning_start(gamma_d)
         p, d1 = path.derivatives(float(gamma_s), 1)
@@ -200,7 +276,8 @@ class BoundaryFollower:
             rebase = None
             points = spline.control_points[result.gamma_s - spline.gamma_offset :].copy()
         self.seq += 1
-        msg = PathUpdate(drone.agent_id, t, self.seq, int(result.gamma_s), points, rebase)
+        drift = (float(self.drift[0]), float(self.drift[1]))
+        msg = PathUpdate(drone.agent_id, t, self.seq, int(result.gamma_s), points, rebase, drift)
         self.sharing.publish(msg, network, t)
         self._drop_passed(t)
 

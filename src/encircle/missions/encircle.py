@@ -23,7 +23,7 @@ from encircle.coordination.messages import PathUpdate
 from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
 from encircle.missions.boundary_follower import BoundaryFollower, PlanOutcome
-from encircle.missions.search import OperatingArea, Report, auto_search
+from encircle.missions.search import OperatingArea, Report, search_pattern
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.rendering import CameraSensor
 from encircle.planning.planner import BoundaryPlanner
@@ -53,11 +53,13 @@ class EncirclingMission:
         )
         self.target_laps = sc.mission.laps
         self.search = search = sc.mission.search
-        self.report = Report.of(self.outline, search, seed)
-        self._reference = (
-            auto_search(self.report, search) if search.auto else sc.mission.path.build()
-        )
-        self.area = OperatingArea(self.report, self._reference, search.operating_margin_m)
+        drift = np.asarray(getattr(self.spill, "drift", np.zeros(2)), dtype=float)
+        self.report = Report.of(self.outline, search, seed, drift)
+        if search.auto:
+            self._reference, loop = search_pattern(self.report, search, sc.mission.speed_mps)
+        else:
+            self._reference = loop = sc.mission.path.build()
+        self.area = OperatingArea(self.report, loop, search.operating_margin_m)
         self.drone_spec: QuadrotorSpec = next(
             v for v in sc.vehicles if isinstance(v, QuadrotorSpec)
         )  # the vehicle with the camera
@@ -160,20 +162,22 @@ class EncirclingMission:
     ) -> None:
         """Keep account of a frame's outcome for the metrics and the figures."""
         rec, result = self.record, outcome.result
+        encircling = self.follower.first_sight_t is not None
         if not result.updated:
-            if not outcome.first:
+            if encircling:
                 rec.replans.append({"t": t, "updated": False, "reason": result.reason})
             log.debug("t=%.1f s: plan refused: %s", t, result.reason)
             return
         spline = self.follower.planner.spline
         assert spline is not None
         self.path_version += 1
-        if outcome.first:
-            rec.detected_at_s = t
+        if rec.detected_at_s is None and self.follower.first_sight_t is not None:
+            rec.detected_at_s = self.follower.first_sight_t
         rec.replans.append(
             {
                 "t": t,
                 "updated": True,
+                "kind": outcome.kind,
                 "latency_ms": outcome.planner_ms,
                 "detection_ms": outcome.detection_ms,
                 "render_ms": render_ms,
@@ -184,6 +188,8 @@ class EncirclingMission:
             }
         )
         since = t - (t if rec.detected_at_s is None else rec.detected_at_s)
+        if outcome.kind != "boundary":
+            return
         if (len(rec.snapshots) == 0 and since >= 30.0) or (
             len(rec.snapshots) == 1 and since >= 150.0
         ):

@@ -128,7 +128,8 @@ def fit_bspline(
     idx = (first[None, :] + np.arange(4)[:, None]).ravel()
     both = np.concatenate((idx, idx + n_control))
     weights = np.concatenate(((vt * pts[:, 0]).ravel(), (vt * pts[:, 1]).ravel()))
-    rhs = np.bincount(both, weights=weights, minlength=2 * n_control).reshape(2, n_control).T
+    rhs = np.bincount(both, weights=weights, minlength=2 * n_control).astype(float)
+    rhs = rhs.reshape(2, n_control).T
     if fixed is None:
         control = _solve(ab, rhs)
     else:

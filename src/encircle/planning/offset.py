@@ -87,13 +87,16 @@ class OffsetPathBuilder:
         self._reference_offset = 0
         self._points: np.ndarray | None = None  # our control points, aligned with them
 
-    def build(self, reference: BSplinePath) -> BSplinePath:
+    def build(self, reference: BSplinePath, shift_m=(0.0, 0.0)) -> BSplinePath:
+        """The offset path of ``reference``, moved by ``shift_m`` (e.g. the spill's drift over
+        the time the vessel trails the drone)."""
         ref = reference.control_points
         offset = reference.gamma_offset
         k_fit, held = self._refit_from(ref, offset)
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
         target = offset_points(reference, gamma, self.distance_m, self.lag_m, float(k_fit))
+        target = target + np.asarray(shift_m, dtype=float)
         keep = np.isfinite(target).all(axis=1)
         n_control = len(ref) - (k_fit - offset)
         control = self._fit(target[keep], gamma[keep] - k_fit, n_control, held)

@@ -102,6 +102,25 @@ class PlannerConfig(Settings):
     reacquire_growth_m: float = Field(
         25.0, ge=0, description="the search spiral's radius grows this much per turn [m]"
     )
+    drift_estimation: bool = Field(
+        True,
+        description="estimate the spill's own drift (the boundary against the boundary seen "
+        "drift_lag_s earlier, fused with the team's current estimate and the drone's wind "
+        "estimate); false: the team's current estimate alone (beyond the paper)",
+    )
+    assumed_wind_drift_factor: float = Field(
+        0.03,
+        ge=0,
+        le=0.2,
+        description="the share of the 10 m wind the planner assumes a slick drifts at (the "
+        "prior of the drift estimate)",
+    )
+    drift_lag_s: float = Field(
+        10.0, gt=0, description="the boundary is compared with the one seen this long ago [s]"
+    )
+    drift_memory_s: float = Field(
+        120.0, gt=0, description="old drift observations fade with this time constant [s]"
+    )
     drift_compensation: bool = Field(
         True,
         description="move each boundary point by the given drift times the time until the "
@@ -157,6 +176,7 @@ class BoundaryPlanner:
         #: the boundary was lost: a plan must meet the first-sight rules again (close ahead,
         #: enough red, the spill on its side), not only continue the old path
         self.reacquiring = False
+        self._near_view_m = 0.0  # where the last frame's view of the sea began [m]
 
     @property
     def path(self) -> BSplinePath | None:
@@ -183,6 +203,7 @@ class BoundaryPlanner:
             if not area >= self.config.acquisition_min_area_m2:
                 return PlanResult(None, f"region of {area:.0f} m^2 too small to be the spill")
         points, _ = self.camera.pixel_to_plane(pixels, pose, self.config.max_range_m)
+        self._near_view_m = self._nearest_visible_m(pose)
         inside = None
         if detection.region_centroid is not None:
             c, ok = self.camera.pixel_to_plane(
@@ -222,6 +243,16 @@ class BoundaryPlanner:
         near = along <= min(reach, self.config.consistency_span_m)
         sel = d[near] if near.any() else d[:1]
         return float(np.median(sel)) if covered.any() or near.any() else 0.0
+
+    def _nearest_visible_m(self, pose: CameraPose) -> float:
+        """How far ahead the camera's view of the sea begins (the bottom of the image): the
+        drone's tilt in a wind moves it by metres, and nothing nearer can be seen."""
+        intr = self.camera.intrinsics
+        bottom = np.array([[intr.cx, intr.height_px - 1.0]])
+        pts, ok = self.camera.pixel_to_plane(bottom, pose, 1e4)
+        if not ok.all():
+            return 0.0
+        return float(np.hypot(*(pts[0] - np.asarray(pose.position[:2], dtype=float))))
 
     def _ground_area(self, detection: Detection, pose: CameraPose) -> float:
         """Sea area of the detected region: its pixels times the ground area of one pixel at
@@ -277,13 +308,20 @@ class BoundaryPlanner:
             return PlanResult(None, refusal.reason, points=pts, ordered=refusal.ordered)
         return self._grow(fit, start, pts, ordered, t)
 
-    def plan_through(self, guide: np.ndarray, gamma_drone: float, t: float | None) -> PlanResult:
-        """A path that continues the current one through ``guide`` points (e.g. a search turn
-        while the boundary is out of view), joined C2 like any re-plan (eqs. 60-66)."""
-        if self.spline is None:
+    def plan_through(
+        self,
+        guide: np.ndarray,
+        gamma_drone: float,
+        t: float | None,
+        current_path: Path | None = None,
+    ) -> PlanResult:
+        """A path that continues the current one through ``guide`` points (a search turn while
+        the boundary is out of view, an approach to a spill seen far ahead), joined C2 like any
+        re-plan (eqs. 60-66); before any plan, it starts from ``current_path``."""
+        if self.spline is None and current_path is None:
             return PlanResult(None, "no path to continue")
         try:
-            start = self._replanning_start(None, gamma_drone, 0)
+            start = self._replanning_start(current_path, gamma_drone, 0)
             ordered = np.vstack((start.p_s, np.asarray(guide, dtype=float).reshape(-1, 2)))
             fit = self._fit(ordered, start)
         except _Refused as refusal:
@@ -327,13 +365,15 @@ class BoundaryPlanner:
         chain = order_points(
             ahead, start.p_s, cfg.neighbour_radius_m, inside_point, self.spill_side
         )
+        near = self._near_view_m  # nothing nearer than this can be seen: allow for it
         if self.spline is None or self.reacquiring:
-            if chain.link_m > cfg.acquisition_range_m:
+            limit = max(cfg.acquisition_range_m, near + 3.0)
+            if chain.link_m > limit:
                 raise _Refused(
-                    f"boundary seen {chain.link_m:.0f} m ahead; closer than "
-                    f"{cfg.acquisition_range_m:g} m needed to start"
+                    f"boundary seen {chain.link_m:.0f} m ahead; closer than {limit:.0f} m "
+                    "needed to start"
                 )
-        elif chain.link_m > cfg.max_link_m:
+        elif chain.link_m > max(cfg.max_link_m, near + 8.0):
             raise _Refused(f"boundary {chain.link_m:.0f} m from the path: another part of it")
         return chain.points
 

@@ -36,6 +36,7 @@ from encircle.sim.context import Environment, TickContext
 from encircle.vehicles.asv import ASVState
 from encircle.vehicles.quadrotor import QuadrotorState
 from encircle.vehicles.sensors import AHRS, DVL, IMU, GNSSReceiver
+from encircle.world.wind import drag_acceleration
 
 log = logging.getLogger(__name__)
 
@@ -94,6 +95,7 @@ class VehicleAgent:
         self.formation = formation or FormationConfig()
         self.offset_builder = OffsetPathBuilder(spec.mu[1], spec.mu[0], self.formation)
         self.reference, self.profile = reference, profile
+        self.spill_drift = (0.0, 0.0)  # the drift the drone told us the spill has [m/s]
         self.path = self._own_path(reference)
         self.epoch = 0  # path switches so far (see set_reference)
         self.rebases: list[tuple[float, float, float]] = []
@@ -194,6 +196,11 @@ class VehicleAgent:
             gamma = new + (gamma - old) * scale
         assert self.coordinator is not None
         self.coordinator.on_message(sender, gamma, send_time, t)
+
+    def observe_drift(self, drift: tuple[float, float]) -> None:
+        """The spill's drift as the drone estimates it (comes with its path updates)."""
+        if all(math.isfinite(d) for d in drift):
+            self.spill_drift = (float(drift[0]), float(drift[1]))
 
     def report_current(self, sender: str, current: tuple[float, float]) -> None:
         if all(math.isfinite(c) for c in current):
@@ -324,7 +331,11 @@ class ASVAgent(VehicleAgent):
     def _own_path(self, reference: Path) -> Path:
         """Eq. 67 on the search path; on a planned path, the offset formation (or eq. 67)."""
         if isinstance(reference, BSplinePath) and self.formation.kind == "offset":
-            return self.offset_builder.build(reference)
+            # a vessel mu_x behind reaches each stretch -mu_x / V later than the drone did,
+            # when the edge has drifted on
+            lag_s = -float(self.spec.mu[0]) / max(self.profile.speed_mps, 1e-6)
+            shift = np.asarray(self.spill_drift) * lag_s
+            return self.offset_builder.build(reference, shift)
         return FormationPath(reference, self.spec.mu)
 
     def _sample_sensors(self, k: int) -> None:
@@ -427,7 +438,8 @@ class QuadrotorAgent(VehicleAgent):
         self.model = registry.build(
             "aircraft_model", spec.model, f"{where}.model", state=state, params=spec.params
         )
-        self.model.disturbance = np.array(spec.disturbance_mps2, dtype=float)
+        self._base_disturbance = np.array(spec.disturbance_mps2, dtype=float)
+        self.model.disturbance = self._base_disturbance.copy()
         self.law = registry.build(
             "aircraft_guidance",
             spec.guidance,
@@ -482,6 +494,15 @@ class QuadrotorAgent(VehicleAgent):
             self._gamma_time = t + self.dt_ctrl
 
     def physics(self, dt: float, env: Environment) -> None:
+        """The air pushes the drone (drag in the wind at its height, eq. 10's d), then it moves."""
+        s, p = self.model.state, self.spec.params
+        drag = drag_acceleration(
+            s.velocity,
+            env.air_velocity(float(s.position[2])),
+            p.drag_linear_per_s,
+            p.drag_quadratic_per_m,
+        )
+        self.model.disturbance = self._base_disturbance + drag
         self.model.step(dt)
 
     @property

@@ -9,6 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from encircle.coordination.network import LinkConfig, Network
+from encircle.world.wind import GustConfig, Gusts, wind_at_height
 
 
 class NullNetwork(Network):
@@ -35,16 +36,34 @@ class Environment:
     """Ocean current (uniform plus an optional linear gradient) and wind, in the world frame.
 
     ``current_at`` is what moves a vessel; ``current_field`` is the same field over arrays of
-    positions (for the spill); ``wind`` is the wind at 10 m [m/s].
+    positions (for the spill); ``wind`` is the mean wind at 10 m [m/s] (what drives the slick);
+    :meth:`air_velocity` is the wind a drone meets at its height, gusts included.
     """
 
     def __init__(
-        self, current: Sequence[float], current_gradient: ArrayLike, wind: Sequence[float]
+        self,
+        current: Sequence[float],
+        current_gradient: ArrayLike,
+        wind: Sequence[float],
+        gusts: GustConfig | None = None,
+        rng: np.random.Generator | None = None,
     ) -> None:
         self.current = (float(current[0]), float(current[1]))
         self.gradient = np.asarray(current_gradient, dtype=float).reshape(2, 2)
         self.uniform = not np.any(self.gradient)
         self.wind = (float(wind[0]), float(wind[1]))
+        speed = float(np.hypot(*self.wind))
+        config = gusts if gusts is not None else GustConfig(intensity=0.0, min_std_mps=0.0)
+        self.gusts = Gusts(config, speed, rng if rng is not None else np.random.default_rng(0))
+        self.gust = self.gusts.value
+
+    def advance(self, dt: float) -> None:
+        """The gusts move on by ``dt`` [s]."""
+        self.gust = self.gusts.step(dt)
+
+    def air_velocity(self, height_m: float) -> np.ndarray:
+        """The wind at ``height_m`` [m/s], mean (log profile) plus gusts, east and north."""
+        return wind_at_height(self.wind, height_m) + self.gust
 
     def current_at(self, xy: ArrayLike) -> tuple[float, float]:
         if self.uniform:

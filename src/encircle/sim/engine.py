@@ -56,7 +56,13 @@ class Simulation:
         self.dt = 1.0 / sim.physics_hz
         self.duration_s = scenario.duration_s
         world = scenario.world
-        self.environment = Environment(world.current, world.current_gradient, world.wind)
+        self.environment = Environment(
+            world.current,
+            world.current_gradient,
+            world.wind,
+            world.gusts,
+            np.random.default_rng(np.random.SeedSequence([scenario.seed, 0x61157])),
+        )
         self.mission = registry.build(
             "mission",
             PluginSpec(type=scenario.mission.kind),
@@ -182,6 +188,8 @@ class Simulation:
             for agent in active:
                 agent.on_tick(ctx)
             t5 = clock()
+            if k % self.record_period == 0:
+                self.environment.advance(self.record_period * self.dt)
             for agent in agents:
                 agent.physics(self.dt, self.environment)
             t6 = clock()

@@ -38,6 +38,12 @@ class QuadrotorParams(Settings):
         gt=0, description="largest yaw rate the inner loop commands [rad/s]"
     )
     thrust_time_constant_s: float = Field(gt=0, description="thrust (motor) time constant [s]")
+    drag_linear_per_s: float = Field(
+        ge=0, description="rotor (momentum) drag: acceleration per air-relative speed [1/s]"
+    )
+    drag_quadratic_per_m: float = Field(
+        ge=0, description="body drag 0.5 rho / ballistic coefficient [1/m]"
+    )
 
 
 @dataclass

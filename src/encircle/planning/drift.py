@@ -1,0 +1,151 @@
+"""The spill's own drift, estimated onboard the drone (beyond the paper).
+
+A slick drifts with the water and about 3 % of the wind, so the water current the vessels
+estimate (eq. 19) misses most of it in a breeze. Two sources, fused in a small information
+filter:
+
+* a prior: the team's current estimate plus ``wind_drift_factor`` times the wind, the wind
+  recovered from the drone's own disturbance estimate (eqs. 30-34) through its drag model
+  (:func:`wind_from_disturbance`);
+* the boundary itself: the boundary seen now against the one seen ``lag_s`` earlier, both in
+  the world frame. Where they overlap, each point's distance along the old boundary's normal
+  is ``n . v dt`` plus noise: the normal component of the drift is observed wherever the
+  boundary runs, both components once it has turned (a straight edge says nothing of a slide
+  along itself, so the prior holds that direction).
+
+Old observations fade with ``memory_s`` (the drift changes as the wind does). Pure numbers in
+and out: no clock, no simulator.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from encircle.world.wind import wind_at_height
+
+
+def wind_from_disturbance(
+    disturbance: np.ndarray,
+    velocity: np.ndarray,
+    linear_per_s: float,
+    quadratic_per_m: float,
+) -> np.ndarray:
+    """The wind [m/s] that explains a horizontal drag acceleration ``disturbance`` on a drone
+    moving at ``velocity``: inverts ``d = -(k1 + k2 |a|) a`` with ``a = v - w``."""
+    d = np.asarray(disturbance, dtype=float)[:2]
+    v = np.asarray(velocity, dtype=float)[:2]
+    size = float(np.hypot(*d))
+    if size < 1e-9:
+        return v.copy()
+    if quadratic_per_m > 0:
+        k1, k2 = linear_per_s, quadratic_per_m
+        air = (-k1 + math.sqrt(k1 * k1 + 4.0 * k2 * size)) / (2.0 * k2)
+    else:
+        air = size / max(linear_per_s, 1e-9)
+    return v + air * d / size  # the air moves the drone the way the drag pushes it
+
+
+class DriftEstimator:
+    """The spill's drift [m/s] (east, north), from a prior and boundary observations."""
+
+    def __init__(
+        self,
+        lag_s: float = 10.0,
+        point_std_m: float = 0.3,
+        prior_std_mps: float = 0.1,
+        memory_s: float = 120.0,
+        match_m: float = 3.0,
+    ) -> None:
+        self.lag_s = lag_s
+        self.point_std_m = point_std_m
+        self.prior_std_mps = prior_std_mps
+        self.memory_s = memory_s
+        self.match_m = match_m
+        self.history: deque[tuple[float, np.ndarray]] = deque()
+        self.estimate = np.zeros(2)
+        self.info = np.zeros((2, 2))  # information of the boundary observations
+        self.info_vector = np.zeros(2)
+        self._t: float | None = None
+        self.observations = 0
+
+    def update(self, t: float, boundary: np.ndarray, prior_mps) -> np.ndarray:
+        """Fold in the boundary seen at ``t`` (points in the world, ordered along it) and the
+        prior; returns the estimate."""
+        prior = np.asarray(prior_mps, dtype=float)
+        if self._t is not None and t > self._t:  # the drift wanders: forget a little
+            self._forget(t - self._t)
+        self._t = t
+        pts = np.asarray(boundary, dtype=float).reshape(-1, 2)
+        pts = pts[np.isfinite(pts).all(axis=1)]
+        old = self._reference(t)
+        if old is not None and len(pts) >= 10:
+            self._observe(old[1], pts, t - old[0])
+        self.history.append((t, pts))
+        while self.history and t - self.history[0][0] > 3.0 * self.lag_s:
+            self.history.popleft()
+        prior_info = np.eye(2) / self.prior_std_mps**2
+        if not np.all(np.isfinite(prior)):
+            prior, prior_info = np.zeros(2), np.eye(2) * 1e-6
+        total = prior_info + self.info
+        self.estimate = np.linalg.solve(total, prior_info @ prior + self.info_vector)
+        return self.estimate
+
+    def _reference(self, t: float) -> tuple[float, np.ndarray] | None:
+        """The boundary seen about ``lag_s`` ago (at least half of it ago)."""
+        best = None
+        for tk, pts in self.history:
+            if t - tk >= 0.5 * self.lag_s and len(pts) >= 10:
+                if best is None or abs(t - tk - self.lag_s) < abs(t - best[0] - self.lag_s):
+                    best = (tk, pts)
+        return best
+
+    def _observe(self, old: np.ndarray, new: np.ndarray, dt: float) -> None:
+        tree = cKDTree(old)
+        dist, idx = tree.query(new)
+        ok = dist < self.match_m
+        if ok.sum() < 10:
+            return
+        # the old boundary's normal at each match: the minor axis of its 8 nearest points
+        _, near = tree.query(old[idx[ok]], k=min(8, len(old)))
+        local = old[near] - old[near].mean(axis=1, keepdims=True)
+        cov = np.einsum("nki,nkj->nij", local, local)
+        _, vectors = np.linalg.eigh(cov)
+        normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
+        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
+        keep = np.abs(residual) < 2.0
+        normal, residual = normal[keep], residual[keep]
+        if len(residual) < 10:
+            return
+        # points along one frame's edge are not independent: weigh a frame by the length of
+        # boundary it covers (one independent sample every 2 m), not by its point count
+        matched = new[ok][keep]
+        span = float(np.hypot(*np.ptp(matched, axis=0)))
+        weight = max(1.0, span / 2.0) / len(residual)
+        scale = weight * dt * dt / self.point_std_m**2
+        self.info += scale * normal.T @ normal
+        self.info_vector += scale * (normal.T @ residual) / dt
+        self.observations += 1
+
+    def _forget(self, dt: float) -> None:
+        """The drift wanders (a wind that changes): old observations fade with ``memory_s``."""
+        fade = math.exp(-dt / self.memory_s)
+        self.info *= fade
+        self.info_vector *= fade
+
+
+def drift_prior(current_mps, wind_10m_mps, wind_drift_factor: float) -> np.ndarray:
+    """The drift a slick would have: the water current plus a share of the 10 m wind."""
+    return (
+        np.asarray(current_mps, dtype=float)[:2]
+        + wind_drift_factor * np.asarray(wind_10m_mps, dtype=float)[:2]
+    )
+
+
+def wind_at_10m(wind_at_altitude: np.ndarray, altitude_m: float) -> np.ndarray:
+    """The 10 m wind from the wind at ``altitude_m`` (inverse of the log profile)."""
+    unit_profile = wind_at_height(np.array([1.0, 0.0]), altitude_m)[0]
+    return np.asarray(wind_at_altitude, dtype=float)[:2] / unit_profile
