@@ -151,59 +151,64 @@ class Simulation:
         subscribers = [series, *recorders]
         progress_every = max(1, n_steps // 200)
         sent = {a.name: 0 for a in self.agents}
-        agents, mission, network = self.agents, self.mission, self.network
-        coordinated = any(a.coordinator is not None for a in agents)
+        coordinated = any(a.coordinator is not None for a in self.agents)
         clock = time.perf_counter
         spent = dict.fromkeys(PHASES, 0.0)  # wall time per phase [s]
         last = n_steps
         for k in range(n_steps + 1):
             t = k * self.dt
-            ctx = TickContext(k, t, self.dt, network)
             t0 = clock()
             if k % self.record_period == 0:
                 event = self._event(t, sent)
                 for recorder in subscribers:
                     recorder.on_record(event)
-                if mission.done():
+                if self.mission.done():
                     last = k
                     break
             if k == n_steps:
                 break
-            t1 = clock()
-            for src, dst, data in network.deliver(t):
-                self._deliver(src, dst, data, ctx)
-            t2 = clock()
-            mission.on_tick(ctx)
-            t3 = clock()
-            active = []
-            for agent in agents:
-                if agent.available(t):
-                    active.append(agent)
-                else:
-                    agent.stop()
-            if coordinated and k % self.coord_period == 0:
-                for agent in active:
-                    agent.coordinate(ctx)
-            t4 = clock()
-            for agent in active:
-                agent.on_tick(ctx)
-            t5 = clock()
-            if k % self.record_period == 0:
-                self.environment.advance(self.record_period * self.dt)
-            for agent in agents:
-                agent.physics(self.dt, self.environment)
-            t6 = clock()
-            spent["record"] += t1 - t0
-            spent["network"] += t2 - t1
-            spent["mission"] += t3 - t2
-            spent["coordination"] += t4 - t3
-            spent["control"] += t5 - t4
-            spent["physics"] += t6 - t5
+            spent["record"] += clock() - t0
+            self._step(TickContext(k, t, self.dt, self.network), coordinated, spent)
             if progress is not None and k % progress_every == 0:
                 progress(t)
         result = self._result(series, last * self.dt)
         result.timing_s = spent
         return result
+
+    def _step(self, ctx: TickContext, coordinated: bool, spent: dict[str, float]) -> None:
+        """One physics tick: messages, the mission, coordination, control, the world, physics;
+        the wall time of each phase is added to ``spent``."""
+        clock = time.perf_counter
+        k, t = ctx.k, ctx.t
+        t1 = clock()
+        for src, dst, data in self.network.deliver(t):
+            self._deliver(src, dst, data, ctx)
+        t2 = clock()
+        self.mission.on_tick(ctx)
+        t3 = clock()
+        active = []
+        for agent in self.agents:
+            if agent.available(t):
+                active.append(agent)
+            else:
+                agent.stop()
+        if coordinated and k % self.coord_period == 0:
+            for agent in active:
+                agent.coordinate(ctx)
+        t4 = clock()
+        for agent in active:
+            agent.on_tick(ctx)
+        t5 = clock()
+        if k % self.record_period == 0:
+            self.environment.advance(self.record_period * self.dt)
+        for agent in self.agents:
+            agent.physics(self.dt, self.environment)
+        t6 = clock()
+        spent["network"] += t2 - t1
+        spent["mission"] += t3 - t2
+        spent["coordination"] += t4 - t3
+        spent["control"] += t5 - t4
+        spent["physics"] += t6 - t5
 
     def _deliver(self, src: str, dst: str, data: bytes, ctx: TickContext) -> None:
         receiver = self.by_name[dst]
