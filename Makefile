@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/encircle run paper-encircle --out runs/demo
+	$(BIN)/encircle run paper-encircle --out runs/demo --force
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests examples scripts

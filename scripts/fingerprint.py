@@ -67,6 +67,7 @@ CASES: dict[str, list[str]] = {
 }
 
 TIMING_KEYS = {
+    "run_id",
     "wall_time_s",
     "real_time_factor",
     "timing_s",

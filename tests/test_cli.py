@@ -162,7 +162,7 @@ def test_same_seed_same_metrics(tmp_path):
         )
         assert res.exit_code == 0
         m = json.loads((out / "metrics.json").read_text())
-        for volatile in ("wall_time_s", "real_time_factor", "timing_s"):
+        for volatile in ("run_id", "wall_time_s", "real_time_factor", "timing_s"):
             m.pop(volatile)
         metrics.append(m)
     assert metrics[0] == metrics[1]

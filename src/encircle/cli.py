@@ -30,8 +30,10 @@ scenarios_app = typer.Typer(
 )
 app.add_typer(scenarios_app, name="scenarios")
 
-err_console = Console(stderr=True)
-out_console = Console()
+# no markup: messages and tables hold units and names in brackets ("[m]", "encircle[ray]",
+# a file called "[/x.csv") that rich would otherwise read as style tags
+err_console = Console(stderr=True, markup=False, highlight=False)
+out_console = Console(markup=False, highlight=False)
 log = logging.getLogger("encircle")
 
 
@@ -126,40 +128,52 @@ def run(
         list[str] | None,
         typer.Option("--faults", help="inject faults: a preset name or a YAML file; repeatable"),
     ] = None,
+    force: Annotated[
+        bool, typer.Option("--force", help="replace a previous run's files in --out")
+    ] = False,
 ) -> None:
     """Run a mission and write metrics.json, the scenario, time series (CSV) and figures."""
+    from encircle import rundir, signals
+    from encircle.config.feasibility import check_feasibility
+
     logging.basicConfig(level=logging.WARNING if quiet else logging.INFO, format="%(message)s")
     for noisy_library in ("matplotlib", "PIL"):
         logging.getLogger(noisy_library).setLevel(logging.WARNING)
     try:
         sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration, faults=faults)
-    except ScenarioError as exc:
+        for warning in check_feasibility(sc):
+            err_console.print(f"warning: {warning}", style="yellow", soft_wrap=True)
+        signals.check()
+        folder = rundir.claim(out, sc.name, force)
+    except EncircleError as exc:
         _fail(str(exc))
-    if out is None:
-        stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-        out = FsPath("runs") / f"{sc.name}-{stamp}"
-    if out.exists() and not out.is_dir():
-        _fail(f"--out {out}: exists and is not a folder")
+    except KeyboardInterrupt as exc:
+        err_console.print(f"interrupted ({signals.name(exc)}) before the run; nothing was written")
+        raise typer.Exit(code=signals.exit_code(exc)) from None
     try:
-        metrics = _run_with_progress(sc, out, quiet)
+        signals.check()
+        metrics = _run_with_progress(sc, folder.path, quiet, folder.run_id)
     except EncircleError as exc:  # e.g. a plug-in that fails to build
         _fail(str(exc))
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        log_file = folder.path / "run.mcap"
+        said = f"{log_file} holds the run so far" if log_file.exists() else "no log was written"
         err_console.print(
-            f"interrupted: {out / 'run.mcap'} holds the run so far; no metrics were written",
-            highlight=False,
+            f"interrupted ({signals.name(exc)}): {said}; no metrics were written", soft_wrap=True
         )
-        raise typer.Exit(code=130) from None
+        raise typer.Exit(code=signals.exit_code(exc)) from None
+    finally:
+        folder.release()
     if not quiet:
         out_console.print(_summary_table(metrics))
-        log.info("outputs in %s", out)
+        log.info("outputs in %s", folder.path)
 
 
-def _run_with_progress(sc, out: FsPath, quiet: bool) -> dict:
+def _run_with_progress(sc, out: FsPath, quiet: bool, run_id: str) -> dict:
     from encircle.runner import run_scenario
 
     if quiet:
-        return run_scenario(sc, out)[1]
+        return run_scenario(sc, out, run_id=run_id)[1]
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -169,7 +183,9 @@ def _run_with_progress(sc, out: FsPath, quiet: bool) -> dict:
         transient=True,
     ) as bar:
         task = bar.add_task(sc.name, total=sc.duration_s)
-        return run_scenario(sc, out, progress=lambda t: bar.update(task, completed=t))[1]
+        return run_scenario(
+            sc, out, progress=lambda t: bar.update(task, completed=t), run_id=run_id
+        )[1]
 
 
 @scenarios_app.callback(invoke_without_command=True)
@@ -203,10 +219,15 @@ def validate(
     ] = None,
 ) -> None:
     """Check a scenario file; print 'ok' or the first problem (exit code 2)."""
+    from encircle.config.feasibility import check_feasibility
+
     try:
         sc = load_scenario(scenario, set_ or [])
+        warnings = check_feasibility(sc)
     except ScenarioError as exc:
         _fail(str(exc))
+    for warning in warnings:
+        err_console.print(f"warning: {warning}", style="yellow", soft_wrap=True)
     out_console.print(f"ok: {sc.name} ({len(sc.vehicles)} vehicle(s), {sc.duration_s:g} s)")
 
 
@@ -237,6 +258,8 @@ def compare(
     from encircle.analysis.report import ReportError
     from encircle.analysis.report import compare as compare_runs
 
+    if csv_file is not None and (csv_file.is_dir() or not csv_file.parent.is_dir()):
+        _fail(f"--csv {csv_file}: expected a file in an existing folder")
     try:
         header, rows = compare_runs(folders)
     except ReportError as exc:
@@ -248,8 +271,11 @@ def compare(
         table.add_row(*row)
     out_console.print(table)
     if csv_file is not None:
-        with csv_file.open("w", newline="") as fh:
-            csv.writer(fh).writerows([header, *rows])
+        try:
+            with csv_file.open("w", newline="") as fh:
+                csv.writer(fh).writerows([header, *rows])
+        except OSError as exc:
+            _fail(f"--csv {csv_file}: cannot write ({exc.strerror})")
 
 
 @app.command()
@@ -278,7 +304,10 @@ def sweep(
     fmt: Annotated[str, typer.Option("--format", help="csv or parquet")] = "csv",
 ) -> None:
     """Run a grid (and seeds) of missions in parallel; write one table and summary plots."""
+    from encircle import signals
     from encircle import sweep as sw
+
+    signals.immediate()  # these mostly wait on workers: stop at the signal
 
     if seeds < 1:
         _fail("--seeds: must be >= 1")
@@ -286,8 +315,7 @@ def sweep(
         _fail(f"--format: expected csv or parquet, got {fmt!r}")
     try:
         jobs = sw.make_jobs(scenario, param or [], seeds, set_ or [], duration, first_seed)
-        # validate one job up front: a typo in --param or --set is input, not a mission failure
-        load_scenario(scenario, list(jobs[0].overrides), duration_s=duration)
+        _validate_jobs(scenario, jobs, duration)
     except (sw.SweepError, ScenarioError) as exc:
         _fail(str(exc))
     if out is None:
@@ -345,6 +373,9 @@ def evaluate(
 ) -> None:
     """Run a scenario over a corpus of spill outlines times seeds; one table and a summary."""
     from encircle import evaluate as ev
+    from encircle import signals
+
+    signals.immediate()  # these mostly wait on workers: stop at the signal
 
     if camera not in ("image", "geometry"):
         _fail(f"--camera: expected image or geometry, got {camera!r}")
@@ -445,6 +476,20 @@ def _evaluation_table(summary: dict) -> Table:
     return table
 
 
+def _validate_jobs(scenario: str, jobs: list, duration: float | None) -> None:
+    """A typo in --param or --set makes every job invalid: that is input, refused up front. A
+    value that only some grid points make invalid (a NaN, a bound) is a failed row instead."""
+    first: ScenarioError | None = None
+    for job in {tuple(j.overrides): j for j in jobs}.values():
+        try:
+            load_scenario(scenario, list(job.overrides), duration_s=duration)
+            return
+        except ScenarioError as exc:
+            first = first or exc
+    if first is not None:
+        raise first
+
+
 def _sweep_with_progress(sw, jobs, backend, address, workers) -> list[dict]:
     with Progress(
         TextColumn("[bold]sweep"),
@@ -471,6 +516,9 @@ def bench(
     import json
 
     from encircle import bench as benchmarks
+    from encircle import signals
+
+    signals.immediate()  # these mostly wait on workers: stop at the signal
 
     if what not in benchmarks.BENCHMARKS:
         _fail(f"bench: unknown benchmark {what!r} (known: {', '.join(benchmarks.BENCHMARKS)})")
@@ -537,9 +585,20 @@ def _bench_planner_rows(table: Table, planner: dict) -> None:
     )
 
 
-def main() -> None:
-    app()
+def main() -> int:
+    """The command line; returns its exit code. A signal outside a run (while parsing, or in a
+    command that has no clean-up of its own) ends it with 128 + the signal."""
+    from encircle import signals
+
+    try:
+        app()
+    except SystemExit as exc:
+        first = signals.first_received()
+        if first is not None:
+            return 128 + first
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

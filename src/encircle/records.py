@@ -39,6 +39,33 @@ RECORD_FIELDS = (
     "v_coord",
 )
 
+#: what each recorded field is, with its unit (the JSON schema of ``/<vehicle>/state`` and the
+#: CSV columns)
+RECORD_DESCRIPTIONS = {
+    "t": "simulated time [s]",
+    "x": "true position, east [m]",
+    "y": "true position, north [m]",
+    "z": "true position, up [m]",
+    "yaw": "true heading, from east counter-clockwise [rad]",
+    "speed": "true ground speed [m/s]",
+    "gamma": "path parameter of the virtual target [-]",
+    "gamma_dot": "rate of the path parameter [1/s]",
+    "v_d": "desired path-parameter rate from the speed profile [1/s]",
+    "pd_x": "virtual target (desired position), east [m]",
+    "pd_y": "virtual target (desired position), north [m]",
+    "cross_track": "error normal to the path, left positive [m]",
+    "along_track": "error along the path tangent [m]",
+    "pf_error": "path-following error magnitude [m]",
+    "speed_error": "ground speed minus the target's desired speed [m/s]",
+    "e_gamma": "virtual-target speed error, gamma_dot - v_d - v_coord [1/s]",
+    "est_x": "observer estimate, x (ASV: current east [m/s]; drone: disturbance [m/s^2])",
+    "est_y": "observer estimate, y (ASV: current north [m/s]; drone: disturbance [m/s^2])",
+    "est_z": "observer estimate, z (drone: disturbance up [m/s^2]; ASV: 0)",
+    "cmd_0": "first command (ASV: surge speed [m/s]; drone: acceleration magnitude [m/s^2])",
+    "cmd_1": "second command (ASV: yaw rate [rad/s]; drone: yaw [rad])",
+    "v_coord": "coordination correction of the path-parameter rate (eq. 44) [1/s]",
+}
+
 
 @dataclass(frozen=True)
 class VehicleSample:

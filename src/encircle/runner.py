@@ -14,9 +14,11 @@ from pathlib import Path as FsPath
 
 import numpy as np
 
+from encircle import signals
 from encircle.analysis.coordination_plots import plot_coordination
 from encircle.analysis.metrics import mission_metrics
 from encircle.analysis.plots import plot_errors, plot_xy
+from encircle.config.feasibility import check_feasibility
 from encircle.config.loading import scenario_to_yaml
 from encircle.config.scenario import Scenario
 from encircle.records import RECORD_FIELDS, SimulationResult
@@ -29,11 +31,14 @@ def _atomic_write(path: FsPath, text: str) -> None:
     os.replace(tmp, path)
 
 
-def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[FsPath]:
+def write_outputs(
+    result: SimulationResult, metrics: dict, out: FsPath, run_id: str | None = None
+) -> list[FsPath]:
     out.mkdir(parents=True, exist_ok=True)
     written = []
     scenario_file = out / "scenario.yaml"
-    _atomic_write(scenario_file, scenario_to_yaml(result.scenario))
+    header = f"# encircle run {run_id}\n" if run_id else ""
+    _atomic_write(scenario_file, header + scenario_to_yaml(result.scenario))
     written.append(scenario_file)
     for name, series in result.series.items():
         csv = out / f"timeseries_{name}.csv"
@@ -44,6 +49,7 @@ def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[
         )
         os.replace(tmp, csv)
         written.append(csv)
+    signals.check()
     written.append(plot_xy(result, out / "xy.png"))
     written.append(plot_errors(result, out / "errors.png"))
     if result.coordination is not None:
@@ -57,12 +63,14 @@ def write_outputs(result: SimulationResult, metrics: dict, out: FsPath) -> list[
         frame = ep.save_camera_frame(result, out / "camera_frame.png")
         if frame is not None:
             written.append(frame)
+        signals.check()
         if result.scenario.outputs.animation:
             written.append(
                 ep.save_animation(
                     result, out / "mission.gif", result.scenario.outputs.animation_frames
                 )
             )
+    signals.check()  # an interrupted run leaves no metrics
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")
     written.append(metrics_file)
@@ -73,6 +81,7 @@ def run_scenario(
     scenario: Scenario,
     out: FsPath | None = None,
     progress: Callable[[float], None] | None = None,
+    run_id: str | None = None,
 ) -> tuple[SimulationResult, dict]:
     """Simulate ``scenario``; when ``out`` is given, write every output there.
 
@@ -81,13 +90,24 @@ def run_scenario(
     """
     start = time.perf_counter()
     sim = Simulation(scenario)
-    recorders = []
+    recorders: list = [signals.Checkpoint()]
     if out is not None and scenario.outputs.mcap:
         from encircle.io.mcap_log import McapLog
 
         out.mkdir(parents=True, exist_ok=True)
+        from encircle import __version__
+
         names = [v.name for v in scenario.vehicles]
-        recorders.append(McapLog(out / "run.mcap", names, scenario.outputs.log_image_every_s))
+        metadata = {
+            "run_id": run_id or "",
+            "scenario": scenario.name,
+            "seed": str(scenario.seed),
+            "encircle_version": __version__,
+            "scenario_yaml": scenario_to_yaml(scenario),
+        }
+        recorders.append(
+            McapLog(out / "run.mcap", names, scenario.outputs.log_image_every_s, metadata)
+        )
     try:
         result = sim.run(progress=progress, recorders=recorders)
     finally:
@@ -95,6 +115,9 @@ def run_scenario(
             recorder.close()
     wall = time.perf_counter() - start
     metrics = mission_metrics(result, wall)
+    metrics["warnings"] = check_feasibility(scenario) + metrics["warnings"]
+    if run_id is not None:
+        metrics = {"run_id": run_id, **metrics}
     if out is not None:
-        write_outputs(result, metrics, out)
+        write_outputs(result, metrics, out, run_id)
     return result, metrics

@@ -210,12 +210,21 @@ def run_sweep(
     return sorted(rows, key=lambda r: r["job"])
 
 
+def _finite_cell(value: object) -> object:
+    """No NaN or infinity in a table: a non-finite input is written as YAML text (its row is
+    ``failed`` with the reason), a non-finite figure as an empty cell."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return ".nan" if math.isnan(value) else (".inf" if value > 0 else "-.inf")
+    return value
+
+
 def write_table(rows: list[dict], out: Path, fmt: str = "csv", name: str = "sweep.csv") -> Path:
     import csv
 
     keys: list[str] = []
     for r in rows:
         keys += [k for k in r if k not in keys]
+    rows = [{k: _finite_cell(v) for k, v in r.items()} for r in rows]
     if fmt == "parquet":
         try:
             import pyarrow as pa

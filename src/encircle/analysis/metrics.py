@@ -9,6 +9,9 @@ heading (eq. 18); the quadrotor's are those of its position against the virtual 
 
 from __future__ import annotations
 
+import math
+from typing import Any
+
 import numpy as np
 
 from encircle.records import SimulationResult
@@ -200,4 +203,32 @@ def mission_metrics(result: SimulationResult, wall_time_s: float) -> dict:
         out["encircling"], out["planner"] = encircling, planner
         for name, figures in per_vehicle.items():
             vehicles[name].update(figures)
+    nulled: list[str] = []
+    out = finite(out, nulled=nulled)
+    out["warnings"] = mission_warnings(out) + [
+        f"{path}: not a finite number, written as null" for path in nulled
+    ]
     return out
+
+
+def mission_warnings(metrics: dict) -> list[str]:
+    """What a reader of the metrics must not miss: a mission that never saw its spill."""
+    out = []
+    encircling = metrics.get("encircling")
+    if encircling is not None and encircling.get("boundary_detected_at_s") is None:
+        out.append("the spill was never detected: the encircling figures describe a search only")
+    return out
+
+
+def finite(value: Any, path: str = "", nulled: list[str] | None = None) -> Any:
+    """``value`` with every NaN or infinity (at any depth) replaced by None; their paths are
+    appended to ``nulled``. JSON has no NaN, and a reader must not meet one."""
+    if isinstance(value, dict):
+        return {k: finite(v, f"{path}.{k}" if path else str(k), nulled) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [finite(v, f"{path}[{i}]", nulled) for i, v in enumerate(value)]
+    if isinstance(value, float | np.floating) and not math.isfinite(float(value)):
+        if nulled is not None:
+            nulled.append(path)
+        return None
+    return value

@@ -34,25 +34,77 @@ def flatten(metrics: dict, prefix: str = "") -> dict[str, object]:
 
 
 def load_metrics(folder: Path) -> dict:
-    path = Path(folder) / "metrics.json"
-    if not path.exists():
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise ReportError(f"{folder}: not a run folder")
+    path = folder / "metrics.json"
+    if not path.is_file():
         raise ReportError(f"{folder}: no metrics.json (not a finished run folder)")
     try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise ReportError(f"{path}: not valid JSON ({exc})") from None
+        data = json.loads(path.read_bytes().decode("utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise ReportError(f"{path}: not valid JSON ({type(exc).__name__})") from None
+    if not isinstance(data, dict) or not isinstance(data.get("vehicles", {}), dict):
+        raise ReportError(f"{path}: expected the metrics of one run (a JSON object)")
+    return data
+
+
+def run_ids(folder: Path) -> dict[str, str]:
+    """The run id each of the folder's outputs names (metrics, scenario, MCAP metadata)."""
+    folder = Path(folder)
+    ids: dict[str, str] = {}
+    metrics = folder / "metrics.json"
+    if metrics.is_file():
+        try:
+            data = json.loads(metrics.read_text())
+            if isinstance(data, dict) and data.get("run_id"):
+                ids["metrics.json"] = str(data["run_id"])
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            pass
+    scenario = folder / "scenario.yaml"
+    if scenario.is_file():
+        first = scenario.read_text(errors="replace").split("\n", 1)[0]
+        if first.startswith("# encircle run "):
+            ids["scenario.yaml"] = first.removeprefix("# encircle run ").strip()
+    log = folder / "run.mcap"
+    if log.is_file():
+        try:
+            from mcap.reader import make_reader
+
+            with log.open("rb") as fh:
+                for record in make_reader(fh).iter_metadata():
+                    if record.name == "run" and record.metadata.get("run_id"):
+                        ids["run.mcap"] = record.metadata["run_id"]
+        except Exception:  # an unreadable log names no run
+            pass
+    return ids
+
+
+def check_one_run(folder: Path) -> None:
+    """Refuse a folder whose outputs come from different runs."""
+    ids = run_ids(folder)
+    if len(set(ids.values())) > 1:
+        listed = ", ".join(f"{name} is run {rid}" for name, rid in ids.items())
+        raise ReportError(f"{folder}: its files belong to different runs ({listed})")
+
+
+def _text(v: object) -> str:
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return "; ".join(_text(x) for x in v) or "-"
+    return str(v)
 
 
 def _value(v: object) -> str:
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return html.escape(str(v))
+    return html.escape(_text(v))
 
 
 def write_report(folder: Path) -> Path:
     """``folder/report.html``: metrics, every figure embedded (base64), the scenario."""
     folder = Path(folder)
     metrics = load_metrics(folder)
+    check_one_run(folder)
     scenario = (folder / "scenario.yaml").read_text() if (folder / "scenario.yaml").exists() else ""
     figures = [folder / n for n in FIGURE_ORDER if (folder / n).exists()]
     figures += sorted(p for p in folder.glob("*.png") if p not in figures)
@@ -100,5 +152,5 @@ def compare(folders: list[Path]) -> tuple[list[str], list[list[str]]]:
     keys: list[str] = []
     for f in flat:
         keys += [k for k in f if k not in keys and not k.startswith("coordination.links")]
-    rows = [[k] + [_value(f.get(k, "-")) for f in flat] for k in keys]
+    rows = [[k] + [_text(f.get(k, "-")) for f in flat] for k in keys]
     return ["metric"] + [str(Path(f).name) for f in folders], rows

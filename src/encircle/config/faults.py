@@ -139,7 +139,11 @@ def load_faults(name_or_path: str) -> list[dict]:
     """Fault descriptions from a preset name or a YAML file (a list of faults)."""
     if name_or_path in PRESETS:
         return [dict(f) for f in PRESETS[name_or_path]]
+    if not name_or_path.strip():
+        raise FaultError(f"--faults: empty name (presets: {', '.join(sorted(PRESETS))})")
     path = Path(name_or_path)
+    if path.is_dir():
+        raise FaultError(f"--faults {name_or_path}: is a folder, expected a preset or a YAML file")
     if not path.exists():
         raise FaultError(
             f"--faults {name_or_path}: no such preset or file (presets: "
@@ -147,6 +151,8 @@ def load_faults(name_or_path: str) -> list[dict]:
         )
     try:
         data = yaml.safe_load(path.read_text())
+    except (OSError, UnicodeDecodeError) as exc:
+        raise FaultError(f"{path}: cannot read the file ({exc})") from None
     except yaml.YAMLError:
         raise FaultError(f"{path}: not valid YAML") from None
     if isinstance(data, dict) and "faults" in data:

@@ -116,6 +116,8 @@ def load_scenario_data(name_or_path: str) -> tuple[dict, str]:
     if name_or_path in BUILTINS:
         return BUILTINS[name_or_path]().model_dump(mode="json"), name_or_path
     path = FsPath(name_or_path)
+    if path.is_dir():
+        raise ScenarioError(f"{name_or_path}: is a folder, expected a YAML scenario file")
     if not path.exists():
         known = ", ".join(sorted(BUILTINS))
         raise ScenarioError(
@@ -129,6 +131,9 @@ def load_scenario_data(name_or_path: str) -> tuple[dict, str]:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise ScenarioError(f"{path}: not valid YAML{where}") from None
+    if not isinstance(data, dict):
+        kind = "empty" if data is None else f"a {type(data).__name__}"
+        raise ScenarioError(f"{path}: expected a mapping of scenario fields, the file is {kind}")
     return data, str(path)
 
 
@@ -258,4 +263,7 @@ def load_scenario(
         except OutlineError as exc:
             raise ScenarioError(f"spill.outline: {exc}") from None
         scenario.spill.outline = str(outline)
+    from encircle.config.feasibility import check_feasibility
+
+    check_feasibility(scenario)  # refuses what can never work; its warnings come with the run
     return scenario

@@ -22,7 +22,7 @@ Point2 = tuple[float, float]
 
 
 class _Spec(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
 
 
 class LineSpec(_Spec):

@@ -9,6 +9,7 @@ carry the units.
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -280,7 +281,7 @@ class CoordinationSpec(Section):
 
 def _check_rate(physics_hz: float, rate_hz: float, where: str) -> None:
     ratio = physics_hz / rate_hz
-    if rate_hz > physics_hz or abs(ratio - round(ratio)) > 1e-9:
+    if not math.isfinite(ratio) or rate_hz > physics_hz or abs(ratio - round(ratio)) > 1e-9:
         raise ValueError(
             f"{where}: must divide simulation.physics_hz = {physics_hz:g} Hz into whole steps,"
             f" got {rate_hz:g} Hz"
@@ -393,7 +394,6 @@ class Scenario(Section):
 
 def spill_outline(scenario: Scenario) -> tuple[np.ndarray, tuple[float, float] | None]:
     """The spill's initial outline in the local frame and the WGS84 origin used (if any)."""
-    import math
 
     from encircle.io.outline import read_outline
     from encircle.world.shapes import irregular_spill

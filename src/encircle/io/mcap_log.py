@@ -55,16 +55,31 @@ def _line_entity(
 
 
 def _stamp(t: float) -> fm.Timestamp:
-    sec = math.floor(t)
-    return fm.Timestamp(sec=sec, nsec=round((t - sec) * NS) % NS)
+    # from integer nanoseconds: rounding the fraction alone can carry a whole second away
+    sec, nsec = divmod(round(t * NS), NS)
+    return fm.Timestamp(sec=sec, nsec=nsec)
 
 
 class McapLog:
     """A recorder: every :class:`RecordEvent` becomes messages on the channels above."""
 
-    def __init__(self, path: str | Path, vehicles: list[str], image_every_s: float = 5.0) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        vehicles: list[str],
+        image_every_s: float = 5.0,
+        metadata: dict[str, str] | None = None,
+    ) -> None:
+        # written as PATH.partial and renamed to PATH when closed (also after an interruption):
+        # a file under the final name is always a complete, indexed MCAP
+        self.final_path = Path(path)
+        self.partial_path = self.final_path.with_name(self.final_path.name + ".partial")
         self.context = foxglove.Context()
-        self.writer = foxglove.open_mcap(str(path), allow_overwrite=True, context=self.context)
+        self.writer = foxglove.open_mcap(
+            str(self.partial_path), allow_overwrite=True, context=self.context
+        )
+        if metadata:
+            self.writer.write_metadata("run", metadata)
         ctx = self.context
         self.tf = fc.FrameTransformsChannel("/tf", context=ctx)
         self.poses = {n: fc.PoseInFrameChannel(f"/{n}/pose", context=ctx) for n in vehicles}
@@ -154,3 +169,4 @@ class McapLog:
 
     def close(self) -> None:
         self.writer.close()
+        self.partial_path.replace(self.final_path)
