@@ -76,6 +76,8 @@ class VehicleSample:
     position: tuple[float, float, float]  # [m] ENU
     attitude: tuple[float, float, float]  # roll, pitch, yaw [rad] (Z-Y-X)
     row: tuple[float, ...]
+    #: the path the vehicle follows (a geometry.paths.Path; read only), for recorders to draw
+    path: Any = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)

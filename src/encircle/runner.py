@@ -21,6 +21,7 @@ from encircle.analysis.plots import plot_errors, plot_xy
 from encircle.config.feasibility import check_feasibility
 from encircle.config.loading import scenario_to_yaml
 from encircle.config.scenario import Scenario
+from encircle.io.mcap_log import McapLog
 from encircle.records import RECORD_FIELDS, SimulationResult
 from encircle.sim.engine import Simulation
 
@@ -77,6 +78,25 @@ def write_outputs(
     return written
 
 
+def _mcap_log(
+    scenario: Scenario, path: FsPath, names: list[str], metadata: dict[str, str]
+) -> McapLog:
+    """The log with what it needs of the scenario: the drone's camera, the geographic origin."""
+    from encircle.config.scenario import QuadrotorSpec, spill_outline
+    from encircle.io.mcap_log import CameraModel
+
+    drone = next((v for v in scenario.vehicles if isinstance(v, QuadrotorSpec)), None)
+    camera = CameraModel(drone.name, drone.camera.intrinsics, drone.camera.mount) if drone else None
+    origin = scenario.world.origin
+    latlon = (origin.lat, origin.lon) if origin is not None else None
+    if scenario.spill is not None:
+        latlon = spill_outline(scenario)[1] or latlon
+    offset = time.time_ns() if scenario.outputs.time_base == "wall" else 0
+    return McapLog(
+        path, names, scenario.outputs.log_image_every_s, metadata, camera, latlon, offset
+    )
+
+
 def run_scenario(
     scenario: Scenario,
     out: FsPath | None = None,
@@ -92,8 +112,6 @@ def run_scenario(
     sim = Simulation(scenario)
     recorders: list = [signals.Checkpoint()]
     if out is not None and scenario.outputs.mcap:
-        from encircle.io.mcap_log import McapLog
-
         out.mkdir(parents=True, exist_ok=True)
         from encircle import __version__
 
@@ -105,9 +123,7 @@ def run_scenario(
             "encircle_version": __version__,
             "scenario_yaml": scenario_to_yaml(scenario),
         }
-        recorders.append(
-            McapLog(out / "run.mcap", names, scenario.outputs.log_image_every_s, metadata)
-        )
+        recorders.append(_mcap_log(scenario, out / "run.mcap", names, metadata))
     try:
         result = sim.run(progress=progress, recorders=recorders)
     finally:

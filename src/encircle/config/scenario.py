@@ -146,6 +146,11 @@ class OutputsSpec(Section):
     )
     animation: bool = Field(True, description="write an animated GIF of the mission")
     animation_frames: int = Field(60, ge=2, le=2000, description="frames of the GIF")
+    time_base: Literal["sim", "wall"] = Field(
+        "sim",
+        description="MCAP stamps: 'sim' counts from 0 at the start of the mission; 'wall' adds "
+        "the wall-clock time at which the run started (for logs shown beside real data)",
+    )
 
 
 class InitialSpec(Section):

@@ -1,25 +1,36 @@
 """The run's log as MCAP with Foxglove schemas: open it in Foxglove or Lichtblick.
 
-Channels: ``/tf`` (a frame per vehicle under ``world``), ``/<vehicle>/pose``, ``/<vehicle>/state``
-(JSON: errors, gamma, speeds, estimates, coordination speed), ``/spill/boundary`` (the true
-boundary as a scene entity), ``/planner/path`` (the planned path), ``/camera/image`` (JPEG) with
-``/camera/detections`` (the detected boundary pixels as image annotations), and
-``/coordination/broadcasts`` (JSON, one message per broadcast). The writer is closed by the
-runner whatever happens, so an interrupted or failed run still leaves a valid file.
+Channels: ``/tf`` (a frame per vehicle under ``world``, and ``camera`` under the drone from its
+mount, eq. 50), ``/<vehicle>/pose``, ``/<vehicle>/state`` (JSON with a named schema: each field's
+type, unit and meaning), ``/<vehicle>/reference`` (the path the vehicle follows, as a scene
+entity, whenever it changes), ``/spill/boundary`` (the true boundary), ``/planner/path`` (the
+planned path), ``/camera/image`` (JPEG) with ``/camera/detections`` (the detected boundary
+pixels) and ``/camera/calibration`` (eq. 49, stamped like the images), and
+``/coordination/broadcasts`` (JSON, one message per broadcast). With a geographic origin:
+``/<vehicle>/location`` (``foxglove.LocationFix``) and ``/spill/geojson`` (the true boundary as
+a GeoJSON polygon, for the Map panel). A metadata record ``run`` holds the run id, the scenario,
+its seed and the package version. The writer is closed by the runner whatever happens, so an
+interrupted or failed run still leaves a valid file.
 """
 
 from __future__ import annotations
 
+import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import cv2
 import foxglove
 import numpy as np
 from foxglove import channels as fc
 from foxglove import messages as fm
+from scipy.spatial.transform import Rotation
 
-from encircle.records import RECORD_FIELDS, RecordEvent, WorldSample
+from encircle.io.outline import enu_to_lonlat
+from encircle.perception.camera import Intrinsics, Mount
+from encircle.records import RECORD_DESCRIPTIONS, RECORD_FIELDS, RecordEvent, WorldSample
 
 NS = 1_000_000_000
 
@@ -38,7 +49,12 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> fm.Quaternion:
 
 
 def _line_entity(
-    entity_id: str, t: float, points: np.ndarray, rgba: tuple[float, ...], closed: bool
+    entity_id: str,
+    t: float,
+    points: np.ndarray,
+    rgba: tuple[float, ...],
+    closed: bool,
+    offset_ns: int = 0,
 ) -> fm.SceneUpdate:
     pts = [fm.Point3(x=float(x), y=float(y), z=0.0) for x, y in points]
     if closed and pts:
@@ -50,14 +66,57 @@ def _line_entity(
         points=pts,
         color=fm.Color(r=rgba[0], g=rgba[1], b=rgba[2], a=rgba[3]),
     )
-    entity = fm.SceneEntity(timestamp=_stamp(t), frame_id="world", id=entity_id, lines=[line])
+    entity = fm.SceneEntity(
+        timestamp=_stamp(t, offset_ns), frame_id="world", id=entity_id, lines=[line]
+    )
     return fm.SceneUpdate(entities=[entity])
 
 
-def _stamp(t: float) -> fm.Timestamp:
+def _stamp(t: float, offset_ns: int = 0) -> fm.Timestamp:
     # from integer nanoseconds: rounding the fraction alone can carry a whole second away
-    sec, nsec = divmod(round(t * NS), NS)
+    sec, nsec = divmod(round(t * NS) + offset_ns, NS)
     return fm.Timestamp(sec=sec, nsec=nsec)
+
+
+def _json_schema(name: str, title: str, properties: dict[str, tuple[str, str]]) -> foxglove.Schema:
+    """A named JSON schema: every field with its type and (unit in) description."""
+    schema = {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": title,
+        "type": "object",
+        "properties": {k: {"type": t, "description": d} for k, (t, d) in properties.items()},
+        "required": list(properties),
+    }
+    return foxglove.Schema(name=name, encoding="jsonschema", data=json.dumps(schema).encode())
+
+
+STATE_SCHEMA = _json_schema(
+    "encircle.VehicleState",
+    "one vehicle at a record tick (the CSV columns)",
+    {k: ("number", RECORD_DESCRIPTIONS[k]) for k in RECORD_FIELDS},
+)
+BROADCAST_SCHEMA = _json_schema(
+    "encircle.Broadcast",
+    "one event-triggered broadcast of a vehicle's path parameter (Algorithm 1)",
+    {"vehicle": ("string", "the vehicle that broadcast"), "t": ("number", "send time [s]")},
+)
+
+
+@dataclass(frozen=True)
+class CameraModel:
+    """What the log needs of the drone's camera: its vehicle, intrinsics and mount."""
+
+    vehicle: str
+    intrinsics: Intrinsics
+    mount: Mount
+
+
+def _path_points(path: Any, n: int = 400) -> np.ndarray:
+    lo, hi = float(path.gamma_min), float(path.gamma_max)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or hi <= lo:
+        return np.zeros((0, 2))
+    pts = np.asarray(path.position(np.linspace(lo, hi, n)), dtype=float)[:, :2]
+    return pts[np.isfinite(pts).all(axis=1)]
 
 
 class McapLog:
@@ -69,6 +128,9 @@ class McapLog:
         vehicles: list[str],
         image_every_s: float = 5.0,
         metadata: dict[str, str] | None = None,
+        camera: CameraModel | None = None,
+        origin: tuple[float, float] | None = None,
+        time_offset_ns: int = 0,
     ) -> None:
         # written as PATH.partial and renamed to PATH when closed (also after an interruption):
         # a file under the final name is always a complete, indexed MCAP
@@ -83,28 +145,54 @@ class McapLog:
         ctx = self.context
         self.tf = fc.FrameTransformsChannel("/tf", context=ctx)
         self.poses = {n: fc.PoseInFrameChannel(f"/{n}/pose", context=ctx) for n in vehicles}
-        self.states = {n: foxglove.Channel(f"/{n}/state", context=ctx) for n in vehicles}
-        self.broadcast_channel = foxglove.Channel("/coordination/broadcasts", context=ctx)
+        self.states = {
+            n: foxglove.Channel(
+                f"/{n}/state", schema=STATE_SCHEMA, message_encoding="json", context=ctx
+            )
+            for n in vehicles
+        }
+        self.references = {
+            n: fc.SceneUpdateChannel(f"/{n}/reference", context=ctx) for n in vehicles
+        }
+        self.broadcast_channel = foxglove.Channel(
+            "/coordination/broadcasts",
+            schema=BROADCAST_SCHEMA,
+            message_encoding="json",
+            context=ctx,
+        )
         self.boundary = fc.SceneUpdateChannel("/spill/boundary", context=ctx)
         self.path = fc.SceneUpdateChannel("/planner/path", context=ctx)
         self.image = fc.CompressedImageChannel("/camera/image", context=ctx)
         self.detections = fc.ImageAnnotationsChannel("/camera/detections", context=ctx)
+        self.calibration = fc.CameraCalibrationChannel("/camera/calibration", context=ctx)
+        self.camera = camera
+        self.origin = origin
+        if origin is not None:
+            self.locations = {
+                n: fc.LocationFixChannel(f"/{n}/location", context=ctx) for n in vehicles
+            }
+            self.geojson = fc.GeoJsonChannel("/spill/geojson", context=ctx)
+        self.offset_ns = int(time_offset_ns)
         self.image_every_s = image_every_s
         self._last_image_t = -math.inf
         self._boundary_version = -1
         self._path_version = -1
+        self._reference_ids: dict[str, int] = {}
         self.messages = 0
+
+    def _ts(self, t: float) -> fm.Timestamp:
+        return _stamp(t, self.offset_ns)
 
     def on_record(self, event: RecordEvent) -> None:
         t = event.t
-        ns = round(t * NS)
+        ns = round(t * NS) + self.offset_ns
         transforms = []
         for v in event.vehicles:
             pos, q = v.position, _quaternion(*v.attitude)
             v3 = fm.Vector3(x=float(pos[0]), y=float(pos[1]), z=float(pos[2]))
             transforms.append(
                 fm.FrameTransform(
-                    timestamp=_stamp(t),
+                    timestamp=self._ts(t),
                     parent_frame_id="world",
                     child_frame_id=v.name,
                     translation=v3,
@@ -113,12 +201,17 @@ class McapLog:
             )
             pose = fm.Pose(position=v3, orientation=q)
             self.poses[v.name].log(
-                fm.PoseInFrame(timestamp=_stamp(t), frame_id="world", pose=pose), log_time=ns
+                fm.PoseInFrame(timestamp=self._ts(t), frame_id="world", pose=pose), log_time=ns
             )
             self.states[v.name].log(
                 {k: float(x) for k, x in zip(RECORD_FIELDS, v.row, strict=True)}, log_time=ns
             )
             self.messages += 2
+            self._log_reference(v.name, v.path, t, ns)
+            if self.origin is not None:
+                self._log_location(v.name, pos, t, ns)
+        if self.camera is not None:
+            transforms.append(self._camera_transform(t))
         self.tf.log(fm.FrameTransforms(transforms=transforms), log_time=ns)
         self.messages += 1
         for name, tb in event.broadcasts:
@@ -127,17 +220,91 @@ class McapLog:
         if event.world is not None:
             self._log_world(event.world, t, ns)
 
+    def _camera_transform(self, t: float) -> fm.FrameTransform:
+        """``drone -> camera`` from the mount (eq. 50): optical frame, x right, y down, z out."""
+        assert self.camera is not None
+        mount = self.camera.mount
+        x, y, z, w = Rotation.from_matrix(mount.body_from_camera()).as_quat()
+        off = mount.offset_m
+        return fm.FrameTransform(
+            timestamp=self._ts(t),
+            parent_frame_id=self.camera.vehicle,
+            child_frame_id="camera",
+            translation=fm.Vector3(x=float(off[0]), y=float(off[1]), z=float(off[2])),
+            rotation=fm.Quaternion(x=float(x), y=float(y), z=float(z), w=float(w)),
+        )
+
+    def _log_reference(self, name: str, path: Any, t: float, ns: int) -> None:
+        if path is None or self._reference_ids.get(name) == id(path):
+            return
+        self._reference_ids[name] = id(path)
+        pts = _path_points(path)
+        if len(pts):
+            entity = _line_entity(
+                f"{name}_reference", t, pts, (0.1, 0.4, 0.9, 0.8), False, self.offset_ns
+            )
+            self.references[name].log(entity, log_time=ns)
+            self.messages += 1
+
+    def _log_location(self, name: str, pos: tuple[float, float, float], t: float, ns: int) -> None:
+        assert self.origin is not None
+        lon, lat = enu_to_lonlat([pos[0]], [pos[1]], *self.origin)[0]
+        fix = fm.LocationFix(
+            timestamp=self._ts(t),
+            frame_id=name,
+            latitude=float(lat),
+            longitude=float(lon),
+            altitude=float(pos[2]),
+        )
+        self.locations[name].log(fix, log_time=ns)
+        self.messages += 1
+
+    def _log_calibration(self, t: float, ns: int) -> None:
+        assert self.camera is not None
+        intr = self.camera.intrinsics
+        k = intr.matrix()
+        p = np.column_stack((k, np.zeros(3)))
+        self.calibration.log(
+            fm.CameraCalibration(
+                timestamp=self._ts(t),
+                frame_id="camera",
+                width=intr.width_px,
+                height=intr.height_px,
+                distortion_model="plumb_bob",
+                D=[0.0] * 5,  # the simulated lens has no distortion
+                K=[float(x) for x in k.ravel()],
+                R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                P=[float(x) for x in p.ravel()],
+            ),
+            log_time=ns,
+        )
+        self.messages += 1
+
     def _log_world(self, world: WorldSample, t: float, ns: int) -> None:
         if world.boundary_version != self._boundary_version and len(world.boundary):
             self.boundary.log(
-                _line_entity("true_boundary", t, world.boundary, (0.2, 0.2, 0.2, 1.0), True),
+                _line_entity(
+                    "true_boundary", t, world.boundary, (0.2, 0.2, 0.2, 1.0), True, self.offset_ns
+                ),
                 log_time=ns,
             )
+            if self.origin is not None:
+                ring = enu_to_lonlat(world.boundary[:, 0], world.boundary[:, 1], *self.origin)
+                coords = [[float(a), float(b)] for a, b in ring] + [[float(x) for x in ring[0]]]
+                feature = {
+                    "type": "Feature",
+                    "properties": {"name": "spill (true boundary)", "t": t},
+                    "geometry": {"type": "Polygon", "coordinates": [coords]},
+                }
+                self.geojson.log(fm.GeoJson(geojson=json.dumps(feature)), log_time=ns)
+                self.messages += 1
             self._boundary_version = world.boundary_version
             self.messages += 1
         if world.path is not None and world.path_version != self._path_version:
             self.path.log(
-                _line_entity("planned_path", t, world.path, (0.9, 0.1, 0.1, 1.0), False),
+                _line_entity(
+                    "planned_path", t, world.path, (0.9, 0.1, 0.1, 1.0), False, self.offset_ns
+                ),
                 log_time=ns,
             )
             self._path_version = world.path_version
@@ -148,16 +315,18 @@ class McapLog:
             if ok:
                 self.image.log(
                     fm.CompressedImage(
-                        timestamp=_stamp(frame.t),
+                        timestamp=self._ts(frame.t),
                         frame_id="camera",
                         data=jpeg.tobytes(),
                         format="jpeg",
                     ),
                     log_time=ns,
                 )
+                if self.camera is not None:
+                    self._log_calibration(frame.t, ns)
                 pts = [fm.Point2(x=float(x), y=float(y)) for x, y in frame.pixels[::4]]
                 ann = fm.PointsAnnotation(
-                    timestamp=_stamp(frame.t),
+                    timestamp=self._ts(frame.t),
                     type=fm.PointsAnnotationType.Points,
                     points=pts,
                     outline_color=fm.Color(r=1, g=1, b=0, a=1),

@@ -52,6 +52,19 @@ def lonlat_to_enu(
     return np.column_stack((east, north))
 
 
+def enu_to_lonlat(
+    east: ArrayLike, north: ArrayLike, origin_lat: float, origin_lon: float
+) -> np.ndarray:
+    """The inverse of :func:`lonlat_to_enu`: ``(N, 2)`` lon, lat [deg] of ENU metres."""
+    phi = math.radians(origin_lat)
+    s = math.sin(phi)
+    r_meridian = WGS84_A * (1 - WGS84_E2) / (1 - WGS84_E2 * s * s) ** 1.5
+    r_normal = WGS84_A / math.sqrt(1 - WGS84_E2 * s * s)
+    lon = origin_lon + np.degrees(np.asarray(east, dtype=float) / (r_normal * math.cos(phi)))
+    lat = origin_lat + np.degrees(np.asarray(north, dtype=float) / r_meridian)
+    return np.column_stack((_wrap_degrees(lon), lat))
+
+
 def _object(value: Any, what: str, source: str) -> dict:
     if not isinstance(value, dict):
         raise OutlineError(f"{source}: {what} must be a GeoJSON object, got {type(value).__name__}")

@@ -400,7 +400,9 @@ class ASVAgent(VehicleAgent):
             float(np.hypot(*err)),
             (float(est[0]), float(est[1]), 0.0),
         )
-        return VehicleSample(self.name, self.kind, (s.x, s.y, 0.0), (0.0, 0.0, s.psi), row)
+        return VehicleSample(
+            self.name, self.kind, (s.x, s.y, 0.0), (0.0, 0.0, s.psi), row, self.path
+        )
 
     def estimate_truth(self, env: Environment) -> tuple[float, ...]:
         """What the observer should find: the (uniform part of the) ocean current."""
@@ -527,7 +529,9 @@ class QuadrotorAgent(VehicleAgent):
             float(np.linalg.norm(err)),
             tuple(float(v) for v in est),
         )
-        return VehicleSample(self.name, self.kind, position, (s.roll, s.pitch, s.yaw), row)
+        return VehicleSample(
+            self.name, self.kind, position, (s.roll, s.pitch, s.yaw), row, self.path
+        )
 
     def estimate_truth(self, env: Environment) -> tuple[float, ...]:
         """What the observer should find: the disturbance acting on the model."""
