@@ -97,7 +97,7 @@ def test_a_geographic_run_logs_calibration_camera_frame_locations_geojson_and_me
     with open(tmp_path / "run.mcap", "rb") as fh:
         reader = make_reader(fh, decoder_factories=[DecoderFactory(), JsonDecoderFactory()])
         metadata = {m.name: m.metadata for m in reader.iter_metadata()}
-        for schema, channel, message, decoded in reader.iter_decoded_messages():
+        for schema, channel, _message, decoded in reader.iter_decoded_messages():
             topics.setdefault(channel.topic, []).append(decoded)
             schemas[channel.topic] = schema
     # every JSON channel has a named schema whose fields match the messages
