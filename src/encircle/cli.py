@@ -131,6 +131,14 @@ def run(
     force: Annotated[
         bool, typer.Option("--force", help="replace a previous run's files in --out")
     ] = False,
+    live: Annotated[
+        bool, typer.Option("--live", help="stream the run to Foxglove/Lichtblick as it goes")
+    ] = False,
+    host: Annotated[str, typer.Option(help="live view: address to bind")] = "127.0.0.1",
+    port: Annotated[int, typer.Option(help="live view: port (0: any free port)")] = 8765,
+    speed: Annotated[
+        str, typer.Option(help="live view: simulated seconds per second, or max")
+    ] = "1",
 ) -> None:
     """Run a mission and write metrics.json, the scenario, time series (CSV) and figures."""
     from encircle import rundir, signals
@@ -150,9 +158,10 @@ def run(
     except KeyboardInterrupt as exc:
         err_console.print(f"interrupted ({signals.name(exc)}) before the run; nothing was written")
         raise typer.Exit(code=signals.exit_code(exc)) from None
+    live_options = _live_options(live, host, port, speed, quiet)
     try:
         signals.check()
-        metrics = _run_with_progress(sc, folder.path, quiet, folder.run_id)
+        metrics = _run_with_progress(sc, folder.path, quiet, folder.run_id, live_options)
     except EncircleError as exc:  # e.g. a plug-in that fails to build
         _fail(str(exc))
     except KeyboardInterrupt as exc:
@@ -169,11 +178,40 @@ def run(
         log.info("outputs in %s", folder.path)
 
 
-def _run_with_progress(sc, out: FsPath, quiet: bool, run_id: str) -> dict:
+def _live_options(live: bool, host: str, port: int, speed: str, quiet: bool):
+    """``--live`` as runner options (or None); an invalid --speed or --port is refused."""
+    from encircle.runner import LiveOptions
+
+    if not live:
+        return None
+    if speed == "max":
+        rate = None
+    else:
+        try:
+            rate = float(speed)
+        except ValueError:
+            rate = -1.0
+        if not (rate > 0 and rate < 1e6):
+            _fail(f"--speed: expected a positive number or max, got {speed!r}")
+    if not 0 <= port <= 65535:
+        _fail(f"--port: expected 0-65535, got {port}")
+
+    def ready(url: str) -> None:
+        # always said (also with --quiet): a viewer needs the address
+        err_console.print(
+            f"live view on {url}: in Foxglove or Lichtblick, Open connection -> Foxglove "
+            f"WebSocket -> {url}",
+            soft_wrap=True,
+        )
+
+    return LiveOptions(host, port, rate, ready)
+
+
+def _run_with_progress(sc, out: FsPath, quiet: bool, run_id: str, live=None) -> dict:
     from encircle.runner import run_scenario
 
     if quiet:
-        return run_scenario(sc, out, run_id=run_id)[1]
+        return run_scenario(sc, out, run_id=run_id, live=live)[1]
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -184,7 +222,7 @@ def _run_with_progress(sc, out: FsPath, quiet: bool, run_id: str) -> dict:
     ) as bar:
         task = bar.add_task(sc.name, total=sc.duration_s)
         return run_scenario(
-            sc, out, progress=lambda t: bar.update(task, completed=t), run_id=run_id
+            sc, out, progress=lambda t: bar.update(task, completed=t), run_id=run_id, live=live
         )[1]
 
 

@@ -10,6 +10,7 @@ import json
 import os
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path as FsPath
 
 import numpy as np
@@ -21,6 +22,8 @@ from encircle.analysis.plots import plot_errors, plot_xy
 from encircle.config.feasibility import check_feasibility
 from encircle.config.loading import scenario_to_yaml
 from encircle.config.scenario import Scenario
+from encircle.contracts import Recorder
+from encircle.errors import EncircleError
 from encircle.io.mcap_log import McapLog
 from encircle.records import RECORD_FIELDS, SimulationResult
 from encircle.sim.engine import Simulation
@@ -78,6 +81,25 @@ def write_outputs(
     return written
 
 
+def _live_view(recorders: list, live: LiveOptions) -> Recorder:
+    from encircle.io.live import LiveView
+
+    logs = [r for r in recorders if isinstance(r, McapLog)]
+    if not logs:
+        for r in recorders:
+            r.close()
+        raise EncircleError("--live streams the log's channels: it needs --out and outputs.mcap")
+    try:
+        view = LiveView(logs[0].context, live.host, live.port, live.speed)
+    except Exception as exc:  # the port is taken, the host is not ours
+        for r in recorders:
+            r.close()
+        raise EncircleError(f"--live: cannot serve on {live.host}:{live.port} ({exc})") from None
+    if live.ready is not None:
+        live.ready(view.url)
+    return view
+
+
 def _mcap_log(
     scenario: Scenario, path: FsPath, names: list[str], metadata: dict[str, str]
 ) -> McapLog:
@@ -97,11 +119,23 @@ def _mcap_log(
     )
 
 
+@dataclass(frozen=True)
+class LiveOptions:
+    """``--live``: where to serve the run and how fast to play it (None: as fast as it can);
+    ``ready`` is told the URL once the server listens."""
+
+    host: str = "127.0.0.1"
+    port: int = 8765
+    speed: float | None = 1.0
+    ready: Callable[[str], None] | None = None
+
+
 def run_scenario(
     scenario: Scenario,
     out: FsPath | None = None,
     progress: Callable[[float], None] | None = None,
     run_id: str | None = None,
+    live: LiveOptions | None = None,
 ) -> tuple[SimulationResult, dict]:
     """Simulate ``scenario``; when ``out`` is given, write every output there.
 
@@ -124,6 +158,8 @@ def run_scenario(
             "scenario_yaml": scenario_to_yaml(scenario),
         }
         recorders.append(_mcap_log(scenario, out / "run.mcap", names, metadata))
+    if live is not None:
+        recorders.append(_live_view(recorders, live))
     try:
         result = sim.run(progress=progress, recorders=recorders)
     finally:
