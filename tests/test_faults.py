@@ -6,7 +6,9 @@ from typer.testing import CliRunner
 
 from encircle.analysis.metrics import mission_metrics
 from encircle.cli import app
+from encircle.config.builtins import BUILTINS
 from encircle.config.loading import ScenarioError, load_scenario
+from encircle.runner import run_scenario
 from encircle.sim.engine import Simulation
 
 
@@ -160,3 +162,25 @@ def test_bad_fault_input_is_refused(tmp_path):
     bad.write_text("- kind: meteor\n")
     res = CliRunner().invoke(app, ["run", "paper-pf-asv", "--faults", str(bad)])
     assert res.exit_code == 2
+
+
+@pytest.mark.parametrize("scenario", sorted(BUILTINS))
+def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario):
+    from encircle.config.faults import PRESETS
+
+    applied = 0
+    for preset in PRESETS:
+        try:
+            sc = load_scenario(scenario, faults=[preset], duration_s=60.0)
+        except ScenarioError as exc:
+            assert "needs" in str(exc), str(exc)
+            continue
+        applied += 1
+        metrics = run_scenario(sc)[1]
+        for fault in metrics["faults"]["injected"]:
+            # every fault began within the run (roles and relative times resolved)
+            assert fault["start_s"] is not None and fault["start_s"] < 60.0, (preset, fault)
+            if "vehicle" in fault:
+                assert fault["vehicle"] in {v.name for v in sc.vehicles}
+    if "lawnmower" in scenario or "encircle" in scenario:  # a team with a radio
+        assert applied >= 7, applied

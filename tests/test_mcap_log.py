@@ -145,3 +145,13 @@ def test_stamps_come_from_integer_nanoseconds():
     assert (s.sec, s.nsec) == (3, 0)
     s = _stamp(1.5, offset_ns=2_600_000_000)
     assert (s.sec, s.nsec) == (4, 100_000_000)
+
+
+def test_the_wall_time_base(tmp_path):
+    import time
+
+    sc = load_scenario("paper-pf-asv", ["outputs.time_base=wall"], duration_s=2.0)
+    before = time.time_ns()
+    run_scenario(sc, tmp_path)
+    _, _, first = _summary(tmp_path / "run.mcap")
+    assert before - 5e9 < first[2].log_time < time.time_ns()  # the run's wall-clock start

@@ -294,6 +294,7 @@ ELSEWHERE = {
     ("outputs", "log_image_every_s"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "animation"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "animation_frames"): "runner: test_outputs_settings_reach_the_writers",
+    ("outputs", "time_base"): "the MCAP writer: test_mcap_log.py::test_the_wall_time_base",
 }
 
 
@@ -363,6 +364,8 @@ def test_every_field_reaches_its_component(outline_file):
             data = base_data(path)
             if path == ("mission", "path"):
                 data["mission"]["search"]["auto"] = False
+            if path == ("mission", "kind"):
+                data["faults"] = []  # a camera fault needs the encircling mission
             if path[-1] == "name" and path[0] == "vehicles":
                 data = _renamed(data, default, value)
             _set(data, path, value)

@@ -255,18 +255,47 @@ def validate(
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="override a field: path.to.field=VALUE")
     ] = None,
+    faults: Annotated[
+        list[str] | None, typer.Option("--faults", help="a fault preset or YAML file; repeatable")
+    ] = None,
 ) -> None:
     """Check a scenario file; print 'ok' or the first problem (exit code 2)."""
     from encircle.config.feasibility import check_feasibility
 
     try:
-        sc = load_scenario(scenario, set_ or [])
+        sc = load_scenario(scenario, set_ or [], faults=faults)
         warnings = check_feasibility(sc)
     except ScenarioError as exc:
         _fail(str(exc))
     for warning in warnings:
         err_console.print(f"warning: {warning}", style="yellow", soft_wrap=True)
     out_console.print(f"ok: {sc.name} ({len(sc.vehicles)} vehicle(s), {sc.duration_s:g} s)")
+
+
+@app.command("faults")
+def faults_command(
+    scenario: Annotated[
+        str | None, typer.Argument(help="also say which presets apply to this scenario")
+    ] = None,
+) -> None:
+    """List the fault presets and what each does (for a scenario: whether it applies, and why)."""
+    from encircle.config.faults import PRESET_HELP, PRESETS
+
+    table = Table(title="fault presets (--faults NAME)" + (f" for {scenario}" if scenario else ""))
+    table.add_column("preset")
+    table.add_column("what it does")
+    if scenario is not None:
+        table.add_column(f"on {scenario}")
+    for name in PRESETS:
+        row = [name, PRESET_HELP[name]]
+        if scenario is not None:
+            try:
+                load_scenario(scenario, faults=[name])
+                row.append("applies")
+            except ScenarioError as exc:
+                row.append(str(exc).split(": ", 1)[-1])
+        table.add_row(*row)
+    out_console.print(table)
 
 
 @app.command()

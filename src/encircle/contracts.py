@@ -166,6 +166,10 @@ class Mission(Protocol):
     def done(self) -> bool:
         """True when the mission has reached its goal (the run stops)."""
 
+    def events(self) -> dict[str, float]:
+        """The mission's events so far and their times [s] (e.g. ``first_sight``), for faults
+        timed from them."""
+
     def result(self) -> Any:
         """What the mission adds to the run's record (e.g. EncirclingRecord), or None."""
 

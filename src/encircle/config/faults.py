@@ -1,6 +1,11 @@
 """Fault descriptions (the scenario's ``faults`` list, ``--faults``) and the presets.
 
-A fault is active from ``start_s`` for ``duration_s`` (null: to the end). Network faults change
+A fault is active from ``start_s`` for ``duration_s`` (null: to the end); ``start_s`` counts from
+``after`` (the start, or the mission's first sight of the spill), and ``start_fraction`` adds a
+share of the run's duration. Vehicles are named, or given by role: ``drone`` (the first
+quadrotor), ``vessel`` (the first ASV), ``vessel[k]`` (the k-th ASV), ``all`` (every vehicle: one
+fault each); roles are resolved when the scenario loads, so presets work on any scenario that
+has the vehicles they need, and say why when it has not. Network faults change
 a link's settings or cut it; perception faults spoil the drone's frames (no spill seen, false
 blobs, glare, noisy pixels); navigation faults withhold GNSS fixes (the filters dead-reckon) or
 offset them by a jump. ``sim/faults.py`` injects them.
@@ -8,8 +13,9 @@ offset them by a jump. ``sim/faults.py`` injects them.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import Field, TypeAdapter, ValidationError
@@ -19,11 +25,27 @@ from encircle.schema import Section
 
 
 class _Fault(Section):
-    start_s: float = Field(0.0, ge=0, description="when the fault begins [s]")
+    start_s: float = Field(0.0, ge=0, description="when the fault begins, after `after` [s]")
     duration_s: float | None = Field(None, gt=0, description="how long [s]; null: to the end")
+    after: Literal["start", "first_sight"] = Field(
+        "start", description="what start_s counts from: the run's start or the first sight"
+    )
+    start_fraction: float | None = Field(
+        None, ge=0, le=1, description="adds this share of the run's duration to start_s"
+    )
 
-    def active(self, t: float) -> bool:
-        return t >= self.start_s and (self.duration_s is None or t < self.start_s + self.duration_s)
+    def begins(self, events: dict[str, float] | None = None) -> float | None:
+        """When the fault begins [s], or None while its event has not happened."""
+        if self.after == "start":
+            return self.start_s
+        t0 = (events or {}).get(self.after)
+        return None if t0 is None else t0 + self.start_s
+
+    def active(self, t: float, events: dict[str, float] | None = None) -> bool:
+        begin = self.begins(events)
+        if begin is None or t < begin:
+            return False
+        return self.duration_s is None or t < begin + self.duration_s
 
     @property
     def end_s(self) -> float | None:
@@ -108,31 +130,110 @@ FaultSpec = Annotated[
 ]
 _FAULT_LIST = TypeAdapter(list[FaultSpec])
 
+#: fault presets, by role and relative time, so that they apply to any scenario that has the
+#: vehicles (and the mission) they need
 PRESETS: dict[str, list[dict]] = {
     "lossy-30-bursty": [{"kind": "loss", "burst_enter": 0.13, "burst_exit": 0.3}],
     "lossy-50": [{"kind": "loss", "loss": 0.5}],
     "slow-radio": [{"kind": "latency", "latency_s": 0.5, "jitter_s": 0.5}],
     "link-cut-30s": [
-        {"kind": "partition", "between": ["iris", "medusa"], "start_s": 150.0, "duration_s": 30.0}
+        {
+            "kind": "partition",
+            "between": ["drone", "vessel"],
+            "start_fraction": 0.25,
+            "duration_s": 30.0,
+        }
     ],
-    "dropout": [{"kind": "dropout", "vehicle": "medusa2", "start_s": 30.0}],
-    "silent-30s": [{"kind": "silence", "vehicle": "medusa", "start_s": 150.0, "duration_s": 30.0}],
-    "detection-dropout-20s": [{"kind": "detection_dropout", "start_s": 150.0, "duration_s": 20.0}],
+    "dropout": [{"kind": "dropout", "vehicle": "vessel[1]", "start_fraction": 0.1}],
+    "silent-30s": [
+        {"kind": "silence", "vehicle": "vessel", "start_fraction": 0.25, "duration_s": 30.0}
+    ],
+    "detection-dropout-20s": [
+        {"kind": "detection_dropout", "after": "first_sight", "start_s": 30.0, "duration_s": 20.0}
+    ],
     "noisy-frames": [{"kind": "glare"}, {"kind": "pixel_noise", "fraction": 0.005}],
     "false-blobs": [{"kind": "false_blobs"}],
     "gnss-outage-10s": [
-        {"kind": "gnss_outage", "vehicle": "medusa", "start_s": 150.0, "duration_s": 10.0}
+        {"kind": "gnss_outage", "vehicle": "vessel", "start_fraction": 0.25, "duration_s": 10.0}
     ],
     "gnss-jump-5m": [
         {
             "kind": "gnss_jump",
-            "vehicle": "medusa",
-            "start_s": 150.0,
+            "vehicle": "vessel",
+            "start_fraction": 0.25,
             "duration_s": 10.0,
             "offset_m": [5.0, 0.0],
         }
     ],
 }
+
+#: what each preset does (``encircle faults``)
+PRESET_HELP = {
+    "lossy-30-bursty": "every link: bursty loss (Gilbert-Elliott), about 30 % of packets",
+    "lossy-50": "every link: half the packets lost, independently",
+    "slow-radio": "every link: 0.5 s latency plus up to 0.5 s jitter",
+    "link-cut-30s": "the drone-vessel link cut for 30 s from a quarter of the run",
+    "dropout": "the second vessel drops out (radio and controllers off) from a tenth of the run",
+    "silent-30s": "the first vessel's radio off for 30 s from a quarter of the run",
+    "detection-dropout-20s": "the camera sees no spill for 20 s, 30 s after the first sight",
+    "noisy-frames": "sun glint and red pixel noise in every frame",
+    "false-blobs": "three red blobs that are not the spill in view",
+    "gnss-outage-10s": "the first vessel gets no GNSS fix for 10 s from a quarter of the run",
+    "gnss-jump-5m": "the first vessel's fixes jump 5 m east for 10 s from a quarter of the run",
+}
+
+FRAME_KINDS = {"detection_dropout", "false_blobs", "glare", "pixel_noise"}
+NETWORK_KINDS = {"partition", "loss", "latency", "silence"}
+_ROLE = re.compile(r"^(drone|vessel)(?:\[(\d+)\])?$")
+
+
+def _role(role: str, scenario: Any, where: str) -> str:
+    """A vehicle's name from a role (``drone``, ``vessel``, ``vessel[k]``) or a name."""
+    m = _ROLE.match(role)
+    if m is None:
+        return role  # a name: checked against the vehicles by the scenario
+    kind = "quadrotor" if m.group(1) == "drone" else "asv"
+    of_kind = [v.name for v in scenario.vehicles if v.kind == kind]
+    k = int(m.group(2) or 0)
+    if k >= len(of_kind):
+        have = f"{len(of_kind)} {m.group(1)}(s)" + (f": {', '.join(of_kind)}" if of_kind else "")
+        raise ValueError(
+            f"{where}: {role!r} needs a {m.group(1)} number {k + 1}, the scenario has {have}"
+        )
+    return of_kind[k]
+
+
+def resolve_faults(faults: list, scenario: Any) -> list:
+    """``faults`` with roles replaced by names, ``all`` expanded, ``start_fraction`` applied,
+    and a refusal (ValueError) for a fault the scenario cannot have."""
+    out = []
+    for k, fault in enumerate(faults):
+        where = f"faults[{k}] ({fault.kind})"
+        if fault.kind in FRAME_KINDS and scenario.mission.kind != "encircle":
+            raise ValueError(f"{where}: needs the encircling mission's camera")
+        if fault.after == "first_sight" and scenario.mission.kind != "encircle":
+            raise ValueError(f"{where}: after first_sight needs an encircling mission")
+        if fault.kind in NETWORK_KINDS and scenario.coordination is None:
+            raise ValueError(f"{where}: needs a team with radio links (coordination)")
+        update: dict[str, Any] = {}
+        if fault.start_fraction is not None:
+            update["start_s"] = fault.start_s + fault.start_fraction * scenario.duration_s
+            update["start_fraction"] = None
+        if getattr(fault, "between", None) is not None:
+            pair = tuple(_role(r, scenario, f"{where}.between") for r in fault.between)
+            if pair[0] == pair[1]:
+                raise ValueError(f"{where}.between: a link needs two vehicles, got {pair}")
+            update["between"] = pair
+        vehicle = getattr(fault, "vehicle", None)
+        if vehicle == "all":
+            out += [
+                fault.model_copy(update={**update, "vehicle": v.name}) for v in scenario.vehicles
+            ]
+            continue
+        if vehicle is not None:
+            update["vehicle"] = _role(vehicle, scenario, f"{where}.vehicle")
+        out.append(fault.model_copy(update=update) if update else fault)
+    return out
 
 
 def load_faults(name_or_path: str) -> list[dict]:

@@ -73,6 +73,8 @@ def _describe(err: Any, data: Any) -> str:
         msg = re.sub(r"^value error, ", "", msg)
     if kind not in ("missing", "extra_forbidden") and not isinstance(got, dict | list):
         msg += f", got {got!r}"
+    if not parts and kind == "value_error":
+        return msg  # a check across fields: its message names the fields itself
     return f"{where}: {msg}"
 
 

@@ -331,6 +331,9 @@ class Scenario(Section):
                     f"vehicles[{i}].name: {name!r} is used twice; names must be unique"
                 )
         self._check_rates()
+        from encircle.config.faults import resolve_faults
+
+        self.faults = resolve_faults(self.faults, self)
         for k, fault in enumerate(self.faults):
             for name in (getattr(fault, "vehicle", None), *(getattr(fault, "between", None) or ())):
                 if name is not None and name not in names:

@@ -234,6 +234,10 @@ class EncirclingMission:
     def done(self) -> bool:
         return self.laps.laps >= self.target_laps
 
+    def events(self) -> dict[str, float]:
+        t = self.follower.first_sight_t
+        return {} if t is None else {"first_sight": t}
+
     def result(self) -> EncirclingRecord:
         rec = self.record
         self.follower.finish(getattr(self, "_t", 0.0))

@@ -31,5 +31,8 @@ class FollowMission:
     def done(self) -> bool:
         return False
 
+    def events(self) -> dict[str, float]:
+        return {}
+
     def result(self) -> None:
         return None

@@ -96,6 +96,7 @@ class Simulation:
             self._connect(scenario, np.random.default_rng(seeds[-1]))
         self.mission.attach(self.agents)
         self.faults = FaultInjector(scenario.faults, scenario.seed)
+        self.faults.events = getattr(self.mission, "events", dict)
         self.faults.install(self.network, self.agents, self.mission.camera_sensor)
 
     def _connect(self, scenario: Scenario, rng: np.random.Generator) -> None:

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 
 import cv2
 import numpy as np
@@ -20,6 +21,10 @@ log = logging.getLogger(__name__)
 FRAME_FAULTS = {"detection_dropout", "false_blobs", "glare", "pixel_noise"}
 
 
+def _end(begin: float | None, duration: float | None) -> float | None:
+    return None if begin is None or duration is None else begin + duration
+
+
 class FaultInjector:
     """Applies a scenario's faults during a run and keeps account of what they did.
 
@@ -31,6 +36,8 @@ class FaultInjector:
         self.faults = list(faults)
         self.rng = np.random.default_rng(np.random.SeedSequence([seed, 4049]))
         self.counts: dict[str, int] = {}
+        # the mission's events so far (e.g. first_sight -> t), for faults timed from them
+        self.events: Callable[[], dict[str, float]] = dict
         kinds = {f.kind for f in self.faults}
         self._network_kinds = kinds & {"partition", "silence", "dropout", "loss", "latency"}
 
@@ -56,7 +63,7 @@ class FaultInjector:
             f
             for f in self.faults
             if f.kind == kind
-            and f.active(t)
+            and f.active(t, self.events())
             and (vehicle is None or getattr(f, "vehicle", None) == vehicle)
         ]
 
@@ -68,7 +75,7 @@ class FaultInjector:
         key = {src, dst}
         up = True
         for f in self.faults:
-            if not f.active(t):
+            if not f.active(t, self.events()):
                 continue
             on_link = getattr(f, "between", None) is None or set(f.between) == key
             if f.kind == "partition" and set(f.between) == key:
@@ -179,12 +186,12 @@ class FaultInjector:
             "injected": [
                 {
                     "kind": f.kind,
-                    "start_s": f.start_s,
-                    "end_s": f.end_s,
+                    "start_s": f.begins(self.events()),
+                    "end_s": _end(f.begins(self.events()), f.duration_s),
                     **{
                         k: v
                         for k, v in f.model_dump(mode="json").items()
-                        if k not in ("kind", "start_s", "duration_s")
+                        if k not in ("kind", "start_s", "duration_s", "start_fraction")
                     },
                 }
                 for f in self.faults
