@@ -167,3 +167,38 @@ def test_a_signal_mid_run_says_where_the_log_is(tmp_path, sig):
     assert not (out / "metrics.json").exists()
     with (out / "run.mcap").open("rb") as fh:
         assert sum(1 for _ in SeekingReader(fh).iter_messages()) > 0
+
+
+def test_a_run_folder_replays_from_another_working_directory(tmp_path):
+    """scenario.yaml holds the outline's copy and the origin used: the metrics come back."""
+    repo = Path(__file__).resolve().parents[1]
+    outline = repo / "src/encircle/data/outlines/lisbon_crescent.geojson"
+    first, second = tmp_path / "first", tmp_path / "elsewhere"
+    second.mkdir()
+    args = ["--duration", "30", "-q", "--set", "outputs.animation=false"]
+    run = start(
+        "run",
+        "paper-encircle",
+        "--set",
+        f"spill.outline={outline}",
+        *args,
+        "--out",
+        str(first),
+        cwd=repo,
+    )
+    assert run.wait(timeout=300) == 0, run.stderr.read()
+    assert (first / "outline.geojson").read_bytes() == outline.read_bytes()
+    kept = (first / "scenario.yaml").read_text()
+    assert "outline: outline.geojson" in kept and "origin:" in kept
+    replay = start("run", str(first / "scenario.yaml"), *args, "--out", "again", cwd=second)
+    assert replay.wait(timeout=300) == 0, replay.stderr.read()
+
+    def figures(folder: Path) -> dict:
+        m = json.loads((folder / "metrics.json").read_text())
+        for volatile in ("run_id", "wall_time_s", "real_time_factor", "timing_s"):
+            m.pop(volatile)
+        for key in ("latency_ms", "detection_ms", "render_ms"):
+            m["planner"].pop(key)
+        return m
+
+    assert figures(first) == figures(second / "again")

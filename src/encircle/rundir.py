@@ -25,6 +25,7 @@ LOCK_NAME = ".encircle.lock"
 OUTPUT_PATTERNS = (
     "metrics.json",
     "scenario.yaml",
+    "outline.*",
     "run.mcap",
     "run.mcap.partial",
     "timeseries_*.csv",

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -35,6 +36,29 @@ def _atomic_write(path: FsPath, text: str) -> None:
     os.replace(tmp, path)
 
 
+def replayable(scenario: Scenario, out: FsPath) -> Scenario:
+    """The scenario as the run folder keeps it: its outline file copied beside it (and named
+    relative to it) and the geographic origin actually used written out, so that
+    ``encircle run DIR/scenario.yaml`` replays the run from anywhere."""
+    if scenario.spill is None or scenario.spill.outline is None:
+        return scenario
+    from encircle.config.scenario import OriginSpec, spill_outline
+
+    source = FsPath(scenario.spill.outline)
+    copy = out / f"outline{source.suffix.lower()}"
+    if source.resolve() != copy.resolve():
+        tmp = copy.with_name(copy.name + ".tmp")
+        shutil.copyfile(source, tmp)
+        os.replace(tmp, copy)
+    kept = scenario.model_copy(deep=True)
+    assert kept.spill is not None
+    origin = spill_outline(scenario)[1]
+    kept.spill.outline = copy.name
+    if origin is not None:
+        kept.world.origin = OriginSpec(lat=origin[0], lon=origin[1])
+    return kept
+
+
 def write_outputs(
     result: SimulationResult, metrics: dict, out: FsPath, run_id: str | None = None
 ) -> list[FsPath]:
@@ -42,7 +66,7 @@ def write_outputs(
     written = []
     scenario_file = out / "scenario.yaml"
     header = f"# encircle run {run_id}\n" if run_id else ""
-    _atomic_write(scenario_file, header + scenario_to_yaml(result.scenario))
+    _atomic_write(scenario_file, header + scenario_to_yaml(replayable(result.scenario, out)))
     written.append(scenario_file)
     for name, series in result.series.items():
         csv = out / f"timeseries_{name}.csv"

@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from encircle.analysis.plots import COLOURS
+from encircle.analysis.plots import COLOURS, run_label
 from encircle.records import SimulationResult
 
 
@@ -70,7 +70,7 @@ def plot_coordination(result: SimulationResult, path: FsPath, snapshots: int = 8
     ax_rate.set_ylabel(f"rate [Hz] ({window:g} s bins)", fontsize=8)
     ax_rate.set_xlabel("time [s]")
     ax_rate.grid(alpha=0.3)
-    fig.suptitle(f"{result.scenario.name}: cooperative path following")
+    fig.suptitle(f"{run_label(result)}: cooperative path following")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

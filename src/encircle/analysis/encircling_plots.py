@@ -13,7 +13,7 @@ import numpy as np
 from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.axes import Axes
 
-from encircle.analysis.plots import COLOURS
+from encircle.analysis.plots import COLOURS, run_label
 from encircle.records import EncirclingRecord, SimulationResult
 
 
@@ -58,7 +58,7 @@ def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
     ax.set_ylabel("north [m]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
-    ax.set_title(f"{result.scenario.name}: XY view (* first detection)")
+    ax.set_title(f"{run_label(result)}: XY view (* first detection)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -87,7 +87,7 @@ def plot_boundary_distances(result: SimulationResult, path: FsPath) -> FsPath:
     axes[1].set_yscale("log")
     axes[2].set_ylabel("along-track error [m]", fontsize=8)
     axes[2].set_xlabel("time [s] (vertical line: first detection)")
-    fig.suptitle(f"{result.scenario.name}: errors and boundary distances")
+    fig.suptitle(f"{run_label(result)}: errors and boundary distances")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -131,7 +131,7 @@ def plot_point_clouds(result: SimulationResult, path: FsPath) -> FsPath:
         ax.set_title(f"t = {shot['t']:.0f} s")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(f"{result.scenario.name}: point cloud and planned spline")
+    fig.suptitle(f"{run_label(result)}: point cloud and planned spline")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

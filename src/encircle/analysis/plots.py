@@ -15,6 +15,14 @@ from encircle.records import SimulationResult
 COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 
 
+
+def run_label(result: SimulationResult) -> str:
+    """What a figure's title names: the scenario, its outline file (if any) and the seed."""
+    sc = result.scenario
+    outline = sc.spill.outline if sc.spill is not None else None
+    label = sc.name + (f", outline {FsPath(outline).name}" if outline else "")
+    return f"{label}, seed {sc.seed}"
+
 def plot_xy(result: SimulationResult, path: FsPath) -> FsPath:
     fig, ax = plt.subplots(figsize=(7, 6))
     ref = result.reference_samples
@@ -30,7 +38,7 @@ def plot_xy(result: SimulationResult, path: FsPath) -> FsPath:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    ax.set_title(f"{result.scenario.name}: XY view (o start, s end; thin: desired paths)")
+    ax.set_title(f"{run_label(result)}: XY view (o start, s end; thin: desired paths)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
@@ -58,7 +66,7 @@ def plot_errors(result: SimulationResult, path: FsPath) -> FsPath:
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result.scenario.name}: path-following errors")
+    fig.suptitle(f"{run_label(result)}: path-following errors")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -257,8 +257,8 @@ def load_scenario(
         from encircle.io.outline import read_outline
 
         outline = FsPath(scenario.spill.outline)
-        if not outline.is_absolute() and not outline.exists() and (base / outline).exists():
-            outline = base / outline  # a path relative to the scenario file
+        if not outline.is_absolute() and (base / outline).exists():
+            outline = base / outline  # relative to the scenario file first (a run folder's copy)
         try:
             origin = scenario.world.origin
             read_outline(outline, (origin.lat, origin.lon) if origin else None)
