@@ -8,12 +8,17 @@ STAMP := $(VENV)/.installed
 .PHONY: demo test lint format clean
 
 $(STAMP): pyproject.toml
+	@echo "== creating $(VENV) and installing encircle (pip install -e '.[dev]'): numpy, scipy,"
+	@echo "   OpenCV, shapely, pydantic, typer, rich, matplotlib, foxglove-sdk, mcap, and the dev"
+	@echo "   tools pytest, hypothesis, ruff, mypy, dask; about a minute on a fresh machine"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[dev]"
 	touch $(STAMP)
+	@echo "== installed; activate with: . $(VENV)/bin/activate"
 
 demo: $(STAMP)
+	@echo "== running paper-encircle (sec. 8.3) into runs/demo: figures, GIF, MCAP and a summary"
 	$(BIN)/encircle run paper-encircle --out runs/demo --force
 
 lint: $(STAMP)

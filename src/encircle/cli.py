@@ -213,17 +213,19 @@ def _run_with_progress(sc, out: FsPath, quiet: bool, run_id: str, live=None) -> 
     if quiet:
         return run_scenario(sc, out, run_id=run_id, live=live)[1]
     with Progress(
-        TextColumn("[bold]{task.description}"),
+        TextColumn("{task.description}"),
         BarColumn(),
-        TextColumn("{task.completed:.0f}/{task.total:.0f} s"),
+        TextColumn("{task.percentage:>3.0f} %  t = {task.fields[t]:.0f} s"),
         TimeRemainingColumn(),
         console=err_console,
         transient=True,
     ) as bar:
-        task = bar.add_task(sc.name, total=sc.duration_s)
-        return run_scenario(
-            sc, out, progress=lambda t: bar.update(task, completed=t), run_id=run_id, live=live
-        )[1]
+        task = bar.add_task(sc.name, total=1.0, t=0.0)
+
+        def status(phase: str, done: float, t: float) -> None:
+            bar.update(task, completed=done, description=f"{sc.name}: {phase}", t=t)
+
+        return run_scenario(sc, out, run_id=run_id, live=live, status=status)[1]
 
 
 @scenarios_app.callback(invoke_without_command=True)

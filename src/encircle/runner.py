@@ -60,8 +60,19 @@ def replayable(scenario: Scenario, out: FsPath) -> Scenario:
 
 
 def write_outputs(
-    result: SimulationResult, metrics: dict, out: FsPath, run_id: str | None = None
+    result: SimulationResult,
+    metrics: dict,
+    out: FsPath,
+    run_id: str | None = None,
+    step: Callable[[str], None] | None = None,
 ) -> list[FsPath]:
+    """Every output file; ``step`` is told what is being written (for a progress display)."""
+
+    def say(what: str) -> None:
+        signals.check()
+        if step is not None:
+            step(what)
+
     out.mkdir(parents=True, exist_ok=True)
     written = []
     scenario_file = out / "scenario.yaml"
@@ -77,7 +88,7 @@ def write_outputs(
         )
         os.replace(tmp, csv)
         written.append(csv)
-    signals.check()
+    say("figures")
     written.append(plot_xy(result, out / "xy.png"))
     written.append(plot_errors(result, out / "errors.png"))
     if result.coordination is not None:
@@ -91,14 +102,14 @@ def write_outputs(
         frame = ep.save_camera_frame(result, out / "camera_frame.png")
         if frame is not None:
             written.append(frame)
-        signals.check()
         if result.scenario.outputs.animation:
+            say("animation")
             written.append(
                 ep.save_animation(
                     result, out / "mission.gif", result.scenario.outputs.animation_frames
                 )
             )
-    signals.check()  # an interrupted run leaves no metrics
+    say("metrics")  # an interrupted run leaves no metrics
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")
     written.append(metrics_file)
@@ -154,12 +165,35 @@ class LiveOptions:
     ready: Callable[[str], None] | None = None
 
 
+def _ticker(
+    sim: Simulation,
+    scenario: Scenario,
+    progress: Callable[[float], None] | None,
+    status: Callable[[str, float, float], None] | None,
+) -> Callable[[float], None] | None:
+    """The engine's progress callback: the plain time, and the mission's phase and share done
+    (a mission that stops on laps says how far it is; others go by the duration)."""
+    if status is None:
+        return progress
+    mission_status = getattr(sim.mission, "status", None)
+
+    def tick(t: float) -> None:
+        if progress is not None:
+            progress(t)
+        by_time = t / scenario.duration_s
+        phase, done = mission_status(t) if mission_status is not None else ("running", by_time)
+        status(phase, min(1.0, max(done, by_time)), t)
+
+    return tick
+
+
 def run_scenario(
     scenario: Scenario,
     out: FsPath | None = None,
     progress: Callable[[float], None] | None = None,
     run_id: str | None = None,
     live: LiveOptions | None = None,
+    status: Callable[[str, float, float], None] | None = None,
 ) -> tuple[SimulationResult, dict]:
     """Simulate ``scenario``; when ``out`` is given, write every output there.
 
@@ -185,7 +219,7 @@ def run_scenario(
     if live is not None:
         recorders.append(_live_view(recorders, live))
     try:
-        result = sim.run(progress=progress, recorders=recorders)
+        result = sim.run(progress=_ticker(sim, scenario, progress, status), recorders=recorders)
     finally:
         for recorder in recorders:
             recorder.close()
@@ -195,5 +229,7 @@ def run_scenario(
     if run_id is not None:
         metrics = {"run_id": run_id, **metrics}
     if out is not None:
-        write_outputs(result, metrics, out, run_id)
+        t_end = float(result.sim_time_s)
+        step = None if status is None else (lambda what: status(f"writing {what}", 1.0, t_end))
+        write_outputs(result, metrics, out, run_id, step)
     return result, metrics

@@ -15,13 +15,13 @@ from encircle.records import SimulationResult
 COLOURS = ["tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown"]
 
 
-
 def run_label(result: SimulationResult) -> str:
     """What a figure's title names: the scenario, its outline file (if any) and the seed."""
     sc = result.scenario
     outline = sc.spill.outline if sc.spill is not None else None
     label = sc.name + (f", outline {FsPath(outline).name}" if outline else "")
     return f"{label}, seed {sc.seed}"
+
 
 def plot_xy(result: SimulationResult, path: FsPath) -> FsPath:
     fig, ax = plt.subplots(figsize=(7, 6))

@@ -234,6 +234,12 @@ class EncirclingMission:
     def done(self) -> bool:
         return self.laps.laps >= self.target_laps
 
+    def status(self, t: float) -> tuple[str, float]:
+        """The phase (search, encircling) and the share of the laps done."""
+        if self.follower.first_sight_t is None:
+            return "search", 0.0
+        return "encircling", self.laps.laps / self.target_laps
+
     def events(self) -> dict[str, float]:
         t = self.follower.first_sight_t
         return {} if t is None else {"first_sight": t}
