@@ -57,6 +57,9 @@ def test_show_round_trips_through_run(name, tmp_path):
     data = yaml.safe_load(res.output)
     assert data["name"] == name
     assert "gains" in data["vehicles"][0] and "sensors" in data["vehicles"][0]
+    # every field comes with its unit and meaning
+    assert "duration_s: " in res.output and "  # simulated time [s]" in res.output
+    assert "  # ocean current [east, north] [m/s]" in res.output
     path = tmp_path / f"{name}.yaml"
     path.write_text(res.output)
     assert load_scenario(str(path)) == load_scenario(name)

@@ -42,6 +42,29 @@ def test_report_and_compare(tmp_path):
     assert lines[0] == "metric,r1,r2"
     seed_row = next(line for line in lines if line.startswith("seed,"))
     assert seed_row == "seed,1,2"
+    # the headline first (labels with units), then the rest
+    assert lines[1].startswith("simulated time [s],15")
+    assert lines[2].startswith("team converged at [s],")
+    assert any(line.startswith("medusa1: cross-track p95 [m],") for line in lines[:8])
+    # the report: headline, captions that say what a figure shows, collapsible sections
+    assert "<td>team converged at [s]</td>" in page
+    assert "<figcaption>Cooperative path following:" in page
+    assert "<details><summary>vehicle medusa1" in page
+    # --metric GLOB, in 80 columns, names folded (never cut)
+    res = runner.invoke(
+        app,
+        ["compare", str(tmp_path / "r1"), str(tmp_path / "r2"), "--metric", "vehicles.*.p95"],
+        terminal_width=80,
+    )
+    assert res.exit_code == 0, res.output
+    assert max(len(line) for line in res.output.splitlines()) <= 80
+    text = res.output.replace("│", " ").replace("\n", " ")
+    assert "…" not in res.output and "seed" not in text
+    assert len(re.findall(r"\bp95\b", text)) >= 8  # 4 per vessel, folded but whole
+    res = runner.invoke(
+        app, ["compare", str(tmp_path / "r1"), str(tmp_path / "r2"), "--metric", "nope*"]
+    )
+    assert res.exit_code == 2 and "no metric matches" in res.output
 
 
 def test_report_of_a_folder_without_metrics_exits_2(tmp_path):

@@ -15,7 +15,7 @@ from rich.table import Table
 from rich.text import Text
 
 from encircle.config.builtins import BUILTINS
-from encircle.config.loading import ScenarioError, load_scenario, scenario_to_yaml
+from encircle.config.loading import ScenarioError, load_scenario
 from encircle.errors import EncircleError
 
 app = typer.Typer(
@@ -248,7 +248,9 @@ def scenarios_show(
     """Print the complete YAML of a built-in scenario, every default explicit."""
     if name not in BUILTINS:
         _fail(f"{name}: no such built-in scenario (built-ins: {', '.join(sorted(BUILTINS))})")
-    sys.stdout.write(scenario_to_yaml(BUILTINS[name]()))
+    from encircle.config.loading import scenario_to_commented_yaml
+
+    sys.stdout.write(scenario_to_commented_yaml(BUILTINS[name]()))
 
 
 @app.command()
@@ -320,8 +322,13 @@ def compare(
     csv_file: Annotated[
         FsPath | None, typer.Option("--csv", help="also write the table as CSV")
     ] = None,
+    metric: Annotated[
+        list[str] | None,
+        typer.Option("--metric", help="only metrics matching this glob, e.g. 'vehicles.*.p95'"),
+    ] = None,
 ) -> None:
-    """Tabulate the metrics of several runs side by side."""
+    """Tabulate the metrics of several runs side by side: the headline first, differences in
+    yellow."""
     import csv
 
     from encircle.analysis.report import ReportError
@@ -330,14 +337,17 @@ def compare(
     if csv_file is not None and (csv_file.is_dir() or not csv_file.parent.is_dir()):
         _fail(f"--csv {csv_file}: expected a file in an existing folder")
     try:
-        header, rows = compare_runs(folders)
+        header, rows = compare_runs(folders, metric)
     except ReportError as exc:
         _fail(str(exc))
-    table = Table()
+    table = Table(width=min(out_console.width, 80) if not out_console.is_terminal else None)
     for h in header:
-        table.add_column(h, justify="left" if h == "metric" else "right")
+        table.add_column(
+            h, justify="left" if h == "metric" else "right", overflow="fold", ratio=None
+        )
     for row in rows:
-        table.add_row(*row)
+        differ = len({v for v in row[1:] if v != "-"}) > 1
+        table.add_row(*row, style="yellow" if differ else None)
     out_console.print(table)
     if csv_file is not None:
         try:

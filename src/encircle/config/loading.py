@@ -11,7 +11,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import yaml
-from pydantic import ValidationError
+from pydantic import BaseModel, ValidationError
 
 from encircle import registry
 from encircle.config.builtins import BUILTINS
@@ -25,6 +25,42 @@ def scenario_to_yaml(scenario: Scenario) -> str:
     """The complete YAML of a scenario, every default explicit."""
     data = scenario.model_dump(mode="json")
     return yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+
+
+def _flow(value: Any) -> str:
+    text = yaml.safe_dump(value, default_flow_style=True, width=10_000).strip()
+    return text[: -len("...")].strip() if text.endswith("...") else text
+
+
+def _emit(model: Any, data: Any, indent: str, lines: list[str]) -> None:
+    """``data`` (a model's dump) as block YAML, each field with its description as a comment."""
+    fields = getattr(type(model), "model_fields", {}) if model is not None else {}
+    for key, value in data.items():
+        info = fields.get(key)
+        note = f"  # {info.description}" if info is not None and info.description else ""
+        child = getattr(model, key, None) if model is not None else None
+        if isinstance(value, dict) and value and isinstance(child, BaseModel):
+            lines.append(f"{indent}{key}:{note}")
+            _emit(child, value, indent + "  ", lines)
+        elif isinstance(value, list) and value and all(isinstance(v, dict) for v in value):
+            lines.append(f"{indent}{key}:{note}")
+            items = child if isinstance(child, list) else [None] * len(value)
+            for item, entry in zip(items, value, strict=False):
+                sub: list[str] = []
+                _emit(item if isinstance(item, BaseModel) else None, entry, indent + "  ", sub)
+                if sub:
+                    sub[0] = f"{indent}- " + sub[0][len(indent) + 2 :]
+                lines += sub
+        else:
+            lines.append(f"{indent}{key}: {_flow(value)}{note}")
+
+
+def scenario_to_commented_yaml(scenario: Scenario) -> str:
+    """The complete YAML of a scenario with each field's unit and meaning as a comment (what
+    ``encircle scenarios show`` prints; ``encircle run`` reads it back)."""
+    lines: list[str] = []
+    _emit(scenario, scenario.model_dump(mode="json"), "", lines)
+    return "\n".join(lines) + "\n"
 
 
 def _describe(err: Any, data: Any) -> str:
