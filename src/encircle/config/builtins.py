@@ -16,7 +16,7 @@ from encircle.config.scenario import (
 )
 from encircle.vehicles.asv import ASVLimits
 
-# The lab's lawn-mower (facts.md): 4 legs of 60 m, 26.5 m apart, half circles of 13.25 m,
+# The lab's lawn-mower (docs/reference.md): 4 legs of 60 m, 26.5 m apart, half circles of 13.25 m,
 # 365 m in all: 730 s at 0.5 m/s.
 _LAWN_MOWER_DURATION_S = 730.0
 

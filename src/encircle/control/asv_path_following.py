@@ -1,8 +1,8 @@
 """Path-following law for an underactuated ASV (paper eqs. 13-22).
 
 Symbols (all body frame unless said): ``e_p = R(psi)^T (p - p_d(gamma))`` (eq. 13), offset
-``eps = [delta, 0]`` along body x (facts.md errata: the paper prints ``[0, delta]``, but its own
-``Delta = [[1, 0], [0, -delta]]`` needs the offset on the x axis), ``e = e_p - eps``;
+``eps = [delta, 0]`` along body x (docs/reference.md errata: the paper prints ``[0, delta]``,
+but its own ``Delta = [[1, 0], [0, -delta]]`` needs the offset on the x axis), ``e = e_p - eps``;
 
     u_d = Delta^-1 ( -K_p sigma(e) - [0, v] - vc_hat_B + R^T p_d' v_d )          (eq. 21)
     gamma'' = -k_gamma (gamma' - v_d) + v_d' + e^T R^T p_d'                      (eq. 22)

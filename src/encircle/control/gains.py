@@ -49,8 +49,8 @@ class ASVPathFollowingGains(Settings):
     delta_m: float = Field(
         -1.0,
         lt=0,
-        description="offset delta along body x [m] (epsilon = [delta, 0], facts.md errata); "
-        "the vehicle settles |delta| behind its virtual target",
+        description="offset delta along body x [m] (epsilon = [delta, 0], docs/reference.md "
+        "errata); the vehicle settles |delta| behind its virtual target",
     )
     k_gamma: float = Field(0.5, gt=0, description="virtual-target speed error gain [1/s]")
 

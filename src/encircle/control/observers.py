@@ -51,7 +51,7 @@ class ComplementaryPositionFilter:
     all far less noisy than a GNSS fix, so a low position gain ``k`` keeps the fix noise out of
     the law. With eq. 19's ``k1 = 2`` the position estimate moves by ``k1 dt`` times the fix
     noise every step; on a 60 m section the stiff virtual target (eq. 22) turns that into
-    metres per second of jitter in ``gamma'`` (facts.md, prototype observations).
+    metres per second of jitter in ``gamma'`` (docs/reference.md).
     """
 
     def __init__(self, gain: float, position) -> None:

@@ -8,7 +8,7 @@ broadcasts ``gamma_i`` and resets its own estimator. A
 received ``gamma_j`` resets ``gamma_hat_j`` (extrapolated over the message's age along ``v_L``).
 The coordination speed is eq. 43, ``v_coord = -k_eps sum_j a_ij (gamma_i - gamma_hat_j)``.
 
-Saturation (a documented choice, facts.md): in gamma units, eq. 43 asks for about ``k_eps``
+Saturation (a documented choice, docs/reference.md): in gamma units, eq. 43 asks for about ``k_eps``
 times the separation in metres per second (5 m/s for 5 m), far beyond a Medusa, and the pair
 oscillates. The correction is therefore bounded as a speed: with ``s = |C'(gamma_i)|``,
 ``v_coord = -(v_max / s) tanh(k_eps s e / v_max)``, ``e = sum_j a_ij (gamma_i - gamma_hat_j)``,

@@ -8,7 +8,7 @@ Scale of ``gamma``: a line, an arc and a lemniscate loop each span ``gamma in [0
 of sections spans ``[0, number of sections]``; a B-spline spans ``[0, number of segments]``. So
 ``|p_d'|`` is the section length in metres, and the speed profile (eq. 70) turns it into
 ``gamma``-per-second. The event-trigger threshold of Table A1 (c = 0.001, in gamma units) is
-only meaningful at this scale (see ``shared/reference/facts.md``).
+only meaningful at this scale (see ``docs/reference.md``).
 
 Outside its domain a path continues its end sections' formulas, so evaluation never fails.
 """

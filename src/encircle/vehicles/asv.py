@@ -4,7 +4,7 @@ Both take surge-speed and yaw-rate references ``u_d = [u, r]`` (what the path-fo
 eq. 21 outputs) and move in a constant, irrotational ocean current ``v_c`` (world frame).
 
 * Kinematic: the references are tracked exactly, within the vehicle's limits (eq. 8-9, ``v = 0``).
-* Dynamic (Medusa, lab simulator parameters in ``shared/reference/facts.md``): surge, sway and yaw
+* Dynamic (Medusa, lab simulator parameters in ``docs/reference.md``): surge, sway and yaw
   with added mass, linear and quadratic damping and Coriolis terms, relative to the water;
   two fixed thrusters with a transport delay, a first-order lag and saturation; surge-speed and
   yaw-rate PI inner loops that turn the references into thrust.

@@ -1,4 +1,4 @@
-"""Navigation sensors with white Gaussian noise at configurable rates (defaults: facts.md).
+"""Navigation sensors with white Gaussian noise at configurable rates (defaults: docs/reference.md).
 
 Each sensor only adds noise to the true value it is given; *when* it samples is decided by the
 simulator from ``rate_hz``. Noise comes from the ``numpy.random.Generator`` the caller passes, so a

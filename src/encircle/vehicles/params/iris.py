@@ -1,7 +1,7 @@
 """The Iris quadrotor of PX4's SITL (the airframe the paper's simulation flies).
 
 Sources: PX4 SITL Gazebo "iris" model (mass 1.5 kg, 4 rotors of 10.34 N) as gathered in
-``docs/reference-facts.md``; the largest tilt is PX4's default MPC_TILTMAX_AIR (45 deg). The
+``docs/reference.md``; the largest tilt is PX4's default MPC_TILTMAX_AIR (45 deg). The
 closed attitude-loop, yaw-loop and thrust time constants stand in for PX4's inner loops
 (this project's choice: first-order lags, see ``vehicles/quadrotor.py``); the drag coefficients
 are PX4's EKF2 defaults for a multirotor of this size (see below).

@@ -3,7 +3,7 @@
 Sources: the lab's Gazebo/UUV-simulator model of the Medusa in its public "farol" stack
 (mass, inertia, added mass, damping, thruster placement, limits, pole and delay) and its inner
 loops (surge and yaw-rate PI gains, yaw gains in the lab's deg/s units), as gathered in
-``docs/reference-facts.md``. Derived figures: top surge about 1.62 m/s, top yaw rate about
+``docs/reference.md``. Derived figures: top surge about 1.62 m/s, top yaw rate about
 1.03 rad/s. The surge damping feed-forward is this project's addition (see MedusaParams).
 """
 
