@@ -6,9 +6,9 @@ neighbours within ``N_J``), its minimum spanning tree, and the longest branch (m
 ``p_s`` found by breadth-first search; what is not on it (outliers, other blobs) is discarded.
 ``p_s`` is rarely within ``N_J`` of a boundary point (at first sight of the spill it can be
 metres away), so it is linked explicitly (docs/reference.md): to its ``link_k`` nearest points
-rather than the single nearest, so that one outlier near ``p_s`` cannot cut it off from the boundary (the
-minimum spanning tree keeps the shortest of those links that it needs). Everything is sparse:
-O(K log K), no K x K matrix.
+rather than the single nearest, so that one outlier near ``p_s`` cannot cut it off from the
+boundary (the minimum spanning tree keeps the shortest of those links that it needs). Everything
+is sparse: O(K log K), no K x K matrix.
 """
 
 from __future__ import annotations
