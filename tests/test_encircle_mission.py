@@ -99,3 +99,35 @@ def test_planner_settings_reach_the_planner_by_name():
     assert planner.travel_speed_mps == 0.8
     assert cfg.consistency_span_m == 20.0
     assert cfg.consistency_m == 4.5
+
+
+def test_the_animation_is_tight_and_a_video_comes_with_ffmpeg(tmp_path):
+    """The GIF's frames show the planned path and the camera's view, with no empty margins;
+    mission.mp4 is written when imageio-ffmpeg is installed."""
+    from PIL import Image
+
+    from encircle.runner import run_scenario
+
+    sc = load_scenario("paper-encircle", ["outputs.animation_frames=12"], duration_s=60.0)
+    run_scenario(sc, tmp_path)
+    gif = Image.open(tmp_path / "mission.gif")
+    assert gif.n_frames == 12
+    gif.seek(11)
+    frame = np.asarray(gif.convert("RGB")).astype(int)
+    # no empty margins: the drawing reaches within 25 px of every edge (measured 4-17 px; the
+    # square figure of before left about 90 px on each side)
+    ink = frame.sum(axis=-1) < 700
+    cols, rows = np.flatnonzero(ink.any(axis=0)), np.flatnonzero(ink.any(axis=1))
+    h, w = ink.shape
+    assert max(cols[0], w - 1 - cols[-1], rows[0], h - 1 - rows[-1]) <= 25
+    # the camera view (light blue fill) and the planned path (red, dashed) are drawn
+    blue = (abs(frame[..., 0] - 224) < 12) & (abs(frame[..., 2] - 239) < 12)
+    red = (frame[..., 0] > 180) & (frame[..., 1] < 80) & (frame[..., 2] < 80)
+    assert blue.mean() > 0.02 and red.sum() > 50
+    try:
+        import imageio_ffmpeg  # noqa: F401
+    except ImportError:
+        assert not (tmp_path / "mission.mp4").exists()
+        return
+    video = (tmp_path / "mission.mp4").read_bytes()
+    assert video[4:8] == b"ftyp" and len(video) > 10_000

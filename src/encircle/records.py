@@ -145,6 +145,12 @@ class EncirclingRecord:
     lost_episodes: list[tuple[float, float]] = field(default_factory=list)  # (start, end) [s]
     continuations: int = 0  # search turns planned while the boundary was out of view
     operating_area_excursions: int = 0  # record ticks with a vehicle outside the area
+    #: the drone's planned path as it grew: (t, points), at most one every PATH_HISTORY_S
+    path_history: list[tuple[float, np.ndarray]] = field(default_factory=list)
+
+
+#: spacing of the planned-path snapshots kept for the animation [s]
+PATH_HISTORY_S = 5.0
 
 
 @dataclass

@@ -31,6 +31,7 @@ OUTPUT_PATTERNS = (
     "timeseries_*.csv",
     "*.png",
     "mission.gif",
+    "mission.mp4",
     "report.html",
     "*.tmp",
 )

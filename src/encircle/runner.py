@@ -104,10 +104,12 @@ def write_outputs(
             written.append(frame)
         if result.scenario.outputs.animation:
             say("animation")
-            written.append(
-                ep.save_animation(
-                    result, out / "mission.gif", result.scenario.outputs.animation_frames
-                )
+            outputs = result.scenario.outputs
+            written += ep.save_animation(
+                result,
+                out / "mission.gif",
+                outputs.animation_frames,
+                out / "mission.mp4" if outputs.video else None,
             )
     say("metrics")  # an interrupted run leaves no metrics
     metrics_file = out / "metrics.json"

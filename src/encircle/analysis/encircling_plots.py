@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path as FsPath
+from typing import Any
 
 import matplotlib
 
@@ -10,7 +11,6 @@ matplotlib.use("Agg")
 import cv2
 import matplotlib.pyplot as plt
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
 from matplotlib.axes import Axes
 
 from encircle.analysis.plots import COLOURS, run_label
@@ -53,7 +53,7 @@ def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
         if rec.detected_at_s is not None:
             k = int(np.searchsorted(t, rec.detected_at_s))
             ax.plot(s["x"][k], s["y"][k], "*", color=COLOURS[i % len(COLOURS)], ms=10)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal")
     ax.set_xlabel("east [m]")
     ax.set_ylabel("north [m]")
     ax.grid(alpha=0.3)
@@ -127,7 +127,7 @@ def plot_point_clouds(result: SimulationResult, path: FsPath) -> FsPath:
             lw=1.6,
             label="planned B-spline",
         )
-        ax.set_aspect("equal", adjustable="datalim")
+        ax.set_aspect("equal")
         ax.set_title(f"t = {shot['t']:.0f} s")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
@@ -160,41 +160,115 @@ def save_camera_frame(result: SimulationResult, path: FsPath) -> FsPath | None:
     return path
 
 
-def save_animation(result: SimulationResult, path: FsPath, frames: int = 60) -> FsPath:
+def _footprint(scenario: Any, x: float, y: float, z: float, yaw: float) -> np.ndarray | None:
+    """The camera's view on the sea from a recorded pose (level attitude: the series holds
+    position and yaw only), as a polygon of the image border's ground points."""
+    from encircle.config.scenario import QuadrotorSpec
+    from encircle.perception.camera import Camera, CameraPose
+
+    drone = next((v for v in scenario.vehicles if isinstance(v, QuadrotorSpec)), None)
+    if drone is None:
+        return None
+    intr = drone.camera.intrinsics
+    w, h = intr.width_px - 1.0, intr.height_px - 1.0
+    edge = np.linspace(0.0, 1.0, 9)
+    border = np.vstack(
+        [
+            np.column_stack((edge * w, np.zeros(9))),
+            np.column_stack((np.full(9, w), edge * h)),
+            np.column_stack((edge[::-1] * w, np.full(9, h))),
+            np.column_stack((np.zeros(9), edge[::-1] * h)),
+        ]
+    )
+    camera = Camera(intr, drone.camera.mount)
+    pts, ok = camera.pixel_to_plane(border, CameraPose((x, y, z), 0.0, 0.0, yaw), 400.0)
+    return pts[ok] if ok.sum() >= 3 else None
+
+
+def save_animation(
+    result: SimulationResult, path: FsPath, frames: int = 60, video: FsPath | None = None
+) -> list[FsPath]:
+    """The mission as a GIF (and an MP4 when ffmpeg is available from imageio-ffmpeg): true
+    boundary, planned path, tracks and the camera's footprint; frames drawn once, tight."""
     rec = result.encircling
     assert rec is not None
     names = list(result.series)
     t = result.series[names[0]]["t"]
     idx = np.linspace(0, len(t) - 1, frames).astype(int)
-    fig, ax = plt.subplots(figsize=(5.5, 5))
-    allx = np.concatenate([result.series[n]["x"] for n in names])
-    ally = np.concatenate([result.series[n]["y"] for n in names])
-    ax.set_xlim(allx.min() - 10, allx.max() + 10)
-    ax.set_ylim(ally.min() - 10, ally.max() + 10)
+    allx = np.concatenate(
+        [result.series[n]["x"] for n in names] + [b[:, 0] for b in rec.boundaries]
+    )
+    ally = np.concatenate(
+        [result.series[n]["y"] for n in names] + [b[:, 1] for b in rec.boundaries]
+    )
+    lo, hi = np.array([allx.min(), ally.min()]) - 10, np.array([allx.max(), ally.max()]) + 10
+    # the figure takes the shape of the view, so the GIF has no empty margins
+    aspect = float(np.clip((hi[1] - lo[1]) / (hi[0] - lo[0]), 0.5, 1.6))
+    fig, ax = plt.subplots(figsize=(5.6, 5.6 * aspect + 0.4), dpi=100)
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
-    (boundary,) = ax.plot([], [], color="0.4", lw=1.0)
+    (boundary,) = ax.plot([], [], color="0.4", lw=1.0, label="true boundary")
+    (planned,) = ax.plot([], [], color="tab:red", lw=0.9, ls="--", label="planned path")
+    (view,) = ax.fill([], [], color="tab:blue", alpha=0.12, lw=0, label="camera view")
     tracks = [
         ax.plot([], [], color=COLOURS[i % len(COLOURS)], lw=1.2, label=n)[0]
         for i, n in enumerate(names)
     ]
     heads = [ax.plot([], [], "o", color=COLOURS[i % len(COLOURS)])[0] for i in range(len(names))]
-    title = ax.set_title("")
+    label = run_label(result)
+    title = ax.set_title(f"{label}  t = {t[-1]:.0f} s", fontsize=9)  # sized for the layout
     ax.legend(fontsize=7, loc="upper right")
+    fig.tight_layout(pad=0.4)
     times = np.asarray(rec.boundary_times)
-
-    def draw(k: int) -> list:
-        j = idx[k]
+    path_times = np.asarray([h[0] for h in rec.path_history])
+    drone = next((n for n in names if result.series[n]["z"].max() > 1.0), None)
+    images = []
+    for j in idx:
         b = rec.boundaries[max(int(np.searchsorted(times, t[j], side="right")) - 1, 0)]
         boundary.set_data(b[:, 0], b[:, 1])
+        k = int(np.searchsorted(path_times, t[j], side="right")) - 1
+        pts = rec.path_history[k][1] if k >= 0 else np.zeros((0, 2))
+        planned.set_data(pts[:, 0], pts[:, 1])
+        if drone is not None:
+            s = result.series[drone]
+            fp = _footprint(result.scenario, s["x"][j], s["y"][j], s["z"][j], s["yaw"][j])
+            view.set_xy(fp if fp is not None else np.zeros((1, 2)))
         for line, head, n in zip(tracks, heads, names, strict=True):
             s = result.series[n]
             line.set_data(s["x"][: j + 1], s["y"][: j + 1])
             head.set_data([s["x"][j]], [s["y"][j]])
-        title.set_text(f"{result.scenario.name}  t = {t[j]:.0f} s")
-        return [boundary, *tracks, *heads, title]
-
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    anim.save(path, writer=PillowWriter(fps=10))
+        title.set_text(f"{label}  t = {t[j]:.0f} s")
+        fig.canvas.draw()
+        images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())  # type: ignore[attr-defined]
     plt.close(fig)
-    return path
+    from PIL import Image
+
+    gif = [Image.fromarray(im) for im in images]
+    tmp = path.with_name(path.name + ".tmp")
+    gif[0].save(tmp, format="GIF", save_all=True, append_images=gif[1:], duration=100, loop=0)
+    tmp.replace(path)
+    written = [path]
+    if video is not None:
+        written += _write_video(images, video)
+    return written
+
+
+def _write_video(images: list[np.ndarray], path: FsPath) -> list[FsPath]:
+    """H.264 MP4 through imageio-ffmpeg's bundled ffmpeg; nothing (and no error) without it."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        return []
+    h, w = images[0].shape[:2]
+    tmp = path.with_name(path.stem + ".tmp" + path.suffix)
+    writer = imageio_ffmpeg.write_frames(
+        str(tmp), (w - w % 2, h - h % 2), fps=10, quality=7, macro_block_size=2
+    )
+    writer.send(None)
+    for im in images:
+        writer.send(np.ascontiguousarray(im[: h - h % 2, : w - w % 2]).tobytes())
+    writer.close()
+    tmp.replace(path)
+    return [path]

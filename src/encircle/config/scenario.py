@@ -146,6 +146,9 @@ class OutputsSpec(Section):
     )
     animation: bool = Field(True, description="write an animated GIF of the mission")
     animation_frames: int = Field(60, ge=2, le=2000, description="frames of the GIF")
+    video: bool = Field(
+        True, description="also write mission.mp4 when ffmpeg is available (imageio-ffmpeg)"
+    )
     time_base: Literal["sim", "wall"] = Field(
         "sim",
         description="MCAP stamps: 'sim' counts from 0 at the start of the mission; 'wall' adds "

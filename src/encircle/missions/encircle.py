@@ -27,7 +27,7 @@ from encircle.missions.search import OperatingArea, Report, search_pattern
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.rendering import CameraSensor
 from encircle.planning.planner import BoundaryPlanner
-from encircle.records import CameraFrame, EncirclingRecord, WorldSample
+from encircle.records import PATH_HISTORY_S, CameraFrame, EncirclingRecord, WorldSample
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, TickContext
 
@@ -220,8 +220,12 @@ class EncirclingMission:
         self._t = t
         if rec.detected_at_s is not None:
             self.laps.update(self.drone.state.position[:2], self.centroid)
+        path = self._path()
+        history = rec.path_history
+        if path is not None and (not history or t - history[-1][0] >= PATH_HISTORY_S):
+            history.append((t, path))
         return WorldSample(
-            self.boundary, self.boundary_version, self._path(), self.path_version, self.last_frame
+            self.boundary, self.boundary_version, path, self.path_version, self.last_frame
         )
 
     def _path(self) -> np.ndarray | None:
