@@ -131,3 +131,13 @@ def test_the_animation_is_tight_and_a_video_comes_with_ffmpeg(tmp_path):
         return
     video = (tmp_path / "mission.mp4").read_bytes()
     assert video[4:8] == b"ftyp" and len(video) > 10_000
+
+
+def test_no_video_when_turned_off(tmp_path):
+    from encircle.runner import run_scenario
+
+    sc = load_scenario(
+        "paper-encircle", ["outputs.animation_frames=3", "outputs.video=false"], duration_s=25.0
+    )
+    run_scenario(sc, tmp_path)
+    assert (tmp_path / "mission.gif").exists() and not (tmp_path / "mission.mp4").exists()

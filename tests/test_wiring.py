@@ -295,6 +295,7 @@ ELSEWHERE = {
     ("outputs", "animation"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "animation_frames"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "time_base"): "the MCAP writer: test_mcap_log.py::test_the_wall_time_base",
+    ("outputs", "video"): "the runner: test_encircle_mission.py::test_no_video_when_turned_off",
 }
 
 

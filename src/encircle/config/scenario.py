@@ -37,7 +37,7 @@ from encircle.schema import Section
 from encircle.vehicles.asv import ASVLimits, MedusaParams
 from encircle.vehicles.params import expand_named
 from encircle.vehicles.quadrotor import QuadrotorParams
-from encircle.vehicles.sensors import AHRSConfig, DVLConfig, GNSSConfig, IMUConfig
+from encircle.vehicles.sensors import AHRSConfig, BaroConfig, DVLConfig, GNSSConfig, IMUConfig
 from encircle.world.spill import SpillFieldConfig
 from encircle.world.wind import GustConfig
 
@@ -60,7 +60,13 @@ def plugin_field(default: str, description: str) -> Any:
 class SimulationSpec(Section):
     physics_hz: float = Field(100.0, gt=0, le=10000, description="physics integration rate [Hz]")
     record_hz: float = Field(10.0, gt=0, description="rate of the recorded time series [Hz]")
-    sensor_noise: bool = Field(True, description="add sensor noise (off: ideal navigation)")
+    sensor_noise: bool = Field(True, description="add sensor noise (off: perfect navigation)")
+    navigation: Literal["ideal", "realistic"] = Field(
+        "realistic",
+        description="slow sensor errors where a sensor field is null: 'realistic' (GNSS "
+        "Gauss-Markov bias, AHRS heading bias, DVL scale and bias, barometer drift, camera mount "
+        "misalignment; vehicles/sensors.py REALISTIC) or 'ideal' (white noise only, the paper's)",
+    )
     convergence_threshold_m: float = Field(
         1.0, gt=0, description="path-following error below which a vehicle counts as converged [m]"
     )
@@ -207,6 +213,7 @@ class QuadSensorsSpec(Section):
     gnss: GNSSConfig = Field(default_factory=lambda: GNSSConfig(position_std_m=0.1))
     imu: IMUConfig = Field(default_factory=IMUConfig)
     ahrs: AHRSConfig = Field(default_factory=lambda: AHRSConfig(rate_hz=50.0, angle_std_deg=0.2))
+    baro: BaroConfig = Field(default_factory=BaroConfig, description="barometric altimeter")
 
 
 class QuadRatesSpec(Section):
@@ -217,6 +224,13 @@ class CameraSpec(CameraConfig):
     """The drone's fixed camera (paper sec. 7, eq. 71) and how the simulation renders it."""
 
     render: RenderConfig = Field(default_factory=RenderConfig)
+    misalignment_deg: float | None = Field(
+        None,
+        ge=0,
+        le=10,
+        description="std of the true mount's pitch error against the calibrated mount, drawn once "
+        "per run [deg] (the planner uses the calibrated one); null: the navigation profile",
+    )
 
 
 class QuadrotorSpec(Section):

@@ -63,11 +63,12 @@ class EncirclingMission:
         self.drone_spec: QuadrotorSpec = next(
             v for v in sc.vehicles if isinstance(v, QuadrotorSpec)
         )  # the vehicle with the camera
-        self.camera = Camera.from_config(self.drone_spec.camera)
+        self.camera = Camera.from_config(self.drone_spec.camera)  # the calibrated camera
+        sensor_camera = self._true_camera(sc)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 7919]))
         min_area = int(self.drone_spec.detector.params.get("min_area_px", 30))
         self.camera_sensor = CameraSensor(
-            self.camera, rng, self.drone_spec.camera.render, min_area_px=min_area
+            sensor_camera, rng, self.drone_spec.camera.render, min_area_px=min_area
         )
         hz = sc.simulation.physics_hz
         self.physics_hz = hz
@@ -82,6 +83,23 @@ class EncirclingMission:
         self._update_boundary(0.0)
 
     # -- wiring ----------------------------------------------------------------------------
+    def _true_camera(self, sc: Scenario) -> Camera:
+        """The camera as mounted: its pitch off the calibrated one by a misalignment drawn once
+        per run (from its own seeded stream); the planner keeps the calibrated camera."""
+        from encircle.vehicles.sensors import PROFILES
+
+        spec = self.drone_spec.camera
+        std = spec.misalignment_deg
+        if std is None:
+            std = PROFILES[sc.simulation.navigation].camera_misalignment_deg
+        if not std > 0 or not sc.simulation.sensor_noise:
+            return self.camera
+        rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 50471]))
+        pitch = float(np.clip(spec.mount.pitch_deg + rng.normal(0.0, std), -90.0, 90.0))
+        mount = spec.mount.model_copy(update={"pitch_deg": pitch})
+        self.misalignment_deg = pitch - spec.mount.pitch_deg
+        return Camera(spec.intrinsics, mount)
+
     def reference(self) -> Path:
         return self._reference
 

@@ -35,7 +35,16 @@ from encircle.sim.clock import period
 from encircle.sim.context import Environment, TickContext
 from encircle.vehicles.asv import ASVState
 from encircle.vehicles.quadrotor import QuadrotorState
-from encircle.vehicles.sensors import AHRS, DVL, IMU, GNSSReceiver
+from encircle.vehicles.sensors import (
+    AHRS,
+    DVL,
+    IDEAL,
+    IMU,
+    PROFILES,
+    Barometer,
+    GNSSReceiver,
+    SharedGaussMarkov,
+)
 from encircle.world.wind import drag_acceleration
 
 log = logging.getLogger(__name__)
@@ -288,8 +297,12 @@ class ASVAgent(VehicleAgent):
         noise: bool,
         agent_id: int = 0,
         formation: FormationConfig | None = None,
+        navigation: str = "ideal",
+        gnss_common: SharedGaussMarkov | None = None,
     ) -> None:
         self._init_common(spec, reference, profile, agent_id, formation)
+        nav = PROFILES[navigation]
+        slow = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # type: ignore[attr-defined]
         pos, psi = initial_pose(self.path, spec.initial)
         state = ASVState(x=float(pos[0]), y=float(pos[1]), psi=psi)
         dt = 1.0 / physics_hz
@@ -313,9 +326,9 @@ class ASVAgent(VehicleAgent):
             gamma0=spec.initial.gamma,
         )
         sensors = spec.sensors
-        self.gnss = GNSSReceiver(sensors.gnss, rng, noise)
-        self.dvl_sensor = DVL(sensors.dvl, rng, noise)
-        self.ahrs = AHRS(sensors.ahrs, rng, noise)
+        self.gnss = GNSSReceiver(sensors.gnss, rng, noise, nav, slow, gnss_common)
+        self.dvl_sensor = DVL(sensors.dvl, rng, noise, nav, slow)
+        self.ahrs = AHRS(sensors.ahrs, rng, noise, nav, slow)
         self.p_ctrl = period(physics_hz, spec.rates.control_hz)
         self.p_inner = period(physics_hz, spec.rates.inner_loop_hz)
         self.p_gnss = period(physics_hz, sensors.gnss.rate_hz)
@@ -341,7 +354,8 @@ class ASVAgent(VehicleAgent):
     def _sample_sensors(self, k: int) -> None:
         s = self.model.state
         if k % self.p_gnss == 0:
-            fix = self.gnss_filter(k * self.dt, self.gnss.position((s.x, s.y)))
+            t = k * self.dt
+            fix = self.gnss_filter(t, self.gnss.position((s.x, s.y), t))
             self.fix = np.full(2, np.nan) if fix is None else fix  # an outage: dead-reckon
         if k % self.p_dvl == 0:
             self.dvl = self.dvl_sensor.velocity((s.u, s.v))
@@ -430,8 +444,12 @@ class QuadrotorAgent(VehicleAgent):
         noise: bool,
         agent_id: int = 0,
         formation: FormationConfig | None = None,
+        navigation: str = "ideal",
+        gnss_common: SharedGaussMarkov | None = None,
     ) -> None:
         self._init_common(spec, reference, profile, agent_id, formation)
+        nav = PROFILES[navigation]
+        slow = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # type: ignore[attr-defined]
         elevated = self.path
         assert isinstance(elevated, Elevated)
         pos, psi = initial_pose(elevated.planar, spec.initial)
@@ -457,9 +475,13 @@ class QuadrotorAgent(VehicleAgent):
         self.p_gnss = period(physics_hz, spec.sensors.gnss.rate_hz)
         self.dt_ctrl = self.p_ctrl * dt
         sensors = spec.sensors
-        self.gnss = GNSSReceiver(sensors.gnss, rng, noise)
+        self.gnss = GNSSReceiver(sensors.gnss, rng, noise, nav, slow, gnss_common)
         self.imu = IMU(sensors.imu, rng, noise)
-        self.ahrs = AHRS(sensors.ahrs, rng, noise)
+        self.ahrs = AHRS(sensors.ahrs, rng, noise, nav, slow)
+        self.baro = Barometer(sensors.baro, rng, noise, nav, slow)
+        self._use_baro = nav is not IDEAL  # ideal: GNSS height alone, as before
+        self.p_baro = period(physics_hz, sensors.baro.rate_hz)
+        self.baro_altitude = float(state.position[2])
         self.nav = NavigationFilter(
             self.gnss.position(state.position),
             np.zeros(3),
@@ -467,6 +489,19 @@ class QuadrotorAgent(VehicleAgent):
             sensors.gnss.position_std_m,
             sensors.gnss.velocity_std_mps,
         )
+
+    def _fuse_height(self, fix: np.ndarray) -> np.ndarray:
+        """The fix's height fused with the barometer's, weighted by the inverse of each one's
+        error variance (white noise plus its slow error), as an EKF with both height sources."""
+        g, b = self.gnss, self.baro
+        var_g = g.config.position_std_m**2 + g._vertical.std**2
+        var_b = b.config.noise_std_m**2 + b._drift.std**2
+        if not (var_g + var_b > 0):
+            return fix
+        w = var_g / (var_g + var_b) if var_b > 0 else 1.0
+        out = np.array(fix, dtype=float)
+        out[2] = w * self.baro_altitude + (1.0 - w) * fix[2]
+        return out
 
     def _own_path(self, reference: Path) -> Path:
         planar = FormationPath(reference, (self.spec.mu[0], self.spec.mu[1], 0.0))
@@ -483,8 +518,12 @@ class QuadrotorAgent(VehicleAgent):
         s = self.model.state
         if k % self.p_ctrl == 0:
             self.nav.predict(self.imu.acceleration(self.model.acceleration()), self.dt_ctrl)
+        if self._use_baro and k % self.p_baro == 0:
+            self.baro_altitude = self.baro.altitude(float(s.position[2]))
         if k % self.p_gnss == 0:
-            fix = self.gnss_filter(t, self.gnss.position(s.position))
+            fix = self.gnss_filter(t, self.gnss.position(s.position, t))
+            if fix is not None and self._use_baro:
+                fix = self._fuse_height(fix)
             vel = self.gnss.velocity(s.velocity)
             self.nav.correct(fix, None if fix is None else vel)
         if k % self.p_ctrl == 0:

@@ -38,6 +38,7 @@ from encircle.sim.agents import AGENTS, VehicleAgent
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, NullNetwork, TickContext
 from encircle.sim.faults import FaultInjector
+from encircle.vehicles.sensors import SharedGaussMarkov
 
 log = logging.getLogger(__name__)
 
@@ -74,6 +75,10 @@ class Simulation:
         self.reference = self.mission.reference()
         self.profile = SpeedProfile(self.reference, scenario.mission.speed_mps)
         seeds = np.random.SeedSequence(scenario.seed).spawn(len(scenario.vehicles) + 1)
+        # the part of the GNSS error every receiver of the team shares (its own stream)
+        common = SharedGaussMarkov(
+            300.0, 3, np.random.default_rng(np.random.SeedSequence([scenario.seed, 77017]))
+        )
         self.agents: list[VehicleAgent] = [
             AGENTS[spec.kind](
                 spec,
@@ -84,6 +89,8 @@ class Simulation:
                 sim.sensor_noise,
                 agent_id=i,
                 formation=scenario.mission.formation,
+                navigation=sim.navigation,
+                gnss_common=common,
             )
             for i, (spec, seed) in enumerate(zip(scenario.vehicles, seeds, strict=False))
         ]

@@ -1,18 +1,67 @@
-"""Navigation sensors with white Gaussian noise at configurable rates (defaults: docs/reference.md).
+"""Navigation sensors: white noise, and slowly varying errors (biases) that filters cannot average
+away, at configurable rates (white-noise defaults: docs/reference.md).
 
-Each sensor only adds noise to the true value it is given; *when* it samples is decided by the
+Each sensor only spoils the true value it is given; *when* it samples is decided by the
 simulator from ``rate_hz``. Noise comes from the ``numpy.random.Generator`` the caller passes, so a
 seeded simulation is deterministic.
+
+The slow errors are first-order Gauss-Markov processes (exact discretisation) or constants drawn
+once per run. A field left ``null`` takes its value from the navigation profile
+(``simulation.navigation``): ``ideal`` (none: the paper's setting) or ``realistic``, whose
+figures and sources are in :data:`REALISTIC`.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from pydantic import Field
 
 from encircle.schema import Settings
+
+
+@dataclass(frozen=True)
+class NavigationProfile:
+    """The slow sensor errors of a navigation profile (used where a sensor field is null)."""
+
+    gnss_bias_std_m: float = 0.0
+    gnss_bias_vertical_std_m: float = 0.0
+    gnss_common_share: float = 0.0
+    heading_bias_std_deg: float = 0.0
+    dvl_scale_std: float = 0.0
+    dvl_bias_std_mps: float = 0.0
+    baro_drift_std_m: float = 0.0
+    camera_misalignment_deg: float = 0.0
+
+
+IDEAL = NavigationProfile()
+#: consumer-grade figures. GNSS: SBAS-aided single-frequency receivers (u-blox NEO-M8 data sheet,
+#: UBX-15031086: 2.0 m CEP with SBAS) leave a horizontal error of 0.5-1 m sigma that is correlated
+#: over minutes (Misra & Enge, "Global Positioning System", 2nd ed., ch. 5), vertical about twice.
+#: Receivers a few hundred metres apart see the same satellites through the same atmosphere, so
+#: most of that error is common to the team (differential GNSS works for that reason: Misra &
+#: Enge ch. 7); 75 % of the variance is shared here, the rest (multipath, receiver) is each one's.
+#: Heading: a magnetic AHRS's 1-2 deg (VectorNav VN-100 data sheet: 2.0 deg RMS magnetic heading).
+#: DVL: 0.5 % scale and 5 mm/s bias (Teledyne Wayfinder data sheet: +-1.15 % +-1 mm/s long-term).
+#: Barometer: 0.5 m of slow drift (Bosch BMP388 data sheet: +-0.08 hPa relative accuracy, 0.66 m,
+#: and 0.75 Pa/K temperature drift). Camera mount: 0.5 deg of pitch left after calibration.
+REALISTIC = NavigationProfile(
+    gnss_bias_std_m=0.7,
+    gnss_bias_vertical_std_m=1.4,
+    gnss_common_share=0.75,
+    heading_bias_std_deg=1.5,
+    dvl_scale_std=0.005,
+    dvl_bias_std_mps=0.005,
+    baro_drift_std_m=0.5,
+    camera_misalignment_deg=0.5,
+)
+PROFILES = {"ideal": IDEAL, "realistic": REALISTIC}
+
+
+def _or(value: float | None, default: float) -> float:
+    return default if value is None else float(value)
 
 
 class GNSSConfig(Settings):
@@ -21,6 +70,22 @@ class GNSSConfig(Settings):
         math.sqrt(0.03), ge=0, description="horizontal and vertical std [m] (lab: 0.03 m^2)"
     )
     velocity_std_mps: float = Field(0.05, ge=0, description="velocity std [m/s]")
+    bias_std_m: float | None = Field(
+        None, ge=0, description="horizontal Gauss-Markov bias std per axis [m]; null: profile"
+    )
+    bias_vertical_std_m: float | None = Field(
+        None, ge=0, description="vertical Gauss-Markov bias std [m]; null: profile"
+    )
+    bias_correlation_s: float = Field(
+        300.0, gt=0, description="correlation time of the bias [s] (minutes)"
+    )
+    common_share: float | None = Field(
+        None,
+        ge=0,
+        le=1,
+        description="share of the bias variance common to every receiver of the team (same "
+        "satellites, same atmosphere) [-]; null: profile",
+    )
 
 
 class DVLConfig(Settings):
@@ -28,11 +93,34 @@ class DVLConfig(Settings):
     velocity_std_mps: float = Field(
         0.02, ge=0, description="std of the body velocity relative to the water [m/s]"
     )
+    scale_std: float | None = Field(
+        None, ge=0, description="std of the scale error, drawn once per run [-]; null: profile"
+    )
+    bias_std_mps: float | None = Field(
+        None, ge=0, description="std of the bias per axis, drawn once per run [m/s]; null: profile"
+    )
 
 
 class AHRSConfig(Settings):
     rate_hz: float = Field(5.0, gt=0, description="sample rate [Hz] (lab ASV: 5 Hz)")
     angle_std_deg: float = Field(0.3, ge=0, description="roll, pitch and yaw std [deg]")
+    heading_bias_std_deg: float | None = Field(
+        None, ge=0, description="heading Gauss-Markov bias std [deg]; null: profile"
+    )
+    heading_bias_correlation_s: float = Field(
+        600.0, gt=0, description="correlation time of the heading bias [s]"
+    )
+
+
+class BaroConfig(Settings):
+    """The drone's barometric altimeter (fused with GNSS height by its filter)."""
+
+    rate_hz: float = Field(10.0, gt=0, description="sample rate [Hz]")
+    noise_std_m: float = Field(0.1, ge=0, description="white noise std [m]")
+    drift_std_m: float | None = Field(
+        None, ge=0, description="Gauss-Markov drift std [m]; null: profile"
+    )
+    drift_correlation_s: float = Field(600.0, gt=0, description="correlation time of the drift [s]")
 
 
 class IMUConfig(Settings):
@@ -47,43 +135,160 @@ def noisy(value, std: float, rng: np.random.Generator, enabled: bool = True) -> 
     return value + rng.normal(0.0, std, size=value.shape)
 
 
-class Sensor:
-    """A sensor's noise source: the true value in, what the sensor reports out."""
+class GaussMarkov:
+    """A first-order Gauss-Markov process of stationary std ``std`` and correlation time
+    ``tau_s`` per component (exact discretisation); zero, and no draws, when ``std`` is 0."""
 
-    def __init__(self, config, rng: np.random.Generator, enabled: bool = True) -> None:
+    def __init__(self, std: float, tau_s: float, size: int, rng: np.random.Generator) -> None:
+        self.std, self.tau_s, self.rng = float(std), float(tau_s), rng
+        self.value = rng.normal(0.0, self.std, size) if self.std > 0 else np.zeros(size)
+
+    def step(self, dt: float) -> np.ndarray:
+        if self.std > 0 and dt > 0:
+            a = math.exp(-dt / self.tau_s)
+            noise = self.rng.normal(0.0, 1.0, self.value.shape)
+            self.value = a * self.value + self.std * math.sqrt(1.0 - a * a) * noise
+        return self.value
+
+
+class SharedGaussMarkov:
+    """A Gauss-Markov process of unit std shared by several sensors: advanced to the time asked
+    for, so that every receiver sees the same value at the same time, whoever asks first."""
+
+    def __init__(self, tau_s: float, size: int, rng: np.random.Generator) -> None:
+        self._process = GaussMarkov(1.0, tau_s, size, rng)
+        self._t = 0.0
+
+    def at(self, t: float) -> np.ndarray:
+        if t > self._t:
+            self._process.step(t - self._t)
+            self._t = t
+        return self._process.value
+
+
+class Sensor:
+    """A sensor's error source: the true value in, what the sensor reports out."""
+
+    def __init__(
+        self,
+        config,
+        rng: np.random.Generator,
+        enabled: bool = True,
+        profile: NavigationProfile = IDEAL,
+        slow_rng: np.random.Generator | None = None,
+    ) -> None:
         self.config = config
-        self.rng = rng
+        self.rng = rng  # white noise
+        self.slow_rng = rng if slow_rng is None else slow_rng  # biases: their own stream
         self.enabled = enabled
+        self.profile = profile
 
 
 class GNSSReceiver(Sensor):
-    """Position (and velocity) fixes with white noise (``GNSSConfig``)."""
+    """Position (and velocity) fixes: white noise plus a Gauss-Markov bias (``GNSSConfig``)."""
 
     config: GNSSConfig
 
-    def position(self, truth) -> np.ndarray:
-        return noisy(truth, self.config.position_std_m, self.rng, self.enabled)
+    def __init__(
+        self, config, rng, enabled=True, profile=IDEAL, slow_rng=None, common=None
+    ) -> None:
+        super().__init__(config, rng, enabled, profile, slow_rng)
+        c, on = config, enabled
+        horizontal = _or(c.bias_std_m, profile.gnss_bias_std_m) if on else 0.0
+        vertical = _or(c.bias_vertical_std_m, profile.gnss_bias_vertical_std_m) if on else 0.0
+        share = _or(c.common_share, profile.gnss_common_share) if common is not None else 0.0
+        # the common part's std per axis [east, north, up]; the receiver's own part the rest
+        self._common_std = np.sqrt(share) * np.array([horizontal, horizontal, vertical])
+        own = math.sqrt(1.0 - share)
+        self._common = common
+        self._horizontal = GaussMarkov(own * horizontal, c.bias_correlation_s, 2, self.slow_rng)
+        self._vertical = GaussMarkov(own * vertical, c.bias_correlation_s, 1, self.slow_rng)
+        self._t = 0.0
+
+    @property
+    def bias(self) -> np.ndarray:
+        """The current bias [east, north, up] [m] (for tests and metrics only)."""
+        own = np.concatenate((self._horizontal.value, self._vertical.value))
+        if self._common is None or not self._common_std.any():
+            return own
+        return own + self._common_std * self._common.at(self._t)
+
+    def position(self, truth, t: float | None = None) -> np.ndarray:
+        """A fix of a 2-D or 3-D position at time ``t``; the bias moves on by one sample."""
+        dt = 1.0 / self.config.rate_hz
+        self._t = self._t + dt if t is None else float(t)
+        self._horizontal.step(dt)
+        self._vertical.step(dt)
+        fix = noisy(truth, self.config.position_std_m, self.rng, self.enabled)
+        bias = self.bias
+        fix[:2] += bias[:2]
+        if fix.shape[0] > 2:
+            fix[2] += bias[2]
+        return fix
 
     def velocity(self, truth) -> np.ndarray:
         return noisy(truth, self.config.velocity_std_mps, self.rng, self.enabled)
 
 
 class DVL(Sensor):
-    """Velocity relative to the water in the body frame (``DVLConfig``)."""
+    """Velocity relative to the water in the body frame, with a scale error and a bias drawn
+    once per run (``DVLConfig``)."""
 
     config: DVLConfig
 
+    def __init__(self, config, rng, enabled=True, profile=IDEAL, slow_rng=None) -> None:
+        super().__init__(config, rng, enabled, profile, slow_rng)
+        scale = _or(config.scale_std, profile.dvl_scale_std) if enabled else 0.0
+        bias = _or(config.bias_std_mps, profile.dvl_bias_std_mps) if enabled else 0.0
+        self.scale = 1.0 + (self.slow_rng.normal(0.0, scale) if scale > 0 else 0.0)
+        self.bias = self.slow_rng.normal(0.0, bias, 2) if bias > 0 else np.zeros(2)
+
     def velocity(self, truth) -> np.ndarray:
-        return noisy(truth, self.config.velocity_std_mps, self.rng, self.enabled)
+        v = noisy(truth, self.config.velocity_std_mps, self.rng, self.enabled)
+        return self.scale * v + self.bias[: v.shape[0]]
 
 
 class AHRS(Sensor):
-    """Attitude (or heading alone) with white noise (``AHRSConfig``)."""
+    """Attitude (or heading alone): white noise plus a Gauss-Markov heading bias."""
 
     config: AHRSConfig
 
+    def __init__(self, config, rng, enabled=True, profile=IDEAL, slow_rng=None) -> None:
+        super().__init__(config, rng, enabled, profile, slow_rng)
+        std = _or(config.heading_bias_std_deg, profile.heading_bias_std_deg) if enabled else 0.0
+        self._bias = GaussMarkov(
+            math.radians(std), config.heading_bias_correlation_s, 1, self.slow_rng
+        )
+
+    @property
+    def heading_bias(self) -> float:
+        return float(self._bias.value[0])
+
     def angles(self, truth):
-        return noisy(truth, math.radians(self.config.angle_std_deg), self.rng, self.enabled)
+        """Heading alone (a float) or (roll, pitch, yaw); the yaw carries the bias."""
+        self._bias.step(1.0 / self.config.rate_hz)
+        out = noisy(truth, math.radians(self.config.angle_std_deg), self.rng, self.enabled)
+        if out.ndim == 0:
+            return out + self._bias.value[0]
+        out[-1] += self._bias.value[0]
+        return out
+
+
+class Barometer(Sensor):
+    """Altitude above the sea: white noise plus a slow Gauss-Markov drift (``BaroConfig``)."""
+
+    config: BaroConfig
+
+    def __init__(self, config, rng, enabled=True, profile=IDEAL, slow_rng=None) -> None:
+        super().__init__(config, rng, enabled, profile, slow_rng)
+        std = _or(config.drift_std_m, profile.baro_drift_std_m) if enabled else 0.0
+        self._drift = GaussMarkov(std, config.drift_correlation_s, 1, self.slow_rng)
+
+    def altitude(self, truth: float) -> float:
+        self._drift.step(1.0 / self.config.rate_hz)
+        return float(noisy(truth, self.config.noise_std_m, self.rng, self.enabled)) + float(
+            self._drift.value[0]
+        )
 
 
 class IMU(Sensor):

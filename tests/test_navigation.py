@@ -1,0 +1,173 @@
+"""Navigation errors (issue 12): Gauss-Markov biases with the statistics asked for, a team's
+shared GNSS error, and the tests that would catch a ground-truth leak: a known navigation bias
+moves the planner's point cloud by what the camera geometry predicts, and the camera model
+agrees with pixels computed by hand."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from encircle.config.loading import load_scenario
+from encircle.perception.camera import Camera, CameraPose, Intrinsics, Mount
+from encircle.sim.engine import Simulation
+from encircle.vehicles.sensors import (
+    AHRS,
+    IDEAL,
+    REALISTIC,
+    AHRSConfig,
+    GaussMarkov,
+    GNSSConfig,
+    GNSSReceiver,
+    SharedGaussMarkov,
+)
+
+PAPER = Intrinsics(width_px=640, height_px=480, fx=381.4, fy=381.4, cx=320.5, cy=240.5)
+
+
+def test_gauss_markov_has_its_std_and_correlation_time():
+    """Over 4,000 independent processes: std 0.7 and correlation exp(-1) one tau apart."""
+    rng = np.random.default_rng(1)
+    n, tau = 4000, 300.0
+    procs = [GaussMarkov(0.7, tau, 1, rng) for _ in range(n)]
+    start = np.array([p.value[0] for p in procs])
+    for _ in range(30):  # 30 steps of 10 s = one tau
+        for p in procs:
+            p.step(10.0)
+    later = np.array([p.value[0] for p in procs])
+    assert start.std() == pytest.approx(0.7, rel=0.04) and later.std() == pytest.approx(
+        0.7, rel=0.04
+    )
+    assert np.corrcoef(start, later)[0, 1] == pytest.approx(math.exp(-1.0), abs=0.04)
+
+
+def test_gnss_bias_is_shared_by_the_team_in_the_profile_share():
+    """Two receivers on one common process: bias correlation = the common share (0.75)."""
+    a_bias, b_bias = [], []
+    for seed in range(600):
+        common = SharedGaussMarkov(300.0, 3, np.random.default_rng([seed, 1]))
+        cfg = GNSSConfig()
+        a = GNSSReceiver(cfg, np.random.default_rng([seed, 2]), True, REALISTIC, None, common)
+        b = GNSSReceiver(cfg, np.random.default_rng([seed, 3]), True, REALISTIC, None, common)
+        a.position(np.zeros(3), 10.0)
+        b.position(np.zeros(3), 10.0)
+        a_bias.append(a.bias)
+        b_bias.append(b.bias)
+    a_bias, b_bias = np.array(a_bias), np.array(b_bias)
+    assert a_bias[:, 0].std() == pytest.approx(0.7, rel=0.1)
+    assert a_bias[:, 2].std() == pytest.approx(1.4, rel=0.1)
+    assert np.corrcoef(a_bias[:, 0], b_bias[:, 0])[0, 1] == pytest.approx(0.75, abs=0.06)
+
+
+def test_the_ideal_profile_has_no_slow_error_and_draws_nothing_for_it():
+    rng = np.random.default_rng(5)
+    gnss = GNSSReceiver(GNSSConfig(), rng, True, IDEAL)
+    ahrs = AHRS(AHRSConfig(), rng, True, IDEAL)
+    state = rng.bit_generator.state
+    assert not gnss.bias.any() and ahrs.heading_bias == 0.0
+    assert rng.bit_generator.state == state
+
+
+def test_realistic_is_the_default_and_reaches_every_sensor():
+    sim = Simulation(load_scenario("paper-encircle", duration_s=1.0))
+    quad, asv = sim.agents
+    assert quad.gnss.profile is REALISTIC and asv.dvl_sensor.profile is REALISTIC
+    assert quad._use_baro and abs(asv.dvl_sensor.scale - 1.0) > 0
+    ideal = Simulation(load_scenario("paper-encircle", ["simulation.navigation=ideal"], 1.0))
+    assert not ideal.agents[1].gnss.bias.any() and ideal.agents[1].dvl_sensor.scale == 1.0
+
+
+# -- a known navigation bias moves the point cloud by what the geometry predicts -----------------
+
+
+def _paper_camera() -> Camera:
+    return Camera(PAPER, Mount(offset_m=(0.0, 0.0, -0.021), pitch_deg=-45.0))
+
+
+def _ground_ring(centre, radius, n=64) -> np.ndarray:
+    th = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack((centre[0] + radius * np.cos(th), centre[1] + radius * np.sin(th)))
+
+
+def test_a_horizontal_navigation_bias_shifts_the_point_cloud_by_the_bias():
+    camera = _paper_camera()
+    true = CameraPose((0.0, 0.0, 30.0), 0.0, 0.0, 0.3)
+    ring = _ground_ring((30.0, 10.0), 8.0)
+    pixels, seen = camera.world_to_pixel(np.column_stack((ring, np.zeros(len(ring)))), true)
+    assert seen.sum() > 40
+    believed = CameraPose((2.0, 0.0, 30.0), 0.0, 0.0, 0.3)  # the estimate is 2 m east
+    points, _ = camera.pixel_to_plane(pixels[seen], believed)
+    assert points - ring[seen] == pytest.approx(np.tile([2.0, 0.0], (seen.sum(), 1)), abs=1e-9)
+
+
+def test_an_altitude_bias_scales_the_point_cloud_about_the_nadir():
+    """Similar triangles: believing h + 3 instead of h puts a point seen d from the nadir at
+    d (h + 3) / h (the camera's 21 mm below the centre of mass scales with it)."""
+    camera = Camera(PAPER, Mount(offset_m=(0.0, 0.0, 0.0), pitch_deg=-45.0))
+    true = CameraPose((5.0, -3.0, 30.0), 0.0, 0.0, -0.4)
+    ring = _ground_ring((30.0, -15.0), 6.0)
+    pixels, seen = camera.world_to_pixel(np.column_stack((ring, np.zeros(len(ring)))), true)
+    believed = CameraPose((5.0, -3.0, 33.0), 0.0, 0.0, -0.4)
+    points, _ = camera.pixel_to_plane(pixels[seen], believed)
+    nadir = np.array([5.0, -3.0])
+    expected = nadir + (ring[seen] - nadir) * 33.0 / 30.0
+    assert points == pytest.approx(expected, abs=1e-9)
+
+
+def test_a_biased_drone_tracks_the_true_boundary_and_its_vessel_carries_the_bias():
+    """End to end, the test that catches a ground-truth leak: the drone's GNSS carries a
+    constant 2 m east error, the vessel's does not. The drone sees the boundary relative to
+    itself and plans in its own (biased) frame, so it still flies on the true boundary; the
+    path it shares is 2 m east of the truth, and the vessel, navigating in the true frame,
+    follows it there: its signed distance to the boundary moves by 2 m x |n_east|, whose
+    median round a circle is 2 m x 0.71 = 1.4 m (less on an elongated spill). If the planner used the true pose,
+    the drone would fly 2 m off and the vessel would not move."""
+    base = ["outputs.animation=false", "simulation.navigation=ideal"]
+    jump = "faults=[{kind: gnss_jump, vehicle: iris, offset_m: [2.0, 0.0]}]"
+    signed = {}
+    for label, extra in (("plain", []), ("biased", [jump])):
+        result = Simulation(load_scenario("paper-encircle", [*base, *extra], 150.0)).run()
+        rec = result.encircling
+        assert rec is not None and rec.detected_at_s is not None
+        late = result.series["iris"]["t"] > rec.detected_at_s + 60.0
+        signed[label] = {n: np.asarray(rec.signed_distance[n])[late] for n in ("iris", "medusa")}
+    # measured: 0.06 m and 0.08 m
+    assert np.median(np.abs(signed["plain"]["iris"])) < 0.15
+    assert np.median(np.abs(signed["biased"]["iris"])) < 0.15  # on the boundary all the same
+    n = min(len(signed["plain"]["medusa"]), len(signed["biased"]["medusa"]))
+    moved = np.abs(signed["biased"]["medusa"][:n] - signed["plain"]["medusa"][:n])
+    assert 0.75 < np.median(moved) < 1.3  # measured 0.94 m on this 60 x 40 m creased spill
+
+
+# -- the camera model against pixels computed by hand --------------------------------------------
+
+
+def test_a_circle_seen_from_straight_above_matches_pixels_computed_by_hand():
+    """Camera looking straight down from h = 20 m, yaw 0 (body x east): image right is body
+    right (south), image down is body backward (west), so a ground point (E, N) relative to the
+    drone is at u = cx - fx N / h, v = cy - fy E / h. A 5 m circle: a 95.35 px circle."""
+    camera = Camera(PAPER, Mount(offset_m=(0.0, 0.0, 0.0), pitch_deg=-90.0))
+    pose = CameraPose((10.0, 4.0, 20.0), 0.0, 0.0, 0.0)
+    ring = _ground_ring((10.0, 4.0), 5.0, 36)
+    e, n = ring[:, 0] - 10.0, ring[:, 1] - 4.0
+    by_hand = np.column_stack((320.5 - 381.4 * n / 20.0, 240.5 - 381.4 * e / 20.0))
+    pixels, seen = camera.world_to_pixel(np.column_stack((ring, np.zeros(36))), pose)
+    assert seen.all() and pixels == pytest.approx(by_hand, abs=1e-9)
+    assert np.hypot(*(by_hand - [320.5, 240.5]).T) == pytest.approx(np.full(36, 95.35), abs=1e-9)
+    back, keep = camera.pixel_to_plane(by_hand, pose)
+    assert keep.all() and back == pytest.approx(ring, abs=1e-9)
+
+
+def test_the_optical_axis_meets_the_sea_where_trigonometry_says():
+    """Pitched -45 deg at h = 30 m (mount at the centre): the principal point sees the sea
+    30 m ahead along the heading; the image's bottom row, 45 + 32.2 deg down, 30/tan(77.2 deg)."""
+    camera = Camera(PAPER, Mount(offset_m=(0.0, 0.0, 0.0), pitch_deg=-45.0))
+    yaw = math.radians(30.0)
+    pose = CameraPose((0.0, 0.0, 30.0), 0.0, 0.0, yaw)
+    centre, _ = camera.pixel_to_plane([[320.5, 240.5]], pose)
+    assert centre[0] == pytest.approx([30.0 * math.cos(yaw), 30.0 * math.sin(yaw)], abs=1e-9)
+    half_fov = math.atan((479.0 - 240.5) / 381.4)  # to the bottom row's centre
+    bottom, _ = camera.pixel_to_plane([[320.5, 479.0]], pose)
+    assert np.hypot(*bottom[0]) == pytest.approx(30.0 / math.tan(math.pi / 4 + half_fov), abs=1e-9)
