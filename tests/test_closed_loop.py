@@ -12,6 +12,7 @@ def _asv(model: str, noise: bool, duration: float = 210.0):
     data = sc.model_dump()
     data["vehicles"][0]["model"] = model
     data["simulation"]["sensor_noise"] = noise
+    data["simulation"]["navigation"] = "ideal"  # the paper's laws, the paper's white noise
     data["duration_s"] = duration
     return Simulation(type(sc).model_validate(data)).run()
 
@@ -50,6 +51,7 @@ def test_quadrotor_converges_with_a_constant_disturbance():
     data = sc.model_dump()
     data["duration_s"] = 60.0
     data["world"]["gusts"] = {"intensity": 0.0, "min_std_mps": 0.0}
+    data["simulation"]["navigation"] = "ideal"  # the paper's laws, the paper's white noise
     sim = Simulation(type(sc).model_validate(data))
     s = sim.run().series["iris"]
     late = s["t"] >= 20.0

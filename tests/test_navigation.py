@@ -122,8 +122,8 @@ def test_a_biased_drone_tracks_the_true_boundary_and_its_vessel_carries_the_bias
     itself and plans in its own (biased) frame, so it still flies on the true boundary; the
     path it shares is 2 m east of the truth, and the vessel, navigating in the true frame,
     follows it there: its signed distance to the boundary moves by 2 m x |n_east|, whose
-    median round a circle is 2 m x 0.71 = 1.4 m (less on an elongated spill). If the planner used the true pose,
-    the drone would fly 2 m off and the vessel would not move."""
+    median round a circle is 2 m x 0.71 = 1.4 m (less on an elongated spill). If the planner
+    used the true pose, the drone would fly 2 m off and the vessel would not move."""
     base = ["outputs.animation=false", "simulation.navigation=ideal"]
     jump = "faults=[{kind: gnss_jump, vehicle: iris, offset_m: [2.0, 0.0]}]"
     signed = {}

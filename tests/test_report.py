@@ -23,6 +23,8 @@ def test_report_and_compare(tmp_path):
                 "--out",
                 str(tmp_path / f"r{seed}"),
                 "-q",
+                "--set",
+                "simulation.navigation=ideal",  # so the team converges (a headline row)
             ],
         )
         assert res.exit_code == 0, res.output

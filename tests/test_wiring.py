@@ -93,6 +93,7 @@ def _set(data: dict, path: tuple, value: Any) -> None:
 # -- values to try ---------------------------------------------------------------------------
 SPECIAL: dict[tuple, list] = {
     ("mission", "kind"): ["follow"],
+    ("simulation", "navigation"): ["ideal"],
     ("mission", "path"): [{"type": "circle", "center": [3.0, 4.0], "radius_m": 70.0}],
     ("mission", "spill_side"): ["left"],
     ("world", "origin"): [{"lat": 38.7, "lon": -9.1}],
@@ -183,6 +184,7 @@ SECTIONS = {
     ("vehicles", 0, "sensors", "gnss"): lambda sim: _quad(sim).gnss.config,
     ("vehicles", 0, "sensors", "imu"): lambda sim: _quad(sim).imu.config,
     ("vehicles", 0, "sensors", "ahrs"): lambda sim: _quad(sim).ahrs.config,
+    ("vehicles", 0, "sensors", "baro"): lambda sim: _quad(sim).baro.config,
     ("vehicles", 0, "camera", "intrinsics"): lambda sim: sim.mission.camera.intrinsics,
     ("vehicles", 0, "camera", "mount"): lambda sim: sim.mission.camera.mount,
     ("vehicles", 0, "camera", "render"): lambda sim: sim.mission.camera_sensor.renderer.config,
@@ -253,6 +255,10 @@ for _leaf in (
 #: leaves whose effect is not a value held as given: the observed effect must change
 DIRECT = {
     ("faults",): lambda sim: [f.kind for f in sim.faults.faults],
+    ("simulation", "navigation"): lambda sim: _asv(sim).gnss.profile.gnss_bias_std_m,
+    ("vehicles", 0, "camera", "misalignment_deg"): lambda sim: (
+        sim.mission.camera_sensor.camera.mount.pitch_deg
+    ),
     ("world", "current_gradient"): lambda sim: sim.environment.gradient.tolist(),
     ("world", "origin"): lambda sim: sim.mission.origin,
     ("mission", "kind"): lambda sim: type(sim.mission).__name__,

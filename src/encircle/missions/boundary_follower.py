@@ -184,7 +184,8 @@ class BoundaryFollower:
         path = self.drone.reference
         p, d1 = path.derivatives(gamma_d, 1)
         heading = math.atan2(d1[1], d1[0])
-        ahead = refused.points[(refused.points - p[:2]) @ np.array([d1[0], d1[1]]) > 0]
+        edge = _widest_cluster(refused.points)  # the spill's edge, not a small red patch
+        ahead = edge[(edge - p[:2]) @ np.array([d1[0], d1[1]]) > 0]
         if len(ahead) < cfg.min_points:
             return refused
         d = np.hypot(*(ahead - p[:2]).T)
@@ -303,3 +304,22 @@ class BoundaryFollower:
         path = spline.path()
         g = np.linspace(path.gamma_min, path.gamma_max, per_point * len(spline.control_points))
         return path.position(g)
+
+
+def _widest_cluster(points: np.ndarray, link_m: float = 3.0) -> np.ndarray:
+    """The points of the widest connected group (points within ``link_m`` linked): a frame may
+    hold buoys, debris or glint beside the spill, and their few metres of edge must not be
+    mistaken for the spill's when the drone decides where to head."""
+    if len(points) < 2:
+        return points
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    graph = cKDTree(points).sparse_distance_matrix(
+        cKDTree(points), link_m, output_type="coo_matrix"
+    )
+    n, labels = connected_components(graph, directed=False)
+    if n == 1:
+        return points
+    spans = [float(np.ptp(points[labels == k], axis=0).max()) for k in range(n)]
+    return points[labels == int(np.argmax(spans))]
