@@ -169,3 +169,18 @@ def test_same_seed_same_metrics(tmp_path):
             m.pop(volatile)
         metrics.append(m)
     assert metrics[0] == metrics[1]
+
+
+def test_no_figures_and_no_gif(tmp_path):
+    base = ["run", "paper-encircle", "--duration", "25", "-q"]
+    res = runner.invoke(app, [*base, "--out", str(tmp_path / "a"), "--no-figures"])
+    assert res.exit_code == 0, res.output
+    assert (
+        not list((tmp_path / "a").glob("*.png")) and not (tmp_path / "a" / "mission.gif").exists()
+    )
+    assert (tmp_path / "a" / "metrics.json").exists() and (tmp_path / "a" / "run.mcap").exists()
+    res = runner.invoke(app, [*base, "--out", str(tmp_path / "b"), "--no-gif"])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "b" / "encircling_xy.png").exists()
+    assert not (tmp_path / "b" / "mission.gif").exists()
+    assert not (tmp_path / "b" / "mission.mp4").exists()

@@ -299,6 +299,7 @@ ELSEWHERE = {
     ("outputs", "mcap"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "log_image_every_s"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "animation"): "runner: test_outputs_settings_reach_the_writers",
+    ("outputs", "figures"): "runner: test_cli.py::test_no_figures_and_no_gif",
     ("outputs", "animation_frames"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "time_base"): "the MCAP writer: test_mcap_log.py::test_the_wall_time_base",
     ("outputs", "video"): "the runner: test_encircle_mission.py::test_no_video_when_turned_off",

@@ -131,6 +131,10 @@ def run(
     force: Annotated[
         bool, typer.Option("--force", help="replace a previous run's files in --out")
     ] = False,
+    no_figures: Annotated[
+        bool, typer.Option("--no-figures", help="no PNG figures, GIF or video after the run")
+    ] = False,
+    no_gif: Annotated[bool, typer.Option("--no-gif", help="no GIF or video after the run")] = False,
     live: Annotated[
         bool, typer.Option("--live", help="stream the run to Foxglove/Lichtblick as it goes")
     ] = False,
@@ -147,8 +151,13 @@ def run(
     logging.basicConfig(level=logging.WARNING if quiet else logging.INFO, format="%(message)s")
     for noisy_library in ("matplotlib", "PIL"):
         logging.getLogger(noisy_library).setLevel(logging.WARNING)
+    overrides = list(set_ or [])
+    if no_figures:
+        overrides += ["outputs.figures=false", "outputs.animation=false"]
+    elif no_gif:
+        overrides += ["outputs.animation=false"]
     try:
-        sc = load_scenario(scenario, set_ or [], seed=seed, duration_s=duration, faults=faults)
+        sc = load_scenario(scenario, overrides, seed=seed, duration_s=duration, faults=faults)
         for warning in check_feasibility(sc):
             err_console.print(f"warning: {warning}", style="yellow", soft_wrap=True)
         signals.check()

@@ -59,6 +59,24 @@ def replayable(scenario: Scenario, out: FsPath) -> Scenario:
     return kept
 
 
+def _figures(result: SimulationResult, out: FsPath) -> list[FsPath]:
+    """The PNG figures the run has data for (no coordination figure without a team, no
+    encircling figures without a spill)."""
+    written = [plot_xy(result, out / "xy.png"), plot_errors(result, out / "errors.png")]
+    if result.coordination is not None:
+        written.append(plot_coordination(result, out / "coordination.png"))
+    if result.encircling is not None:
+        from encircle.analysis import encircling_plots as ep
+
+        written.append(ep.plot_encircling_xy(result, out / "encircling_xy.png"))
+        written.append(ep.plot_boundary_distances(result, out / "boundary_distances.png"))
+        written.append(ep.plot_point_clouds(result, out / "point_clouds.png"))
+        frame = ep.save_camera_frame(result, out / "camera_frame.png")
+        if frame is not None:
+            written.append(frame)
+    return written
+
+
 def write_outputs(
     result: SimulationResult,
     metrics: dict,
@@ -88,29 +106,20 @@ def write_outputs(
         )
         os.replace(tmp, csv)
         written.append(csv)
-    say("figures")
-    written.append(plot_xy(result, out / "xy.png"))
-    written.append(plot_errors(result, out / "errors.png"))
-    if result.coordination is not None:
-        written.append(plot_coordination(result, out / "coordination.png"))
-    if result.encircling is not None:
+    outputs = result.scenario.outputs
+    if outputs.figures:
+        say("figures")
+        written += _figures(result, out)
+    if result.encircling is not None and outputs.animation:
         from encircle.analysis import encircling_plots as ep
 
-        written.append(ep.plot_encircling_xy(result, out / "encircling_xy.png"))
-        written.append(ep.plot_boundary_distances(result, out / "boundary_distances.png"))
-        written.append(ep.plot_point_clouds(result, out / "point_clouds.png"))
-        frame = ep.save_camera_frame(result, out / "camera_frame.png")
-        if frame is not None:
-            written.append(frame)
-        if result.scenario.outputs.animation:
-            say("animation")
-            outputs = result.scenario.outputs
-            written += ep.save_animation(
-                result,
-                out / "mission.gif",
-                outputs.animation_frames,
-                out / "mission.mp4" if outputs.video else None,
-            )
+        say("animation")
+        written += ep.save_animation(
+            result,
+            out / "mission.gif",
+            outputs.animation_frames,
+            out / "mission.mp4" if outputs.video else None,
+        )
     say("metrics")  # an interrupted run leaves no metrics
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")

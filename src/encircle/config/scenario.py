@@ -150,6 +150,7 @@ class OutputsSpec(Section):
     log_image_every_s: float = Field(
         5.0, gt=0, description="period of the camera images in the log [s]"
     )
+    figures: bool = Field(True, description="draw the PNG figures after the run")
     animation: bool = Field(True, description="write an animated GIF of the mission")
     animation_frames: int = Field(60, ge=2, le=2000, description="frames of the GIF")
     video: bool = Field(
