@@ -177,9 +177,14 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
             continue
         applied += 1
         metrics = run_scenario(sc)[1]
+        seen = (metrics.get("encircling") or {}).get("boundary_detected_at_s") is not None
         for fault in metrics["faults"]["injected"]:
-            # every fault began within the run (roles and relative times resolved)
-            assert fault["start_s"] is not None and fault["start_s"] < 60.0, (preset, fault)
+            # every fault began within the run (roles and relative times resolved), but one
+            # timed from the first sight in a run that never saw the spill
+            if fault["start_s"] is None:
+                assert fault["after"] == "first_sight" and not seen, (preset, fault)
+                continue
+            assert fault["start_s"] < 60.0, (preset, fault)
             if "vehicle" in fault:
                 assert fault["vehicle"] in {v.name for v in sc.vehicles}
     if "lawnmower" in scenario or "encircle" in scenario:  # a team with a radio

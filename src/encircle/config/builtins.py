@@ -142,10 +142,55 @@ def paper_encircle() -> Scenario:
     )
 
 
+def paper_encircle_faithful() -> Scenario:
+    """Sec. 8.3 with every choice beyond the paper turned off (for the ablation in
+    docs/results.md): ideal navigation, the paper's formation (eq. 67), the given lawn-mower
+    search, no drift estimate or compensation, no consistency check, no curvature refusal, no
+    extra held control points, no reacquisition, no link limit, the lab's 0.7 m/s surge cap,
+    Table A1's k_eps = 1.0, the trigger in raw gamma units, no heartbeat or neighbour timeout,
+    the yaw along the path tangent. Kept (without them the pair does not converge, see
+    coordination/event_triggered.py): the bound on the coordination speed."""
+    data = paper_encircle().model_dump(mode="json")
+    data["name"] = "paper-encircle-faithful"
+    data["duration_s"] = 1800.0  # the given lawn-mower finds the spill later than the report
+    data["description"] = (
+        "paper-encircle with every choice beyond the paper turned off (see docs/results.md)"
+    )
+    data["simulation"]["navigation"] = "ideal"
+    data["mission"]["formation"]["kind"] = "paper"
+    data["mission"]["search"]["auto"] = False
+    # the lab's lawn-mower (4 legs 26.5 m apart), laid across the spill by hand
+    data["mission"]["path"] = {
+        "type": "lawn_mower",
+        "start": [-60.0, -35.0],
+        "heading_deg": 0.0,
+        "leg_length_m": 120.0,
+        "spacing_m": 26.5,
+        "n_legs": 4,
+        "first_turn": "left",
+    }
+    data["planner"].update(
+        drift_estimation=False,
+        drift_compensation=False,
+        consistency_m=1e6,
+        max_curvature_per_m=1e6,
+        held_control_points_extra=0,
+        reacquisition=False,
+        max_link_m=1e6,
+    )
+    data["vehicles"][0]["gains"]["yaw_lookahead_m"] = 0.0
+    data["vehicles"][1]["limits"]["surge_max_mps"] = 0.7
+    data["coordination"]["gains"].update(
+        k_eps=1.0, threshold_scale_m=None, heartbeat_s=None, neighbour_timeout_s=None
+    )
+    return Scenario.model_validate(data)
+
+
 BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-pf-asv": paper_pf_asv,
     "paper-pf-quad": paper_pf_quad,
     "paper-lawnmower-2asv": paper_lawnmower_2asv,
     "paper-lawnmower-quad-2asv": paper_lawnmower_quad_2asv,
     "paper-encircle": paper_encircle,
+    "paper-encircle-faithful": paper_encircle_faithful,
 }

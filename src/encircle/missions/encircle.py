@@ -80,6 +80,7 @@ class EncirclingMission:
         self.path_version = 0
         self._path_samples: tuple[int, np.ndarray | None] = (-1, None)
         self.last_frame: CameraFrame | None = None
+        self._outside: set[str] = set()  # vehicles outside the operating area now
         self._update_boundary(0.0)
 
     # -- wiring ----------------------------------------------------------------------------
@@ -232,9 +233,15 @@ class EncirclingMission:
         rec = self.record
         for a in self.agents:
             rec.signed_distance[a.name].append(self.signed_distance(a.position_xy))
-            if not self.area.contains(a.position_xy):
+            outside = not self.area.contains(a.position_xy)
+            if outside:
                 rec.operating_area_excursions += 1
-                log.warning("t=%.1f s: %s is outside the operating area", t, a.name)
+                if a.name not in self._outside:  # said once per excursion, not every tick
+                    log.warning("t=%.1f s: %s left the operating area", t, a.name)
+                    self._outside.add(a.name)
+            elif a.name in self._outside:
+                log.warning("t=%.1f s: %s is back in the operating area", t, a.name)
+                self._outside.discard(a.name)
         self._t = t
         if rec.detected_at_s is not None:
             self.laps.update(self.drone.state.position[:2], self.centroid)
