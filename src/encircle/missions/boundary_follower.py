@@ -191,7 +191,7 @@ class BoundaryFollower:
         d = np.hypot(*(ahead - p[:2]).T)
         target = ahead[int(np.argmin(d))]
         distance = float(d.min())
-        if distance < cfg.acquisition_range_m:
+        if distance < self.planner.acquisition_limit_m():
             return refused  # close enough: first sight is the planner's to decide
         guide = turn_towards(p[:2], heading, target, cfg.reacquire_radius_m, distance)
         result = self.planner.plan_through(guide, gamma_d, t, current_path=path)

@@ -367,7 +367,7 @@ class BoundaryPlanner:
         )
         near = self._near_view_m  # nothing nearer than this can be seen: allow for it
         if self.spline is None or self.reacquiring:
-            limit = max(cfg.acquisition_range_m, near + 3.0)
+            limit = self.acquisition_limit_m()
             if chain.link_m > limit:
                 raise _Refused(
                     f"boundary seen {chain.link_m:.0f} m ahead; closer than {limit:.0f} m "
@@ -376,6 +376,11 @@ class BoundaryPlanner:
         elif chain.link_m > max(cfg.max_link_m, near + 8.0):
             raise _Refused(f"boundary {chain.link_m:.0f} m from the path: another part of it")
         return chain.points
+
+    def acquisition_limit_m(self) -> float:
+        """How close ahead the boundary must be for a first plan on it [m]: the configured
+        range, or just beyond where the last frame's view of the sea began."""
+        return max(self.config.acquisition_range_m, self._near_view_m + 3.0)
 
     def _check_consistency(self, ordered: np.ndarray, start: _Start) -> None:
         jump = self._jump_from_last_plan(ordered[1:], start.gamma_s)
