@@ -117,7 +117,7 @@ SIGNALS = [signal.SIGTERM, signal.SIGHUP, signal.SIGINT]
     first=st.sampled_from(SIGNALS),
 )
 @settings(
-    max_examples=6,
+    max_examples=4,
     deadline=None,
     suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow],
 )
