@@ -89,7 +89,17 @@ def test_a_websocket_client_subscribes_and_decodes_a_live_run(tmp_path):
     assert "[m]" in json.loads(state["schema"])["properties"]["cross_track"]["description"]
     rows = [json.loads(payload) for _, payload in got["/medusa1/state"]]
     times = [r["t"] for r in rows]
-    assert times == sorted(times) and all(abs(r["cross_track"]) < 50 for r in rows)
+    assert times == sorted(times)
+    # the live messages are the log's: the same rows at the same log times in run.mcap
+    from mcap.reader import make_reader
+
+    with (tmp_path / "r" / "run.mcap").open("rb") as fh:
+        logged = {
+            m.log_time: json.loads(m.data)
+            for _, _, m in make_reader(fh).iter_messages(topics=["/medusa1/state"])
+        }
+    for log_time, payload in got["/medusa1/state"]:
+        assert logged[log_time] == json.loads(payload)
     # /tf is protobuf (foxglove.FrameTransforms): decode it with the advertised schema
     from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 

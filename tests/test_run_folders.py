@@ -149,7 +149,7 @@ def test_signals_at_random_times_leave_a_readable_log_and_no_half_metrics(
         assert_one_complete_run(out)
     else:
         assert code == 128 + first
-    assert not list(out.glob("*.tmp")) if out.exists() else True
+    assert not list(out.glob("*.tmp"))
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])

@@ -169,20 +169,9 @@ def _footprint(scenario: Any, x: float, y: float, z: float, yaw: float) -> np.nd
     drone = next((v for v in scenario.vehicles if isinstance(v, QuadrotorSpec)), None)
     if drone is None:
         return None
-    intr = drone.camera.intrinsics
-    w, h = intr.width_px - 1.0, intr.height_px - 1.0
-    edge = np.linspace(0.0, 1.0, 9)
-    border = np.vstack(
-        [
-            np.column_stack((edge * w, np.zeros(9))),
-            np.column_stack((np.full(9, w), edge * h)),
-            np.column_stack((edge[::-1] * w, np.full(9, h))),
-            np.column_stack((np.zeros(9), edge[::-1] * h)),
-        ]
-    )
-    camera = Camera(intr, drone.camera.mount)
-    pts, ok = camera.pixel_to_plane(border, CameraPose((x, y, z), 0.0, 0.0, yaw), 400.0)
-    return pts[ok] if ok.sum() >= 3 else None
+    camera = Camera(drone.camera.intrinsics, drone.camera.mount)
+    pts = camera.ground_footprint(CameraPose((x, y, z), 0.0, 0.0, yaw))
+    return pts if len(pts) >= 3 else None
 
 
 def save_animation(

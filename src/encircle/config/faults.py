@@ -47,10 +47,6 @@ class _Fault(Section):
             return False
         return self.duration_s is None or t < begin + self.duration_s
 
-    @property
-    def end_s(self) -> float | None:
-        return None if self.duration_s is None else self.start_s + self.duration_s
-
 
 class PartitionFault(_Fault):
     kind: Literal["partition"] = "partition"

@@ -63,13 +63,7 @@ def _outline(scenario: Scenario, warnings: list[str]) -> np.ndarray | None:
     if scenario.spill is None:
         return None
     try:
-        if scenario.spill.outline is not None:
-            from encircle.io.outline import read_outline
-
-            origin = scenario.world.origin
-            given = (origin.lat, origin.lon) if origin is not None else None
-            return read_outline(scenario.spill.outline, given, warnings)[0]
-        return spill_outline(scenario)[0]
+        return spill_outline(scenario, warnings)[0]
     except OutlineError as exc:
         raise ScenarioError(f"spill.outline: {exc}") from None
 
@@ -158,23 +152,13 @@ def _check_camera_and_spill(scenario: Scenario, outline: np.ndarray, warnings: l
         return
     camera = Camera(drone.camera.intrinsics, drone.camera.mount)
     pose = CameraPose((0.0, 0.0, drone.altitude_m))
-    intr = drone.camera.intrinsics
-    corners = np.array(
-        [
-            [0.0, 0.0],
-            [intr.width_px - 1.0, 0.0],
-            [intr.cx, intr.height_px - 1.0],
-            [intr.cx, intr.cy],
-        ]
-    )
-    pts, ok = camera.pixel_to_plane(corners, pose, 1e9)
     reach = scenario.planner.max_range_m
-    if not ok.any():
+    nearest = camera.nearest_visible_m(pose)
+    if nearest is None:
         raise ScenarioError(
             f"vehicles.{drone.name}.camera.mount: the camera sees no sea surface (it looks at the "
             "sky or the horizon)"
         )
-    nearest = float(np.min(np.hypot(pts[:, 0], pts[:, 1])))
     if nearest > reach:
         raise ScenarioError(
             f"vehicles.{drone.name}.altitude_m: from {drone.altitude_m:g} m the camera's view "

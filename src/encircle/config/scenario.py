@@ -418,8 +418,11 @@ class Scenario(Section):
         return np.asarray(self.world.current_gradient, dtype=float)
 
 
-def spill_outline(scenario: Scenario) -> tuple[np.ndarray, tuple[float, float] | None]:
-    """The spill's initial outline in the local frame and the WGS84 origin used (if any)."""
+def spill_outline(
+    scenario: Scenario, notes: list[str] | None = None
+) -> tuple[np.ndarray, tuple[float, float] | None]:
+    """The spill's initial outline in the local frame and the WGS84 origin used (if any);
+    warnings about an outline file go to ``notes``."""
 
     from encircle.io.outline import read_outline
     from encircle.world.shapes import irregular_spill
@@ -430,7 +433,7 @@ def spill_outline(scenario: Scenario) -> tuple[np.ndarray, tuple[float, float] |
     origin = scenario.world.origin
     given = (origin.lat, origin.lon) if origin is not None else None
     if spill.outline is not None:
-        return read_outline(spill.outline, given)
+        return read_outline(spill.outline, given, notes)
     outline = irregular_spill(
         spill.length_m,
         spill.width_m,

@@ -177,7 +177,7 @@ class McapLog:
         self._last_image_t = -math.inf
         self._boundary_version = -1
         self._path_version = -1
-        self._reference_ids: dict[str, int] = {}
+        self._references: dict[str, Any] = {}  # the last path logged per vehicle
         self.messages = 0
 
     def _ts(self, t: float) -> fm.Timestamp:
@@ -235,9 +235,9 @@ class McapLog:
         )
 
     def _log_reference(self, name: str, path: Any, t: float, ns: int) -> None:
-        if path is None or self._reference_ids.get(name) == id(path):
+        if path is None or self._references.get(name) is path:
             return
-        self._reference_ids[name] = id(path)
+        self._references[name] = path
         pts = _path_points(path)
         if len(pts):
             entity = _line_entity(

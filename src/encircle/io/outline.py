@@ -38,16 +38,22 @@ def _wrap_degrees(d: np.ndarray) -> np.ndarray:
     return (d + 180.0) % 360.0 - 180.0
 
 
+def _radii(origin_lat: float) -> tuple[float, float]:
+    """The ellipsoid's meridian radius and the parallel's radius (prime vertical x cos) [m]."""
+    phi = math.radians(origin_lat)
+    s = math.sin(phi)
+    r_meridian = WGS84_A * (1 - WGS84_E2) / (1 - WGS84_E2 * s * s) ** 1.5
+    r_parallel = WGS84_A / math.sqrt(1 - WGS84_E2 * s * s) * math.cos(phi)
+    return r_meridian, r_parallel
+
+
 def lonlat_to_enu(
     lon: ArrayLike, lat: ArrayLike, origin_lat: float, origin_lon: float
 ) -> np.ndarray:
     """Local tangent-plane ENU metres of WGS84 lon/lat [deg] about the origin."""
-    phi = math.radians(origin_lat)
-    s = math.sin(phi)
-    r_meridian = WGS84_A * (1 - WGS84_E2) / (1 - WGS84_E2 * s * s) ** 1.5
-    r_normal = WGS84_A / math.sqrt(1 - WGS84_E2 * s * s)
+    r_meridian, r_parallel = _radii(origin_lat)
     dlon = _wrap_degrees(np.asarray(lon, dtype=float) - origin_lon)
-    east = np.radians(dlon) * r_normal * math.cos(phi)
+    east = np.radians(dlon) * r_parallel
     north = np.radians(np.asarray(lat, dtype=float) - origin_lat) * r_meridian
     return np.column_stack((east, north))
 
@@ -56,11 +62,8 @@ def enu_to_lonlat(
     east: ArrayLike, north: ArrayLike, origin_lat: float, origin_lon: float
 ) -> np.ndarray:
     """The inverse of :func:`lonlat_to_enu`: ``(N, 2)`` lon, lat [deg] of ENU metres."""
-    phi = math.radians(origin_lat)
-    s = math.sin(phi)
-    r_meridian = WGS84_A * (1 - WGS84_E2) / (1 - WGS84_E2 * s * s) ** 1.5
-    r_normal = WGS84_A / math.sqrt(1 - WGS84_E2 * s * s)
-    lon = origin_lon + np.degrees(np.asarray(east, dtype=float) / (r_normal * math.cos(phi)))
+    r_meridian, r_parallel = _radii(origin_lat)
+    lon = origin_lon + np.degrees(np.asarray(east, dtype=float) / r_parallel)
     lat = origin_lat + np.degrees(np.asarray(north, dtype=float) / r_meridian)
     return np.column_stack((_wrap_degrees(lon), lat))
 

@@ -98,7 +98,6 @@ class EncirclingMission:
         rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 50471]))
         pitch = float(np.clip(spec.mount.pitch_deg + rng.normal(0.0, std), -90.0, 90.0))
         mount = spec.mount.model_copy(update={"pitch_deg": pitch})
-        self.misalignment_deg = pitch - spec.mount.pitch_deg
         return Camera(spec.intrinsics, mount)
 
     def reference(self) -> Path:

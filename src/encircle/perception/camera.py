@@ -162,3 +162,27 @@ class Camera:
             xy = hom[:2] / np.where(keep, inv_depth, 1.0)
         keep &= np.isfinite(xy).all(axis=0)  # a pixel far outside the image can overflow
         return xy[:, keep].T, keep
+
+    def ground_footprint(self, pose: CameraPose, per_side: int = 9) -> np.ndarray:
+        """Sea-surface points of the image border (``per_side`` per edge, clockwise from the
+        top left), those that meet the sea: the camera's view as a polygon."""
+        w, h = self.intrinsics.width_px - 1.0, self.intrinsics.height_px - 1.0
+        e = np.linspace(0.0, 1.0, per_side)
+        border = np.vstack(
+            [
+                np.column_stack((e * w, np.zeros(per_side))),
+                np.column_stack((np.full(per_side, w), e * h)),
+                np.column_stack((e[::-1] * w, np.full(per_side, h))),
+                np.column_stack((np.zeros(per_side), e[::-1] * h)),
+            ]
+        )
+        return self.pixel_to_plane(border, pose, 1e4)[0]
+
+    def nearest_visible_m(self, pose: CameraPose) -> float | None:
+        """How far ahead (horizontally) the view of the sea begins: the bottom row's centre;
+        None when it does not meet the sea."""
+        intr = self.intrinsics
+        pts, ok = self.pixel_to_plane([[intr.cx, intr.height_px - 1.0]], pose, 1e4)
+        if not ok.all():
+            return None
+        return float(np.hypot(*(pts[0] - np.asarray(pose.position[:2], dtype=float))))

@@ -247,12 +247,7 @@ class BoundaryPlanner:
     def _nearest_visible_m(self, pose: CameraPose) -> float:
         """How far ahead the camera's view of the sea begins (the bottom of the image): the
         drone's tilt in a wind moves it by metres, and nothing nearer can be seen."""
-        intr = self.camera.intrinsics
-        bottom = np.array([[intr.cx, intr.height_px - 1.0]])
-        pts, ok = self.camera.pixel_to_plane(bottom, pose, 1e4)
-        if not ok.all():
-            return 0.0
-        return float(np.hypot(*(pts[0] - np.asarray(pose.position[:2], dtype=float))))
+        return self.camera.nearest_visible_m(pose) or 0.0
 
     def _ground_area(self, detection: Detection, pose: CameraPose) -> float:
         """Sea area of the detected region: its pixels times the ground area of one pixel at

@@ -493,9 +493,7 @@ class QuadrotorAgent(VehicleAgent):
     def _fuse_height(self, fix: np.ndarray) -> np.ndarray:
         """The fix's height fused with the barometer's, weighted by the inverse of each one's
         error variance (white noise plus its slow error), as an EKF with both height sources."""
-        g, b = self.gnss, self.baro
-        var_g = g.config.position_std_m**2 + g._vertical.std**2
-        var_b = b.config.noise_std_m**2 + b._drift.std**2
+        var_g, var_b = self.gnss.vertical_variance, self.baro.variance
         if not (var_g + var_b > 0):
             return fix
         w = var_g / (var_g + var_b) if var_b > 0 else 1.0

@@ -203,7 +203,14 @@ class GNSSReceiver(Sensor):
         self._common = common
         self._horizontal = GaussMarkov(own * horizontal, c.bias_correlation_s, 2, self.slow_rng)
         self._vertical = GaussMarkov(own * vertical, c.bias_correlation_s, 1, self.slow_rng)
+        self._biased = horizontal > 0 or vertical > 0
         self._t = 0.0
+
+    @property
+    def vertical_variance(self) -> float:
+        """Variance of a fix's height error from its white noise and the receiver's own slow
+        bias [m^2] (the team's common part is left out, as the drone's fusion has used it)."""
+        return self.config.position_std_m**2 + self._vertical.std**2
 
     @property
     def bias(self) -> np.ndarray:
@@ -220,10 +227,11 @@ class GNSSReceiver(Sensor):
         self._horizontal.step(dt)
         self._vertical.step(dt)
         fix = noisy(truth, self.config.position_std_m, self.rng, self.enabled)
-        bias = self.bias
-        fix[:2] += bias[:2]
-        if fix.shape[0] > 2:
-            fix[2] += bias[2]
+        if self._biased:
+            bias = self.bias
+            fix[:2] += bias[:2]
+            if fix.shape[0] > 2:
+                fix[2] += bias[2]
         return fix
 
     def velocity(self, truth) -> np.ndarray:
@@ -283,6 +291,11 @@ class Barometer(Sensor):
         super().__init__(config, rng, enabled, profile, slow_rng)
         std = _or(config.drift_std_m, profile.baro_drift_std_m) if enabled else 0.0
         self._drift = GaussMarkov(std, config.drift_correlation_s, 1, self.slow_rng)
+
+    @property
+    def variance(self) -> float:
+        """Variance of a reading's error (white noise and the drift) [m^2]."""
+        return self.config.noise_std_m**2 + self._drift.std**2
 
     def altitude(self, truth: float) -> float:
         self._drift.step(1.0 / self.config.rate_hz)
