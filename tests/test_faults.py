@@ -187,5 +187,14 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
             assert fault["start_s"] < 60.0, (preset, fault)
             if "vehicle" in fault:
                 assert fault["vehicle"] in {v.name for v in sc.vehicles}
-    if "lawnmower" in scenario or "encircle" in scenario:  # a team with a radio
-        assert applied >= 7, applied
+    # single vehicles take only their own GNSS faults; a team takes the radio ones; the
+    # encircling missions also the camera ones (dropout needs a second vessel)
+    expected = {
+        "paper-pf-asv": 2,
+        "paper-pf-quad": 0,
+        "paper-lawnmower-2asv": 7,
+        "paper-lawnmower-quad-2asv": 8,
+        "paper-encircle": 10,
+        "paper-encircle-faithful": 10,
+    }
+    assert applied == expected[scenario]
