@@ -80,3 +80,71 @@ def test_dask_backend_on_a_local_cluster():
     assert rows == sorted(rows, key=lambda r: r["job"])
     key = "vehicles.medusa.cross_track_error_m.p95"
     assert run_job(jobs[0])[key] == rows[0][key]  # the same mission, the same figures anywhere
+
+
+def _listening(pids: set[int]) -> list[str]:
+    """The addresses of the listening TCP sockets of ``pids`` (from /proc)."""
+    import os
+    import socket
+    import struct
+
+    inodes: set[str] = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                link = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if link.startswith("socket:["):
+                    inodes.add(link[8:-1])
+        except OSError:
+            continue
+    found = []
+    for table, family in (("/proc/net/tcp", socket.AF_INET), ("/proc/net/tcp6", socket.AF_INET6)):
+        for line in open(table).read().splitlines()[1:]:
+            f = line.split()
+            if f[3] != "0A" or f[9] not in inodes:  # 0A: LISTEN
+                continue
+            raw = bytes.fromhex(f[1].split(":")[0])
+            words = struct.unpack(f"<{len(raw) // 4}I", raw)
+            host = socket.inet_ntop(family, struct.pack(f">{len(words)}I", *words))
+            found.append(host)
+    return found
+
+
+def _descendants() -> set[int]:
+    import os
+
+    kids: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                ppid = int(open(f"/proc/{entry}/stat").read().rsplit(")", 1)[1].split()[1])
+            except OSError:
+                continue
+            kids.setdefault(ppid, []).append(int(entry))
+    out, todo = set(), [os.getpid()]
+    while todo:
+        pid = todo.pop()
+        out.add(pid)
+        todo += kids.get(pid, [])
+    return out
+
+
+def test_ray_backend_on_a_local_instance_bound_to_loopback():
+    import importlib.util
+
+    if importlib.util.find_spec("ray") is None:  # not imported here: the sweep sets it up first
+        pytest.skip("ray is not installed (pip install 'encircle[ray]')")
+    jobs = make_jobs("paper-pf-asv", ["vehicles[0].gains.k_gamma=0.4,0.6"], 1, duration_s=2.0)
+    seen: list[list[str]] = []  # after each row, while the instance runs: what do its servers bind?
+    rows = run_sweep(
+        jobs, backend="ray", workers=2, done=lambda: seen.append(_listening(_descendants()))
+    )
+    assert [r["status"] for r in rows] == ["ok", "ok"]
+    key = "vehicles.medusa.cross_track_error_m.p95"
+    assert run_job(jobs[0])[key] == rows[0][key]  # the same mission, the same figures anywhere
+    loopback = {"127.0.0.1", "::1", "::ffff:127.0.0.1"}
+    assert len(seen) == 2 and all(seen), "no listening socket of the Ray instance was found"
+    assert set(seen[0]) <= loopback, f"Ray listened beyond loopback: {seen[0]}"
+    import ray
+
+    assert not ray.is_initialized()  # the instance the sweep started is gone

@@ -14,6 +14,8 @@ import time
 
 import numpy as np
 
+from encircle import bench_mission
+
 
 def _machine() -> dict:
     return {
@@ -114,7 +116,7 @@ def bench_planner_step(frames: int = 40, seed: int = 0) -> dict:
     }
 
 
-BENCHMARKS = ("planner", "sim", "scaling", "laps", "all")
+BENCHMARKS = ("planner", "sim", "team", "scaling", "evaluate", "laps", "all")
 
 
 def run(what: str) -> dict:
@@ -128,7 +130,11 @@ def run(what: str) -> dict:
             "step": bench_planner_step(),
         }
     if what in ("sim", "all"):
-        out["sim"] = bench_sim()
+        out["sim"] = bench_mission.bench_mission_modes()
+    if what in ("team", "all"):
+        out["team"] = bench_mission.bench_team()
+    if what in ("evaluate", "all"):
+        out["evaluate"] = bench_mission.bench_evaluation()
     if what in ("scaling", "all"):
         out["scaling"] = bench_scaling()
     if what in ("laps", "all"):
@@ -163,23 +169,6 @@ def bench_ordering(repeat: int = 20) -> dict:
         "sparse_ms": 1e3 * t_sparse,
         "dense_ms": 1e3 * t_dense,
         "speedup": t_dense / t_sparse,
-    }
-
-
-def bench_sim(duration_s: float = 300.0) -> dict:
-    """Real-time factor of paper-encircle (no output files), one run."""
-    from encircle.config.loading import load_scenario
-    from encircle.sim.engine import Simulation
-
-    sc = load_scenario("paper-encircle", duration_s=duration_s)
-    t0 = time.perf_counter()
-    res = Simulation(sc).run()
-    wall = time.perf_counter() - t0
-    return {
-        "scenario": "paper-encircle",
-        "sim_time_s": res.sim_time_s,
-        "wall_s": wall,
-        "real_time_factor": res.sim_time_s / wall,
     }
 
 

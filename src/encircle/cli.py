@@ -594,7 +594,12 @@ def _sweep_with_progress(sw, jobs, backend, address, workers) -> list[dict]:
 @app.command()
 def bench(
     what: Annotated[
-        str, typer.Argument(help="planner, sim, scaling, laps or all (laps takes minutes)")
+        str,
+        typer.Argument(
+            help="planner, sim (paper-encircle in both camera modes, by component, post-run), "
+            "team (1-64 vessels, both modes), scaling (convoy without camera), evaluate "
+            "(missions per minute), laps, or all (sim, evaluate and laps take minutes)"
+        ),
     ] = "all",
     json_file: Annotated[
         FsPath | None, typer.Option("--json", help="also write the figures to this JSON file")
@@ -622,12 +627,10 @@ def _bench_table(what: str, results: dict) -> Table:
     table.add_column("value", justify="right")
     if "planner" in results:
         _bench_planner_rows(table, results["planner"])
-    if "sim" in results:
-        sim = results["sim"]
-        table.add_row(
-            f"paper-encircle real-time factor ({sim['sim_time_s']:.0f} s)",
-            f"{sim['real_time_factor']:.1f}x",
-        )
+    from encircle.bench_mission import table_rows
+
+    for measure, value in table_rows(results):
+        table.add_row(measure, value)
     if "scaling" in results:
         for row in results["scaling"]["sizes"]:
             table.add_row(

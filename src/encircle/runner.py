@@ -84,9 +84,16 @@ def write_outputs(
     run_id: str | None = None,
     step: Callable[[str], None] | None = None,
 ) -> list[FsPath]:
-    """Every output file; ``step`` is told what is being written (for a progress display)."""
+    """Every output file; ``step`` is told what is being written (for a progress display).
+    The wall time of each part is added to ``metrics["timing_s"]["post_run"]`` when the
+    metrics carry timings (the metrics file is written last, so it holds them all)."""
+    post = metrics.get("timing_s", {}).setdefault("post_run", {}) if "timing_s" in metrics else {}
+    clock = {"what": "tables", "t": time.perf_counter()}
 
     def say(what: str) -> None:
+        now = time.perf_counter()
+        post[clock["what"]] = post.get(clock["what"], 0.0) + now - clock["t"]
+        clock.update(what=what, t=now)
         signals.check()
         if step is not None:
             step(what)
@@ -232,10 +239,13 @@ def run_scenario(
     try:
         result = sim.run(progress=_ticker(sim, scenario, progress, status), recorders=recorders)
     finally:
+        closing = time.perf_counter()
         for recorder in recorders:
             recorder.close()
-    wall = time.perf_counter() - start
+    closed = time.perf_counter()
+    wall = closed - start
     metrics = mission_metrics(result, wall)
+    metrics["timing_s"]["post_run"] = {"close_logs": closed - closing}
     metrics["warnings"] = check_feasibility(scenario) + metrics["warnings"]
     if run_id is not None:
         metrics = {"run_id": run_id, **metrics}

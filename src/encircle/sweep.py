@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import os
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -147,7 +148,7 @@ def _run_local(jobs, workers, done):
     return rows
 
 
-def _run_dask(jobs, address, done):
+def _run_dask(jobs, address, done, workers=None):
     try:
         from dask.distributed import Client, LocalCluster
         from dask.distributed import as_completed as dask_completed
@@ -158,7 +159,11 @@ def _run_dask(jobs, address, done):
     cluster = None
     if address is None:
         cluster = LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+            n_workers=workers or 2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",  # the default today, said explicitly: nothing beyond loopback
+            dashboard_address=None,
         )
         client = Client(cluster)
     else:
@@ -176,20 +181,47 @@ def _run_dask(jobs, address, done):
             cluster.close()
 
 
-def _run_ray(jobs, address, done):
+#: Ray picks the machine's interface address for a local instance (and turns an explicit
+#: 127.0.0.1 into it); with this set before ray is imported it keeps every server on loopback
+_RAY_LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _run_ray(jobs, address, done, workers=None):
+    started = address is None
+    if started:
+        os.environ.setdefault(_RAY_LOOPBACK_ENV, "0")
     try:
         import ray
     except ImportError:
         raise SweepError("--backend ray needs the ray extra: pip install 'encircle[ray]'") from None
-    ray.init(address=address, ignore_reinit_error=True, include_dashboard=False)
-    remote = ray.remote(run_job)
-    pending = [remote.remote(j) for j in jobs]
-    rows = []
-    while pending:
-        ready, pending = ray.wait(pending, num_returns=1)
-        rows.append(ray.get(ready[0]))
-        done()
-    return rows
+    if started:
+        ctx = ray.init(
+            num_cpus=workers or os.cpu_count(),
+            include_dashboard=False,
+            log_to_driver=False,
+            ignore_reinit_error=True,
+        )
+        node = ctx.address_info.get("node_ip_address")  # type: ignore[attr-defined]
+        if node != "127.0.0.1":  # ray was imported before the setting above could take effect
+            ray.shutdown()
+            raise SweepError(
+                f"--backend ray: the local Ray instance took address {node}, not 127.0.0.1; "
+                f"set {_RAY_LOOPBACK_ENV}=0 in the environment, or start a cluster "
+                "(ray start --head --node-ip-address=127.0.0.1) and pass --address"
+            )
+    else:
+        ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+    try:
+        remote = ray.remote(run_job)
+        pending = [remote.remote(j) for j in jobs]
+        rows = []
+        while pending:
+            ready, pending = ray.wait(pending, num_returns=1)
+            rows.append(ray.get(ready[0]))
+            done()
+        return rows
+    finally:
+        ray.shutdown()
 
 
 def run_sweep(
@@ -202,9 +234,9 @@ def run_sweep(
     if backend == "local":
         rows = _run_local(jobs, workers, done)
     elif backend == "dask":
-        rows = _run_dask(jobs, address, done)
+        rows = _run_dask(jobs, address, done, workers)
     elif backend == "ray":
-        rows = _run_ray(jobs, address, done)
+        rows = _run_ray(jobs, address, done, workers)
     else:
         raise SweepError(f"--backend {backend!r}: expected local, dask or ray")
     return sorted(rows, key=lambda r: r["job"])

@@ -208,8 +208,15 @@ def save_animation(
     heads = [ax.plot([], [], "o", color=COLOURS[i % len(COLOURS)])[0] for i in range(len(names))]
     label = run_label(result)
     title = ax.set_title(f"{label}  t = {t[-1]:.0f} s", fontsize=9)  # sized for the layout
-    ax.legend(fontsize=7, loc="upper right")
+    legend = ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout(pad=0.4)
+    # blitting: the axes, grid and ticks are drawn once; each frame redraws only what moves
+    # (then the legend, so that it stays on top, and the title)
+    moving = [boundary, planned, view, *tracks, *heads, legend, title]
+    for artist in moving:
+        artist.set_animated(True)
+    fig.canvas.draw()
+    background = fig.canvas.copy_from_bbox(fig.bbox)  # type: ignore[attr-defined]
     times = np.asarray(rec.boundary_times)
     path_times = np.asarray([h[0] for h in rec.path_history])
     drone = next((n for n in names if result.series[n]["z"].max() > 1.0), None)
@@ -229,12 +236,17 @@ def save_animation(
             line.set_data(s["x"][: j + 1], s["y"][: j + 1])
             head.set_data([s["x"][j]], [s["y"][j]])
         title.set_text(f"{label}  t = {t[j]:.0f} s")
-        fig.canvas.draw()
+        fig.canvas.restore_region(background)  # type: ignore[attr-defined]
+        for artist in moving:
+            ax.draw_artist(artist)
         images.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())  # type: ignore[attr-defined]
     plt.close(fig)
     from PIL import Image
 
-    gif = [Image.fromarray(im) for im in images]
+    # one palette for every frame, from the last (it holds every track and colour): a third
+    # of the time of a palette per frame, and a smaller file
+    palette = Image.fromarray(images[-1]).quantize(colors=255, method=Image.Quantize.MEDIANCUT)
+    gif = [Image.fromarray(im).quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
     tmp = path.with_name(path.name + ".tmp")
     gif[0].save(tmp, format="GIF", save_all=True, append_images=gif[1:], duration=100, loop=0)
     tmp.replace(path)

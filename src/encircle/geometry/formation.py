@@ -49,9 +49,10 @@ class FormationPath(Path):
     def evaluate(self, gamma, order):
         if order > 2:
             raise NotImplementedError("a formation path provides derivatives up to order 2")
+        if gamma.size == 1 and self.dim == 2:  # the reference remembers its last few gammas
+            ref = self.reference.derivatives(float(gamma[0]), order + 1)
+            return self._eval_one([r[None, :] for r in ref], order)
         ref = self.reference.evaluate(gamma, order + 1)
-        if gamma.size == 1 and self.dim == 2:
-            return self._eval_one(ref, order)
         c = [arr[:, :2] for arr in ref]
         d1 = c[1]
         speed = np.maximum(np.linalg.norm(d1, axis=1), _EPS)

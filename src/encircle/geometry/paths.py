@@ -27,6 +27,10 @@ from encircle.geometry.bspline import UniformCubicBSpline, scalar_basis_rows
 MAX_ORDER = 3
 
 
+#: scalar evaluations a path remembers (see ``Path._memo``)
+_MEMO_SIZE = 4
+
+
 class Path(ABC):
     """A curve ``p_d(gamma)`` in R^2 or R^3 (world frame, metres)."""
 
@@ -35,9 +39,10 @@ class Path(ABC):
     gamma_max: float = 1.0
     #: Closed paths repeat with period ``gamma_max - gamma_min``.
     periodic: bool = False
-    #: the last scalar evaluation ``(gamma, order, [p, p', ...])``: a vehicle's law, its speed
-    #: profile, its coordination and the recorder ask for the same gamma within a tick
-    _memo: tuple[float, int, list[np.ndarray]] | None = None
+    #: the last few scalar evaluations ``gamma -> (order, [p, p', ...])``: a vehicle's law, its
+    #: speed profile, its coordination and the recorder ask for the same gamma within a tick,
+    #: between which the yaw look-ahead asks for another (one entry alone was evicted by it)
+    _memo: dict[float, tuple[int, list[np.ndarray]]] | None = None
 
     @abstractmethod
     def evaluate(self, gamma: np.ndarray, order: int) -> list[np.ndarray]:
@@ -51,12 +56,17 @@ class Path(ABC):
         if isinstance(gamma, float) or np.ndim(gamma) == 0:
             g = float(gamma)
             memo = self._memo
-            if memo is not None and memo[0] == g and memo[1] >= order:
-                return memo[2][: order + 1]
+            if memo is None:
+                memo = self._memo = {}
+            hit = memo.get(g)
+            if hit is not None and hit[0] >= order:
+                return hit[1][: order + 1]
             values = [a[0] for a in self.evaluate(np.array([g]), order)]
             for a in values:
                 a.setflags(write=False)  # shared with the next caller at this gamma
-            self._memo = (g, order, values)
+            if len(memo) >= _MEMO_SIZE:
+                del memo[next(iter(memo))]  # the oldest entry
+            memo[g] = (order, values)
             return list(values)
         return self.evaluate(np.asarray(gamma, dtype=float).reshape(-1), order)
 

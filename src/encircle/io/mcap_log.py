@@ -166,6 +166,7 @@ class McapLog:
         self.detections = fc.ImageAnnotationsChannel("/camera/detections", context=ctx)
         self.calibration = fc.CameraCalibrationChannel("/camera/calibration", context=ctx)
         self.camera = camera
+        self._mount_quat: tuple[float, ...] | None = None
         self.origin = origin
         if origin is not None:
             self.locations = {
@@ -224,7 +225,11 @@ class McapLog:
         """``drone -> camera`` from the mount (eq. 50): optical frame, x right, y down, z out."""
         assert self.camera is not None
         mount = self.camera.mount
-        x, y, z, w = Rotation.from_matrix(mount.body_from_camera()).as_quat()
+        if self._mount_quat is None:  # the mount is fixed: one conversion per log
+            self._mount_quat = tuple(
+                float(q) for q in Rotation.from_matrix(mount.body_from_camera()).as_quat()
+            )
+        x, y, z, w = self._mount_quat
         off = mount.offset_m
         return fm.FrameTransform(
             timestamp=self._ts(t),

@@ -40,6 +40,8 @@ class EncirclingMission:
     def __init__(self, scenario: Scenario, environment: Environment, seed: int) -> None:
         self.scenario = sc = scenario
         assert sc.spill is not None
+        #: wall time of the mission's own parts [s] (the engine reports them by name)
+        self.spent_s = {"spill": 0.0, "camera": 0.0, "planner": 0.0}
         self.outline, self.origin = spill_outline(sc)
         spill = sc.spill
         self.spill = registry.build(
@@ -152,8 +154,10 @@ class EncirclingMission:
     def on_tick(self, ctx: TickContext) -> None:
         k, t = ctx.k, ctx.t
         if k > 0 and k % self.p_field == 0:
+            t0 = time.perf_counter()
             self.spill.step(self.p_field / self.physics_hz)
             self._update_boundary(t)
+            self.spent_s["spill"] += time.perf_counter() - t0
         if k % self.p_plan == 0:
             self._take_frame(ctx)
 
@@ -173,6 +177,11 @@ class EncirclingMission:
             render_ms = 1e3 * (time.perf_counter() - t0)
             outcome = self.follower.on_frame(image, t, ctx.network)
             self.last_frame = CameraFrame(t, image, outcome.detection.pixels)
+        spent = time.perf_counter() - t0
+        # the camera: rendering (or its geometric stand-in) and detection; the rest is planning
+        camera_s = 1e-3 * (render_ms + outcome.detection_ms)
+        self.spent_s["camera"] += camera_s
+        self.spent_s["planner"] += max(spent - camera_s, 0.0)
         self._note(outcome, image, render_ms, t)
 
     def _note(

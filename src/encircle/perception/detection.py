@@ -30,24 +30,37 @@ class Detection:
         return cls(np.zeros((0, 2)), None, 0)
 
 
+#: zeros kept round the red pixels' bounding box (Canny's 3 x 3 gradients and its hysteresis
+#: reach two pixels)
+_MARGIN_PX = 4
+
+
 def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True) -> Detection:
     """Edges of a binary mask. Specks below ``min_area_px`` go; with ``largest_only`` only the
     largest region is kept: the spill is what the drone follows, and a smaller red patch in view
     (a buoy, a false blob, a detached droplet) must not pull the boundary towards it."""
     mask = (mask > 0).astype(np.uint8)
+    h, w = mask.shape
+    # the work below needs only the red pixels' bounding box; a margin of zeros keeps Canny's
+    # gradients and hysteresis exactly as on the whole frame (the frame's own border stays one)
+    x, y, bw, bh = cv2.boundingRect(mask)
+    if bw == 0:
+        return Detection.empty()
+    x0, y0 = max(x - _MARGIN_PX, 0), max(y - _MARGIN_PX, 0)
+    x1, y1 = min(x + bw + _MARGIN_PX, w), min(y + bh + _MARGIN_PX, h)
+    mask = mask[y0:y1, x0:x1].copy()
     regions = 1
     if min_area_px > 1 or largest_only:
         _, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
         areas = stats[:, cv2.CC_STAT_AREA].copy()
         areas[0] = 0  # the background
         regions = int(np.count_nonzero(areas >= max(min_area_px, 1)))
-        drop = np.flatnonzero(areas < min_area_px)
+        keep = areas >= max(min_area_px, 1)
         if largest_only and len(areas) > 2:
-            keep = [int(np.argmax(areas))]
-            drop = np.union1d(drop, np.setdiff1d(np.arange(1, len(areas)), keep))
-        drop = drop[drop != 0]
-        if drop.size:
-            mask[np.isin(labels, drop)] = 0
+            keep = np.zeros(len(areas), dtype=bool)
+            keep[int(np.argmax(areas))] = areas.max() >= max(min_area_px, 1)
+        if not keep[1:].all():
+            mask = keep.astype(np.uint8)[labels]  # a look-up per label: 1 kept, 0 dropped
     area = int(mask.sum())
     if area == 0:
         return Detection.empty()
@@ -56,12 +69,12 @@ def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True
     mask = cv2.drawContours(np.zeros_like(mask), contours, -1, 1, thickness=cv2.FILLED)
     edges = cv2.Canny(mask * 255, 50, 150)
     rows, cols = np.nonzero(edges)
+    rows, cols = rows + y0, cols + x0
     # edges along the image border are the frame, not the spill's boundary
-    h, w = mask.shape
     inside = (cols > 0) & (cols < w - 1) & (rows > 0) & (rows < h - 1)
     pixels = np.column_stack((cols[inside], rows[inside])).astype(float)
     m = cv2.moments(mask, binaryImage=True)
-    centroid = np.array([m["m10"] / m["m00"], m["m01"] / m["m00"]])
+    centroid = np.array([m["m10"] / m["m00"] + x0, m["m01"] / m["m00"] + y0])
     return Detection(pixels, centroid, area, regions)
 
 

@@ -32,9 +32,25 @@ def horizon_mask(camera: Camera, pose: CameraPose) -> np.ndarray:
     """Boolean image, True where the pixel sees the sea (its ray meets Z = 0 in front)."""
     w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
     hom = np.linalg.inv(camera.plane_homography(pose))
+    if sees_only_sea(camera, pose, hom):
+        return np.ones((h, w), dtype=bool)
     u = np.arange(w, dtype=np.float32)[None, :]
     v = np.arange(h, dtype=np.float32)[:, None]
     return (hom[2, 0] * u + hom[2, 1] * v + hom[2, 2]) > 1e-3
+
+
+def sees_only_sea(camera: Camera, pose: CameraPose, inverse_homography=None) -> bool:
+    """True when every pixel's ray meets the sea: the test of :func:`horizon_mask` is linear
+    in the pixel, so it holds everywhere when it holds at the four corners."""
+    w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
+    hom = inverse_homography
+    if hom is None:
+        hom = np.linalg.inv(camera.plane_homography(pose))
+    return all(
+        hom[2, 0] * u + hom[2, 1] * v + hom[2, 2] > 1e-3
+        for u in (0.0, w - 1.0)
+        for v in (0.0, h - 1.0)
+    )
 
 
 def clip_polygon_to_front(
@@ -45,6 +61,8 @@ def clip_polygon_to_front(
     r_cu, t_cu = camera.extrinsics(pose)
     pts = np.column_stack((polygon_xy, np.zeros(len(polygon_xy))))
     depth = (r_cu @ pts.T).T[:, 2] + t_cu[2]
+    if len(pts) and bool(np.all(depth >= min_depth_m)):  # wholly in front: nothing to clip
+        return np.asarray(polygon_xy, dtype=float)
     out = []
     n = len(pts)
     for i in range(n):
@@ -92,22 +110,32 @@ class FrameRenderer:
         w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
         self._sea = np.empty((h, w, 3), dtype=np.uint8)
         self._sea[:] = SEA_BGR
-        self._bank: list[np.ndarray] = []
+        self._bank: list[tuple[np.ndarray, np.ndarray]] = []
         if rng is not None:
             for _ in range(bank_size):
                 coarse = rng.normal(0.0, texture_std, (h // 16 + 1, w // 16 + 1)).astype(np.float32)
                 texture = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_CUBIC)[..., None]
                 noise = rng.normal(0.0, noise_std, (h, w, 3)).astype(np.float32)
-                self._bank.append(np.clip(np.rint(texture + noise), -127, 127).astype(np.int16))
+                signed = np.clip(np.rint(texture + noise), -127, 127).astype(np.int16)
+                # the positive and negative parts as uint8, for OpenCV's saturating add and
+                # subtract: clip(img + n, 0, 255) without an int16 copy of the frame
+                self._bank.append(
+                    (
+                        np.maximum(signed, 0).astype(np.uint8),
+                        np.maximum(-signed, 0).astype(np.uint8),
+                    )
+                )
 
     def _base(self) -> np.ndarray:
         return self._sea.copy()
 
     def _finish(self, img: np.ndarray, pose: CameraPose) -> np.ndarray:
-        img[~horizon_mask(self.camera, pose)] = SKY_BGR
+        if not sees_only_sea(self.camera, pose):
+            img[~horizon_mask(self.camera, pose)] = SKY_BGR
         if self._bank and self.rng is not None:
             k = int(self.rng.integers(len(self._bank)))
-            img = np.clip(img.astype(np.int16) + self._bank[k], 0, 255).astype(np.uint8)
+            up, down = self._bank[k]
+            img = cv2.subtract(cv2.add(img, up), down)
         return img
 
     def render_field(

@@ -42,11 +42,12 @@ from encircle.vehicles.sensors import SharedGaussMarkov
 
 log = logging.getLogger(__name__)
 
-#: what the wall time of a run is spent on (``SimulationResult.timing_s``): the recorders
-#: (metrics series, log), message delivery, the mission's world part (spill, camera frames and
-#: the drone's planner), the trigger checks and broadcasts, the vehicles' sensors and laws, and
-#: the physics
-PHASES = ("record", "network", "mission", "coordination", "control", "physics")
+#: what the wall time of a run is spent on (``SimulationResult.timing_s``): the metrics
+#: (vehicle samples, the mission's world sample, the series), the other recorders (MCAP log,
+#: live view), message delivery, the mission's world part, the trigger checks and broadcasts,
+#: the vehicles' sensors and laws, and the physics. A mission that keeps its own account
+#: (``mission.spent_s``, e.g. spill, camera, planner) has it split out of "mission".
+PHASES = ("metrics", "logging", "network", "mission", "coordination", "control", "physics")
 
 
 class Simulation:
@@ -156,7 +157,6 @@ class Simulation:
         duration = self.duration_s if duration_s is None else duration_s
         n_steps = round(duration * self.physics_hz)
         series = SeriesRecorder()
-        subscribers = [series, *recorders]
         progress_every = max(1, n_steps // 200)
         sent = {a.name: 0 for a in self.agents}
         coordinated = any(a.coordinator is not None for a in self.agents)
@@ -168,19 +168,24 @@ class Simulation:
             t0 = clock()
             if k % self.record_period == 0:
                 event = self._event(t, sent)
-                for recorder in subscribers:
+                series.on_record(event)
+                t1 = clock()
+                for recorder in recorders:
                     recorder.on_record(event)
+                spent["logging"] += clock() - t1
+                spent["metrics"] += t1 - t0
                 if self.mission.done():
                     last = k
                     break
             if k == n_steps:
                 break
-            spent["record"] += clock() - t0
             self._step(TickContext(k, t, self.dt, self.network), coordinated, spent)
             if progress is not None and k % progress_every == 0:
                 progress(t)
         result = self._result(series, last * self.dt)
-        result.timing_s = spent
+        own = dict(getattr(self.mission, "spent_s", {}))  # the mission's account of its part
+        spent["mission"] = max(spent["mission"] - sum(own.values()), 0.0)
+        result.timing_s = {**spent, **own}
         return result
 
     def _step(self, ctx: TickContext, coordinated: bool, spent: dict[str, float]) -> None:

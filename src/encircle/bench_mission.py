@@ -1,0 +1,209 @@
+"""Benchmarks of whole missions (``encircle bench sim | team | evaluate``), side by side.
+
+``sim``: ``paper-encircle`` as ``encircle run`` runs it (MCAP log, figures, GIF and MP4), once
+with rendered frames and once in the geometric camera mode: the real-time factor of the
+simulation loop, its wall time per simulated second split by component (the engine's own
+account, ``metrics["timing_s"]``), and the post-run time (closing the log, tables, figures,
+animation) against the simulation's wall time. ``team``: the cost per simulated second of the
+encircling mission with 1, 4, 16 and 64 vessels in both camera modes. ``evaluate``: missions
+per minute of ``encircle evaluate`` on all cores, and what that makes of the robustness corpus
+(40 shapes x 3 seeds). Figures are from one run each; never asserted in tests.
+"""
+
+from __future__ import annotations
+
+import itertools
+import os
+import tempfile
+import time
+from pathlib import Path
+
+MODES = ("image", "geometry")
+#: the engine's components, in the order the table shows them (``timing_s`` keys)
+COMPONENTS = (
+    "physics",
+    "control",
+    "coordination",
+    "network",
+    "camera",
+    "planner",
+    "spill",
+    "mission",
+    "metrics",
+    "logging",
+)
+
+
+def _drone_index(scenario) -> int:
+    return next(i for i, v in enumerate(scenario.vehicles) if v.kind == "quadrotor")
+
+
+def _mode_set(scenario, mode: str) -> str:
+    return f"vehicles[{_drone_index(scenario)}].camera.render.mode={mode}"
+
+
+def bench_mission_modes(scenario: str = "paper-encircle") -> dict:
+    """The whole run of ``scenario`` in both camera modes, with every output file."""
+    from encircle.config.loading import load_scenario
+    from encircle.runner import run_scenario
+
+    out: dict = {"scenario": scenario}
+    for mode in MODES:
+        base = load_scenario(scenario)
+        sc = load_scenario(scenario, [_mode_set(base, mode)])
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            result, metrics = run_scenario(sc, out=Path(tmp))
+            total = time.perf_counter() - t0
+        timing = dict(metrics["timing_s"])
+        post = timing.pop("post_run")
+        sim_wall = sum(timing.values())
+        sim_time = float(result.sim_time_s)
+        out[mode] = {
+            "sim_time_s": sim_time,
+            "sim_wall_s": sim_wall,
+            "real_time_factor": sim_time / sim_wall,
+            "real_time_factor_without_log": sim_time / (sim_wall - timing.get("logging", 0.0)),
+            "components_ms_per_sim_s": {k: 1e3 * timing.get(k, 0.0) / sim_time for k in COMPONENTS},
+            "post_run_s": post,
+            "post_run_share": sum(post.values()) / sim_wall,
+            "total_wall_s": total,
+        }
+    return out
+
+
+def team_scenario(n_vessels: int, mode: str, duration_s: float):
+    """``paper-encircle`` with ``n_vessels`` Medusa vessels in a chain behind the drone (4 m
+    apart along the formation, 5 m outside the boundary)."""
+    from encircle.config.loading import load_scenario
+    from encircle.config.scenario import Scenario
+
+    data = load_scenario("paper-encircle").model_dump(mode="json")
+    drone, vessel = data["vehicles"][0], data["vehicles"][1]
+    vessels = []
+    for k in range(n_vessels):
+        v = {**vessel, "name": f"medusa{k + 1}", "mu": [-5.0 - 4.0 * k, 5.0, 0.0]}
+        vessels.append(v)
+    names = [drone["name"]] + [v["name"] for v in vessels]
+    data["vehicles"] = [drone, *vessels]
+    data["coordination"]["edges"] = [list(pair) for pair in itertools.pairwise(names)]
+    data["duration_s"] = duration_s
+    data["name"] = f"encircle-team-{n_vessels}"
+    data["vehicles"][0]["camera"]["render"]["mode"] = mode
+    data["outputs"].update(mcap=False, figures=False, animation=False)
+    return Scenario.model_validate(data)
+
+
+def bench_team(sizes=(1, 4, 16, 64), duration_s: float = 60.0) -> dict:
+    """Wall time per simulated second of the encircling mission against the team's size."""
+    from encircle.sim.engine import Simulation
+
+    out: dict = {"duration_s": duration_s}
+    for mode in MODES:
+        rows = []
+        for n in sizes:
+            sim = Simulation(team_scenario(n, mode, duration_s))
+            t0 = time.perf_counter()
+            res = sim.run()
+            wall = time.perf_counter() - t0
+            rows.append(
+                {
+                    "vessels": n,
+                    "vehicles": n + 1,
+                    "wall_per_sim_s_ms": 1e3 * wall / res.sim_time_s,
+                    "per_vehicle_ms": 1e3 * wall / res.sim_time_s / (n + 1),
+                }
+            )
+        first, last = rows[0], rows[-1]
+        growth = (last["wall_per_sim_s_ms"] / first["wall_per_sim_s_ms"]) / (
+            last["vehicles"] / first["vehicles"]
+        )
+        out[mode] = {"sizes": rows, "cost_growth_vs_linear": growth}
+    return out
+
+
+def bench_evaluation(shapes: int = 4, workers: int | None = None) -> dict:
+    """Missions per minute of ``encircle evaluate`` (geometry mode, default conditions) on all
+    cores, and the projected time of the 40 x 3 corpus."""
+    from encircle import evaluate as ev
+    from encircle.config.loading import load_scenario
+
+    workers = workers or os.cpu_count() or 1
+    base = load_scenario("paper-encircle")
+    evaluation = ev.Evaluation(
+        "paper-encircle",
+        ev.corpus_outlines(shapes),
+        (0,),
+        ev.Conditions(),
+        (_mode_set(base, "geometry"),),
+    )
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        rows, summary = ev.run_evaluation(evaluation, Path(tmp), workers=workers)
+        wall = time.perf_counter() - t0
+    sim_s = sum(float(r.get("sim_time_s") or 0.0) for r in rows)
+    per_min = 60.0 * len(rows) / wall
+    return {
+        "missions": len(rows),
+        "workers": workers,
+        "wall_s": wall,
+        "simulated_s": sim_s,
+        "missions_per_minute": per_min,
+        "corpus_40x3_projected_min": 120 / per_min,
+        "success_rate": summary.get("success_rate"),
+    }
+
+
+def table_rows(results: dict) -> list[tuple[str, str]]:
+    """Rows for the command's table."""
+    rows: list[tuple[str, str]] = []
+    if "sim" in results:
+        sim = results["sim"]
+        for mode in MODES:
+            m = sim[mode]
+            rows.append(
+                (
+                    f"{sim['scenario']} ({mode}, {m['sim_time_s']:.0f} s): real-time factor",
+                    f"{m['real_time_factor']:.1f}x ({m['real_time_factor_without_log']:.1f}x "
+                    "without the MCAP log)",
+                )
+            )
+        rows.append(("  component: ms per simulated s (image / geometry)", ""))
+        for k in COMPONENTS:
+            a, b = (sim[mode]["components_ms_per_sim_s"][k] for mode in MODES)
+            rows.append((f"    {k}", f"{a:.2f} / {b:.2f}"))
+        for mode in MODES:
+            post = sim[mode]["post_run_s"]
+            parts = ", ".join(f"{k} {v:.2f}" for k, v in post.items())
+            rows.append(
+                (
+                    f"  post-run ({mode}) [s]: {parts}",
+                    f"{100 * sim[mode]['post_run_share']:.0f} % of the simulation",
+                )
+            )
+    if "team" in results:
+        team = results["team"]
+        for mode in MODES:
+            for row in team[mode]["sizes"]:
+                rows.append(
+                    (
+                        f"encircling, 1 drone + {row['vessels']} vessels ({mode}): ms per sim s",
+                        f"{row['wall_per_sim_s_ms']:.1f} ({row['per_vehicle_ms']:.1f}/vehicle)",
+                    )
+                )
+            rows.append(
+                (
+                    f"  cost growth against linear ({mode}; 1 = linear)",
+                    f"{team[mode]['cost_growth_vs_linear']:.2f}",
+                )
+            )
+    if "evaluate" in results:
+        e = results["evaluate"]
+        rows.append(
+            (
+                f"evaluate ({e['missions']} missions, geometry, {e['workers']} workers)",
+                f"{e['missions_per_minute']:.2f} missions/min; 40 x 3 corpus "
+                f"~{e['corpus_40x3_projected_min']:.0f} min",
+            )
+        )
+    return rows
