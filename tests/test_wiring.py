@@ -104,6 +104,7 @@ SPECIAL: dict[tuple, list] = {
     ("name",): ["renamed"],
     ("spill", "outline"): ["OUTLINE"],
     ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
+    ("vehicles", 0, "camera", "distortion"): [{"k1": -0.1, "k2": 0.01}],
     ("mission", "formation", "kind"): ["paper"],
 }
 
@@ -217,6 +218,10 @@ def _pose(agent):
 #: leaves held by several components or under another name: each must hold the value set
 HOLDS = {
     ("duration_s",): lambda sim: [sim.duration_s],
+    ("vehicles", 0, "camera", "time_offset_s"): lambda sim: [sim.mission.time_offset_s],
+    ("vehicles", 0, "camera", "latency_s"): lambda sim: [
+        sim.mission.latency_ticks / sim.physics_hz
+    ],
     ("name",): lambda sim: [sim.scenario.name],
     ("simulation", "physics_hz"): lambda sim: [sim.physics_hz],
     ("simulation", "record_hz"): lambda sim: [sim.physics_hz / sim.record_period],
@@ -259,6 +264,11 @@ DIRECT = {
     ("vehicles", 0, "camera", "misalignment_deg"): lambda sim: (
         sim.mission.camera_sensor.camera.mount.pitch_deg
     ),
+    # the lens reaches the planner's (calibrated) camera and the simulated one
+    ("vehicles", 0, "camera", "distortion"): lambda sim: [
+        c.distortion.coefficients().tolist()
+        for c in (sim.mission.camera, sim.mission.camera_sensor.camera)
+    ],
     ("world", "current_gradient"): lambda sim: sim.environment.gradient.tolist(),
     ("world", "origin"): lambda sim: sim.mission.origin,
     ("mission", "kind"): lambda sim: type(sim.mission).__name__,

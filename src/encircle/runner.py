@@ -161,7 +161,13 @@ def _mcap_log(
     from encircle.io.mcap_log import CameraModel
 
     drone = next((v for v in scenario.vehicles if isinstance(v, QuadrotorSpec)), None)
-    camera = CameraModel(drone.name, drone.camera.intrinsics, drone.camera.mount) if drone else None
+    camera = None
+    if drone is not None:
+        from encircle.perception.camera import drone_camera
+
+        lens = drone_camera(drone.camera, scenario.simulation.navigation).distortion
+        d = tuple(float(c) for c in lens.coefficients()) if lens is not None else (0.0,) * 5
+        camera = CameraModel(drone.name, drone.camera.intrinsics, drone.camera.mount, d)
     origin = scenario.world.origin
     latlon = (origin.lat, origin.lon) if origin is not None else None
     if scenario.spill is not None:

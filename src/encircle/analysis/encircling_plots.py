@@ -164,12 +164,12 @@ def _footprint(scenario: Any, x: float, y: float, z: float, yaw: float) -> np.nd
     """The camera's view on the sea from a recorded pose (level attitude: the series holds
     position and yaw only), as a polygon of the image border's ground points."""
     from encircle.config.scenario import QuadrotorSpec
-    from encircle.perception.camera import Camera, CameraPose
+    from encircle.perception.camera import CameraPose, drone_camera
 
     drone = next((v for v in scenario.vehicles if isinstance(v, QuadrotorSpec)), None)
     if drone is None:
         return None
-    camera = Camera(drone.camera.intrinsics, drone.camera.mount)
+    camera = drone_camera(drone.camera, scenario.simulation.navigation)
     pts = camera.ground_footprint(CameraPose((x, y, z), 0.0, 0.0, yaw))
     return pts if len(pts) >= 3 else None
 

@@ -145,12 +145,12 @@ def _check_headway(scenario: Scenario, v: ASVSpec, i: int, warnings: list[str]) 
 
 
 def _check_camera_and_spill(scenario: Scenario, outline: np.ndarray, warnings: list[str]) -> None:
-    from encircle.perception.camera import Camera, CameraPose
+    from encircle.perception.camera import CameraPose, drone_camera
 
     drone = next((v for v in scenario.vehicles if isinstance(v, QuadrotorSpec)), None)
     if drone is None:
         return
-    camera = Camera(drone.camera.intrinsics, drone.camera.mount)
+    camera = drone_camera(drone.camera, scenario.simulation.navigation)
     pose = CameraPose((0.0, 0.0, drone.altitude_m))
     reach = scenario.planner.max_range_m
     nearest = camera.nearest_visible_m(pose)

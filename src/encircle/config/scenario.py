@@ -232,6 +232,20 @@ class CameraSpec(CameraConfig):
         description="std of the true mount's pitch error against the calibrated mount, drawn once "
         "per run [deg] (the planner uses the calibrated one); null: the navigation profile",
     )
+    time_offset_s: float | None = Field(
+        None,
+        ge=-1,
+        le=1,
+        description="the camera's clock against the IMU's [s]: a frame taken at t is stamped t + "
+        "offset, and the planner takes the pose at the stamp; null: the navigation profile",
+    )
+    latency_s: float | None = Field(
+        None,
+        ge=0,
+        le=5,
+        description="from exposure to the planner [s] (transfer, decoding): the frame is "
+        "handled that much later, with the pose at its stamp; null: the navigation profile",
+    )
 
 
 class QuadrotorSpec(Section):

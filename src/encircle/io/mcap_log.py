@@ -104,11 +104,13 @@ BROADCAST_SCHEMA = _json_schema(
 
 @dataclass(frozen=True)
 class CameraModel:
-    """What the log needs of the drone's camera: its vehicle, intrinsics and mount."""
+    """What the log needs of the drone's camera: its vehicle, intrinsics, mount and lens
+    (``[k1, k2, p1, p2, k3]``, the calibrated distortion; zeros for a pinhole)."""
 
     vehicle: str
     intrinsics: Intrinsics
     mount: Mount
+    distortion: tuple[float, ...] = (0.0, 0.0, 0.0, 0.0, 0.0)
 
 
 def _path_points(path: Any, n: int = 400) -> np.ndarray:
@@ -276,7 +278,7 @@ class McapLog:
                 width=intr.width_px,
                 height=intr.height_px,
                 distortion_model="plumb_bob",
-                D=[0.0] * 5,  # the simulated lens has no distortion
+                D=[float(d) for d in self.camera.distortion],  # the calibrated lens
                 K=[float(x) for x in k.ravel()],
                 R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
                 P=[float(x) for x in p.ravel()],

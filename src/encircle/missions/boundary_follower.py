@@ -87,19 +87,31 @@ class BoundaryFollower:
         self.drift_estimator = DriftEstimator(cfg.drift_lag_s, memory_s=cfg.drift_memory_s)
         self.drift = np.full(2, np.nan)  # the spill's drift [m/s] as the drone estimates it
 
-    def on_frame(self, image: np.ndarray, t: float, network: Network) -> PlanOutcome:
+    def on_frame(
+        self, image: np.ndarray, t: float, network: Network, stamp: float | None = None
+    ) -> PlanOutcome:
         """A camera image: detect the boundary in it, then :meth:`on_detection`."""
         t1 = time.perf_counter()
         detection = self.detector.detect(image)
-        return self.on_detection(detection, t, network, 1e3 * (time.perf_counter() - t1))
+        return self.on_detection(detection, t, network, 1e3 * (time.perf_counter() - t1), stamp)
 
     def on_detection(
-        self, detection: Detection, t: float, network: Network, detection_ms: float = 0.0
+        self,
+        detection: Detection,
+        t: float,
+        network: Network,
+        detection_ms: float = 0.0,
+        stamp: float | None = None,
     ) -> PlanOutcome:
-        """A detection (from the image, or computed from geometry): re-plan, follow, share."""
+        """A detection (from the image, or computed from geometry) handled at time ``t``:
+        re-plan, follow, share. ``stamp`` is the frame's time by the camera's clock when it
+        arrives late: the pose is the navigation's at that time, not now."""
         drone = self.drone
         t2 = time.perf_counter()
-        position, attitude = drone.estimated_pose()
+        if stamp is None:
+            position, attitude = drone.estimated_pose(t)
+        else:
+            position, attitude = drone.estimated_pose_at(stamp)
         pose = CameraPose((position[0], position[1], position[2]), *attitude)
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None

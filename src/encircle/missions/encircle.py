@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import logging
 import time
+from collections import deque
+from typing import Any
 
 import numpy as np
 import shapely
@@ -24,12 +26,13 @@ from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
 from encircle.missions.boundary_follower import BoundaryFollower, PlanOutcome
 from encircle.missions.search import OperatingArea, Report, search_pattern
-from encircle.perception.camera import Camera, CameraPose
+from encircle.perception.camera import Camera, CameraPose, drone_camera
 from encircle.perception.rendering import CameraSensor
 from encircle.planning.planner import BoundaryPlanner
 from encircle.records import PATH_HISTORY_S, CameraFrame, EncirclingRecord, WorldSample
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, TickContext
+from encircle.vehicles.sensors import PROFILES
 
 log = logging.getLogger(__name__)
 
@@ -65,7 +68,8 @@ class EncirclingMission:
         self.drone_spec: QuadrotorSpec = next(
             v for v in sc.vehicles if isinstance(v, QuadrotorSpec)
         )  # the vehicle with the camera
-        self.camera = Camera.from_config(self.drone_spec.camera)  # the calibrated camera
+        # the calibrated camera (what the planner knows)
+        self.camera = drone_camera(self.drone_spec.camera, sc.simulation.navigation)
         sensor_camera = self._true_camera(sc)
         rng = np.random.default_rng(np.random.SeedSequence([seed, 7919]))
         min_area = int(self.drone_spec.detector.params.get("min_area_px", 30))
@@ -74,6 +78,16 @@ class EncirclingMission:
         )
         hz = sc.simulation.physics_hz
         self.physics_hz = hz
+        profile = PROFILES[sc.simulation.navigation]
+        cam = self.drone_spec.camera
+        # what the scenario leaves null comes from the profile; a noiseless world's camera
+        # clock is perfect unless the scenario says otherwise
+        noisy = sc.simulation.sensor_noise
+        self.time_offset_s = _or(cam.time_offset_s, profile.camera_time_offset_s * noisy)
+        latency = _or(cam.latency_s, profile.camera_latency_s * noisy)
+        self.latency_ticks = round(latency * hz)  # frames reach the planner this many ticks on
+        #: frames taken, not yet handled: (tick due, capture time, image or detection, render ms)
+        self._in_flight: deque[tuple[int, float, Any, float]] = deque()
         self.p_field = period(hz, spill.update_hz)
         self.p_plan = period(hz, sc.planner.rate_hz)
         self.record = EncirclingRecord()
@@ -89,8 +103,6 @@ class EncirclingMission:
     def _true_camera(self, sc: Scenario) -> Camera:
         """The camera as mounted: its pitch off the calibrated one by a misalignment drawn once
         per run (from its own seeded stream); the planner keeps the calibrated camera."""
-        from encircle.vehicles.sensors import PROFILES
-
         spec = self.drone_spec.camera
         std = spec.misalignment_deg
         if std is None:
@@ -100,7 +112,7 @@ class EncirclingMission:
         rng = np.random.default_rng(np.random.SeedSequence([sc.seed, 50471]))
         pitch = float(np.clip(spec.mount.pitch_deg + rng.normal(0.0, std), -90.0, 90.0))
         mount = spec.mount.model_copy(update={"pitch_deg": pitch})
-        return Camera(spec.intrinsics, mount)
+        return Camera(spec.intrinsics, mount, self.camera.distortion)
 
     def reference(self) -> Path:
         return self._reference
@@ -160,28 +172,44 @@ class EncirclingMission:
             self.spent_s["spill"] += time.perf_counter() - t0
         if k % self.p_plan == 0:
             self._take_frame(ctx)
+        while self._in_flight and self._in_flight[0][0] <= k:
+            self._handle_frame(ctx, *self._in_flight.popleft()[1:])
 
     def _take_frame(self, ctx: TickContext) -> None:
+        """The camera exposes a frame from the drone's true pose; it reaches the planner
+        ``latency_ticks`` later (at once without latency)."""
         t = ctx.t
         s = self.drone.state
         true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
         sensor = self.camera_sensor
         t0 = time.perf_counter()
         if sensor.geometric:
-            detection = sensor.detect_geometric(true_pose, t, self.boundaries)
-            render_ms = 1e3 * (time.perf_counter() - t0)
-            outcome = self.follower.on_detection(detection, t, ctx.network)
-            image = None
+            frame: Any = sensor.detect_geometric(true_pose, t, self.boundaries)
         else:
-            image = sensor.capture(true_pose, t, self.boundaries)
-            render_ms = 1e3 * (time.perf_counter() - t0)
-            outcome = self.follower.on_frame(image, t, ctx.network)
-            self.last_frame = CameraFrame(t, image, outcome.detection.pixels)
+            frame = sensor.capture(true_pose, t, self.boundaries)
+        render_ms = 1e3 * (time.perf_counter() - t0)
+        self.spent_s["camera"] += 1e-3 * render_ms
+        self._in_flight.append((ctx.k + self.latency_ticks, t, frame, render_ms))
+
+    def _handle_frame(self, ctx: TickContext, taken: float, frame: Any, render_ms: float) -> None:
+        """The planner gets a frame: detection (image mode), then a re-plan with the pose the
+        navigation gave at the frame's stamp (by the camera's clock)."""
+        t = ctx.t
+        late = self.latency_ticks > 0 or self.time_offset_s != 0.0
+        stamp = taken + self.time_offset_s if late else None
+        self.drone.keep_pose_log = late
+        t0 = time.perf_counter()
+        if isinstance(frame, np.ndarray):
+            image: np.ndarray | None = frame
+            outcome = self.follower.on_frame(frame, t, ctx.network, stamp)
+            self.last_frame = CameraFrame(taken, frame, outcome.detection.pixels)
+        else:
+            image = None
+            outcome = self.follower.on_detection(frame, t, ctx.network, 0.0, stamp)
         spent = time.perf_counter() - t0
         # the camera: rendering (or its geometric stand-in) and detection; the rest is planning
-        camera_s = 1e-3 * (render_ms + outcome.detection_ms)
-        self.spent_s["camera"] += camera_s
-        self.spent_s["planner"] += max(spent - camera_s, 0.0)
+        self.spent_s["camera"] += 1e-3 * outcome.detection_ms
+        self.spent_s["planner"] += max(spent - 1e-3 * outcome.detection_ms, 0.0)
         self._note(outcome, image, render_ms, t)
 
     def _note(
@@ -297,3 +325,7 @@ class EncirclingMission:
             n = 40 * int(path.gamma_max - path.gamma_min + 1)
             rec.final_path = path.position(np.linspace(path.gamma_min, path.gamma_max, n))
         return rec
+
+
+def _or(value: float | None, default: float) -> float:
+    return default if value is None else float(value)

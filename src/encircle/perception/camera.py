@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from pydantic import Field
 
@@ -57,11 +58,35 @@ class Mount(Settings):
         return np.column_stack((x_c, y_c, z_c))
 
 
+class Distortion(Settings):
+    """Lens distortion, Brown-Conrady as OpenCV writes it (``plumb_bob``): radial ``k1, k2, k3``
+    and tangential ``p1, p2`` on normalised image coordinates. All zero: the paper's pinhole."""
+
+    k1: float = Field(0.0, ge=-2, le=2, description="radial, r^2 term [-]")
+    k2: float = Field(0.0, ge=-2, le=2, description="radial, r^4 term [-]")
+    p1: float = Field(0.0, ge=-0.1, le=0.1, description="tangential [-]")
+    p2: float = Field(0.0, ge=-0.1, le=0.1, description="tangential [-]")
+    k3: float = Field(0.0, ge=-2, le=2, description="radial, r^6 term [-]")
+
+    def coefficients(self) -> np.ndarray:
+        """``[k1, k2, p1, p2, k3]``, OpenCV's order."""
+        return np.array([self.k1, self.k2, self.p1, self.p2, self.k3])
+
+    @property
+    def none(self) -> bool:
+        return not np.any(self.coefficients())
+
+
 class CameraConfig(Settings):
-    """A camera: intrinsics and mount (defaults: the paper's camera, ``vehicles/params``)."""
+    """A camera: intrinsics, mount and lens (defaults: the paper's camera, ``vehicles/params``)."""
 
     intrinsics: Intrinsics = Field(default_factory=lambda: _paper().intrinsics)
     mount: Mount = Field(default_factory=lambda: _paper().mount)
+    distortion: Distortion | None = Field(
+        None,
+        description="the lens's distortion, as calibrated (the planner undistorts pixels with it "
+        "and the simulated lens has it); null: the navigation profile's lens (ideal: a pinhole)",
+    )
 
 
 def _paper() -> CameraConfig:
@@ -80,17 +105,105 @@ class CameraPose:
     yaw: float = 0.0
 
 
+def drone_camera(config: CameraConfig, navigation: str = "ideal") -> Camera:
+    """The calibrated camera of a scenario's drone: its lens from ``config``, or, when that is
+    null, the navigation profile's (``simulation.navigation``)."""
+    from encircle.vehicles.sensors import PROFILES
+
+    k1, k2, p1, p2 = PROFILES[navigation].lens_distortion
+    return Camera.from_config(config, Distortion(k1=k1, k2=k2, p1=p1, p2=p2))
+
+
+def _monotonic_radius(lens: Distortion, limit: float = 4.0) -> float:
+    """The normalised radius up to which ``r (1 + k1 r^2 + k2 r^4 + k3 r^6)`` grows (the radial
+    model is one-to-one there); ``limit`` when it grows all the way."""
+    r = np.linspace(0.0, limit, 4001)
+    r2 = r * r
+    grows = 1.0 + r2 * (3 * lens.k1 + r2 * (5 * lens.k2 + r2 * 7 * lens.k3)) > 0
+    bad = np.flatnonzero(~grows)
+    return float(r[bad[0] - 1]) if len(bad) else limit
+
+
 class Camera:
     """The pinhole camera of eqs. 49-52 on its mount (default: the paper's camera)."""
 
-    def __init__(self, intrinsics: Intrinsics | None = None, mount: Mount | None = None) -> None:
+    def __init__(
+        self,
+        intrinsics: Intrinsics | None = None,
+        mount: Mount | None = None,
+        distortion: Distortion | None = None,
+    ) -> None:
         paper = _paper()
         self.intrinsics = intrinsics if intrinsics is not None else paper.intrinsics
         self.mount = mount if mount is not None else paper.mount
+        self.distortion = distortion if distortion is not None and not distortion.none else None
+        self._max_radius = _monotonic_radius(self.distortion) if self.distortion else math.inf
+        self._bounds: tuple[tuple[float, float], tuple[float, float]] | None = None
 
     @classmethod
-    def from_config(cls, config: CameraConfig) -> Camera:
-        return cls(config.intrinsics, config.mount)
+    def from_config(cls, config: CameraConfig, distortion: Distortion | None = None) -> Camera:
+        """The camera of ``config``; ``distortion`` stands in when its lens is left null."""
+        lens = config.distortion if config.distortion is not None else distortion
+        return cls(config.intrinsics, config.mount, lens)
+
+    # -- the lens: pinhole pixels <-> the pixels of the distorted image ---------------------
+    def distort(self, pixels: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Where pinhole pixels ``(N, 2)`` land in the image the lens makes, and a mask of those
+        within the radius where the model is one-to-one (beyond it a barrel lens's polynomial
+        folds back: such a point is not in view)."""
+        pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
+        if self.distortion is None:
+            return pix, np.isfinite(pix).all(axis=1)
+        k1, k2, p1, p2, k3 = self.distortion.coefficients()
+        i = self.intrinsics
+        x, y = (pix[:, 0] - i.cx) / i.fx, (pix[:, 1] - i.cy) / i.fy
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+        ok = np.isfinite(r2) & (r2 <= self._max_radius**2)
+        return np.column_stack((i.fx * xd + i.cx, i.fy * yd + i.cy)), ok
+
+    def pinhole_bounds(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """A box of pinhole pixels that holds every image pixel's ray: the image itself, or,
+        through a distorted lens, the extent of its undistorted border (a barrel lens sees
+        wider than its pinhole)."""
+        if self._bounds is None:
+            w, h = self.intrinsics.width_px - 1.0, self.intrinsics.height_px - 1.0
+            if self.distortion is None:
+                self._bounds = ((0.0, 0.0), (w, h))
+            else:
+                e = np.linspace(0.0, 1.0, 33)
+                border = np.vstack(
+                    [
+                        np.column_stack((e * w, np.zeros_like(e))),
+                        np.column_stack((e * w, np.full_like(e, h))),
+                        np.column_stack((np.zeros_like(e), e * h)),
+                        np.column_stack((np.full_like(e, w), e * h)),
+                    ]
+                )
+                p = self.undistort(border)
+                lo, hi = p.min(axis=0) - 1.0, p.max(axis=0) + 1.0
+                self._bounds = ((float(lo[0]), float(lo[1])), (float(hi[0]), float(hi[1])))
+        return self._bounds
+
+    def undistort(self, pixels: np.ndarray) -> np.ndarray:
+        """Pinhole pixels of image pixels ``(N, 2)``: the inverse of :meth:`distort`, solved
+        iteratively (OpenCV's undistortPointsIter, to 1e-10 of a normalised coordinate)."""
+        pix = np.asarray(pixels, dtype=float).reshape(-1, 2)
+        if self.distortion is None or len(pix) == 0:
+            return pix
+        k = self.intrinsics.matrix()
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-10)
+        out = cv2.undistortPointsIter(
+            np.ascontiguousarray(pix[:, None, :]),
+            k,
+            self.distortion.coefficients(),
+            np.eye(3),
+            k,
+            criteria,
+        )
+        return out.reshape(-1, 2)
 
     def extrinsics(self, pose: CameraPose) -> tuple[np.ndarray, np.ndarray]:
         """``(R_CU, T_CU)``: world to camera, ``x_C = R_CU x_U + T_CU`` (eq. 50)."""
@@ -122,6 +235,10 @@ class Camera:
         front = depth > 1e-9
         with np.errstate(divide="ignore", invalid="ignore"):
             pix = (h[:2] / np.where(front, depth, np.nan)).T
+        if self.distortion is not None:
+            with np.errstate(over="ignore", invalid="ignore"):
+                pix, one_to_one = self.distort(pix)
+            front &= one_to_one
         return pix, front
 
     def in_image(self, pixels) -> np.ndarray:
@@ -153,6 +270,10 @@ class Camera:
         if not np.all(np.isfinite(h_inv)):
             return np.zeros((0, 2)), np.zeros(len(pix), dtype=bool)
         finite = np.isfinite(pix).all(axis=1)
+        if self.distortion is not None:  # the calibrated lens first, then eq. 52
+            pix = np.where(finite[:, None], pix, 0.0)
+            pix = self.undistort(pix)
+            finite &= np.isfinite(pix).all(axis=1)
         with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
             hom = (
                 h_inv @ np.column_stack((np.where(finite[:, None], pix, 0.0), np.ones(len(pix)))).T

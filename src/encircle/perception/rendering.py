@@ -41,16 +41,13 @@ def horizon_mask(camera: Camera, pose: CameraPose) -> np.ndarray:
 
 def sees_only_sea(camera: Camera, pose: CameraPose, inverse_homography=None) -> bool:
     """True when every pixel's ray meets the sea: the test of :func:`horizon_mask` is linear
-    in the pixel, so it holds everywhere when it holds at the four corners."""
-    w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
+    in the (pinhole) pixel, so it holds everywhere when it holds at the four corners of a box
+    that holds every ray (the image, or the pinhole extent of a distorted one)."""
+    (u0, v0), (u1, v1) = camera.pinhole_bounds()
     hom = inverse_homography
     if hom is None:
         hom = np.linalg.inv(camera.plane_homography(pose))
-    return all(
-        hom[2, 0] * u + hom[2, 1] * v + hom[2, 2] > 1e-3
-        for u in (0.0, w - 1.0)
-        for v in (0.0, h - 1.0)
-    )
+    return all(hom[2, 0] * u + hom[2, 1] * v + hom[2, 2] > 1e-3 for u in (u0, u1) for v in (v0, v1))
 
 
 def clip_polygon_to_front(
@@ -94,6 +91,34 @@ class RenderConfig(Settings):
     )
 
 
+class LensMap:
+    """Rendering through a distorted lens: the scene is drawn as a pinhole image on a canvas
+    large enough for every image pixel's ray (a barrel lens sees wider than its pinhole), then
+    each image pixel takes the canvas pixel its ray goes through (computed once per camera)."""
+
+    def __init__(self, camera: Camera) -> None:
+        w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
+        u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+        pinhole = camera.undistort(np.column_stack((u.ravel(), v.ravel())))
+        lo = np.floor(pinhole.min(axis=0)) - 1.0
+        hi = np.ceil(pinhole.max(axis=0)) + 1.0
+        self.size = (int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1)  # canvas (width, height)
+        #: canvas pixel = pinhole pixel + offset, as a homography applied after H
+        self.shift = np.array([[1.0, 0.0, -lo[0]], [0.0, 1.0, -lo[1]], [0.0, 0.0, 1.0]])
+        self.map_x = (pinhole[:, 0] - lo[0]).reshape(h, w).astype(np.float32)
+        self.map_y = (pinhole[:, 1] - lo[1]).reshape(h, w).astype(np.float32)
+
+    def image(self, canvas: np.ndarray) -> np.ndarray:
+        """The image the lens makes of a pinhole canvas (nearest pixel: colours stay pure)."""
+        return cv2.remap(canvas, self.map_x, self.map_y, cv2.INTER_NEAREST)
+
+    def sky(self, camera: Camera, pose: CameraPose) -> np.ndarray:
+        """Boolean image, True where the pixel's ray does not meet the sea in front."""
+        hom = np.linalg.inv(camera.plane_homography(pose))
+        u, v = self.map_x - self.shift[0, 2], self.map_y - self.shift[1, 2]
+        return (hom[2, 0] * u + hom[2, 1] * v + hom[2, 2]) <= 1e-3
+
+
 class FrameRenderer:
     """Renders frames for one camera; holds the seeded bank of sea textures and noise."""
 
@@ -108,7 +133,9 @@ class FrameRenderer:
         self.config = config = config or RenderConfig()
         noise_std, texture_std, bank_size = config.noise_std, config.texture_std, config.bank_size
         w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
-        self._sea = np.empty((h, w, 3), dtype=np.uint8)
+        self.lens = LensMap(camera) if camera.distortion is not None else None
+        canvas = self.lens.size if self.lens is not None else (w, h)
+        self._sea = np.empty((canvas[1], canvas[0], 3), dtype=np.uint8)
         self._sea[:] = SEA_BGR
         self._bank: list[tuple[np.ndarray, np.ndarray]] = []
         if rng is not None:
@@ -129,8 +156,17 @@ class FrameRenderer:
     def _base(self) -> np.ndarray:
         return self._sea.copy()
 
+    def _hom(self, pose: CameraPose) -> np.ndarray:
+        """World sea plane to the pixels drawn on (the lens's canvas when there is one)."""
+        hom = self.camera.plane_homography(pose)
+        return hom if self.lens is None else self.lens.shift @ hom
+
     def _finish(self, img: np.ndarray, pose: CameraPose) -> np.ndarray:
-        if not sees_only_sea(self.camera, pose):
+        if self.lens is not None:
+            img = self.lens.image(img)
+            if not sees_only_sea(self.camera, pose):
+                img[self.lens.sky(self.camera, pose)] = SKY_BGR
+        elif not sees_only_sea(self.camera, pose):
             img[~horizon_mask(self.camera, pose)] = SKY_BGR
         if self._bank and self.rng is not None:
             k = int(self.rng.integers(len(self._bank)))
@@ -151,8 +187,8 @@ class FrameRenderer:
         (column, row, 1) to world (x, y, 1); the raster is warped by ``H G`` (bilinear), then
         thresholded, so the boundary falls between pixels where the iso-contour does.
         """
-        w, h = self.camera.intrinsics.width_px, self.camera.intrinsics.height_px
-        warp = self.camera.plane_homography(pose) @ grid_to_world
+        w, h = self._sea.shape[1], self._sea.shape[0]
+        warp = self._hom(pose) @ grid_to_world
         seen = cv2.warpPerspective(
             np.ascontiguousarray(concentration, dtype=np.float32),
             warp,
@@ -168,7 +204,7 @@ class FrameRenderer:
     def render_polygons(self, pose: CameraPose, polygons: list[np.ndarray]) -> np.ndarray:
         """BGR image with spill ``polygons`` (world, metres) filled red."""
         img = self._base()
-        hom = self.camera.plane_homography(pose)
+        hom = self._hom(pose)
         for poly in polygons:
             front = clip_polygon_to_front(self.camera, pose, np.asarray(poly, dtype=float))
             if len(front) < 3:

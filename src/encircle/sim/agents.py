@@ -10,8 +10,10 @@ offset) and ``available`` (a vehicle that dropped out).
 
 from __future__ import annotations
 
+import bisect
 import logging
 import math
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -482,6 +484,14 @@ class QuadrotorAgent(VehicleAgent):
         self._use_baro = nav is not IDEAL  # ideal: GNSS height alone, as before
         self.p_baro = period(physics_hz, sensors.baro.rate_hz)
         self.baro_altitude = float(state.position[2])
+        #: ``(t, estimated position, true attitude)`` at the control rate for the last second,
+        #: kept when the camera's frames arrive late (the AHRS reads the attitude at lookup)
+        self.keep_pose_log = False
+        self._last_attitude_t: float | None = None
+        self._now = 0.0  # the time of the last tick
+        self._pose_log: deque[tuple[float, tuple[float, ...], tuple[float, ...]]] = deque(
+            maxlen=max(2, round(spec.rates.control_hz))
+        )
         self.nav = NavigationFilter(
             self.gnss.position(state.position),
             np.zeros(3),
@@ -505,14 +515,42 @@ class QuadrotorAgent(VehicleAgent):
         planar = FormationPath(reference, (self.spec.mu[0], self.spec.mu[1], 0.0))
         return Elevated(planar, self.spec.altitude_m + self.spec.mu[2])
 
-    def estimated_pose(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
-        """The pose the drone's navigation gives: filtered position, AHRS attitude (noisy)."""
+    def _read_attitude(self, attitude: tuple[float, ...], t: float) -> tuple[float, ...]:
+        """The AHRS's reading of ``attitude`` at ``t`` (its heading bias moves on by the time
+        since the last reading: the planner reads it once a frame, not at the AHRS's rate)."""
+        elapsed = None if self._last_attitude_t is None else t - self._last_attitude_t
+        self._last_attitude_t = t
+        return tuple(float(a) for a in self.ahrs.angles(attitude, elapsed))
+
+    def estimated_pose(self, t: float | None = None) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The pose the drone's navigation gives now (``t``): filtered position, AHRS attitude."""
         s = self.model.state
-        att = self.ahrs.angles((s.roll, s.pitch, s.yaw))
-        return tuple(float(v) for v in self.nav.position), tuple(float(a) for a in att)
+        att = self._read_attitude((s.roll, s.pitch, s.yaw), self._now if t is None else t)
+        return tuple(float(v) for v in self.nav.position), att
+
+    def estimated_pose_at(self, t: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """The pose the navigation gave at time ``t`` (a frame's stamp): the filtered position
+        and the AHRS's reading of the attitude then, from the last second kept at the control
+        rate (interpolated; clamped to the oldest and newest)."""
+        log = self._pose_log
+        if not log:
+            return self.estimated_pose(t)
+        times = [e[0] for e in log]
+        j = bisect.bisect_left(times, t)
+        if j <= 0 or j >= len(log):
+            _, pos, att = log[0 if j <= 0 else -1]
+        else:
+            (t0, p0, a0), (t1, p1, a1) = log[j - 1], log[j]
+            w = (t - t0) / (t1 - t0) if t1 > t0 else 1.0
+            pos = tuple(a + w * (b - a) for a, b in zip(p0, p1, strict=True))
+            att = tuple(
+                a + w * math.remainder(b - a, math.tau) for a, b in zip(a0, a1, strict=True)
+            )
+        return tuple(float(v) for v in pos), self._read_attitude(att, t)
 
     def on_tick(self, ctx: TickContext) -> None:
         k, t = ctx.k, ctx.t
+        self._now = t
         s = self.model.state
         if k % self.p_ctrl == 0:
             self.nav.predict(self.imu.acceleration(self.model.acceleration()), self.dt_ctrl)
@@ -531,6 +569,9 @@ class QuadrotorAgent(VehicleAgent):
             self.model.set_reference(cmd.accel_mps2, cmd.yaw_rad)
             self.command = (float(np.linalg.norm(cmd.accel_mps2)), cmd.yaw_rad)
             self._gamma_time = t + self.dt_ctrl
+            if self.keep_pose_log:  # for frames stamped in the past (camera latency)
+                position = tuple(float(v) for v in self.nav.position)
+                self._pose_log.append((t, position, (s.roll, s.pitch, s.yaw)))
 
     def physics(self, dt: float, env: Environment) -> None:
         """The air pushes the drone (drag in the wind at its height, eq. 10's d), then it moves."""

@@ -34,6 +34,11 @@ class NavigationProfile:
     dvl_bias_std_mps: float = 0.0
     baro_drift_std_m: float = 0.0
     camera_misalignment_deg: float = 0.0
+    #: the camera's lens (Brown-Conrady k1, k2, p1, p2) where the scenario leaves it null
+    lens_distortion: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    #: the camera's clock against the IMU's [s], and how long a frame takes to reach the planner
+    camera_time_offset_s: float = 0.0
+    camera_latency_s: float = 0.0
 
 
 IDEAL = NavigationProfile()
@@ -47,6 +52,12 @@ IDEAL = NavigationProfile()
 #: DVL: 0.5 % scale and 5 mm/s bias (Teledyne Wayfinder data sheet: +-1.15 % +-1 mm/s long-term).
 #: Barometer: 0.5 m of slow drift (Bosch BMP388 data sheet: +-0.08 hPa relative accuracy, 0.66 m,
 #: and 0.75 Pa/K temperature drift). Camera mount: 0.5 deg of pitch left after calibration.
+#: Lens: the calibration of the EuRoC MAV dataset's cam0 (Burri et al., IJRR 2016; an MT9V034
+#: behind a 79 deg lens, close to the paper's 80 deg): k1 = -0.2834, k2 = 0.0740, p1 = 1.9e-4,
+#: p2 = 1.8e-5. Camera timing: the same dataset's camera-IMU calibration (Kalibr, Furgale et
+#: al., IROS 2013) finds offsets of a few milliseconds for hardware-triggered cameras and tens of
+#: milliseconds for USB ones; 15 ms is used, and 120 ms from exposure to the planner (a 30 Hz
+#: USB camera's transfer and decoding, and the detector).
 REALISTIC = NavigationProfile(
     gnss_bias_std_m=0.7,
     gnss_bias_vertical_std_m=1.4,
@@ -56,6 +67,9 @@ REALISTIC = NavigationProfile(
     dvl_bias_std_mps=0.005,
     baro_drift_std_m=0.5,
     camera_misalignment_deg=0.5,
+    lens_distortion=(-0.2834, 0.0740, 1.9e-4, 1.8e-5),
+    camera_time_offset_s=0.015,
+    camera_latency_s=0.12,
 )
 PROFILES = {"ideal": IDEAL, "realistic": REALISTIC}
 
@@ -272,9 +286,12 @@ class AHRS(Sensor):
     def heading_bias(self) -> float:
         return float(self._bias.value[0])
 
-    def angles(self, truth):
-        """Heading alone (a float) or (roll, pitch, yaw); the yaw carries the bias."""
-        self._bias.step(1.0 / self.config.rate_hz)
+    def angles(self, truth, elapsed_s: float | None = None):
+        """Heading alone (a float) or (roll, pitch, yaw); the yaw carries the bias, which
+        moves on by ``elapsed_s`` since the last reading (default: one sample period; a
+        reader that samples less often than ``rate_hz`` says how long it has been)."""
+        step = 1.0 / self.config.rate_hz if elapsed_s is None else max(float(elapsed_s), 0.0)
+        self._bias.step(step)
         out = noisy(truth, math.radians(self.config.angle_std_deg), self.rng, self.enabled)
         if out.ndim == 0:
             return out + self._bias.value[0]
