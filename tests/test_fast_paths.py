@@ -96,7 +96,7 @@ def test_engine_accounts_for_its_wall_time_by_component(tmp_path):
 
     sc = load_scenario("paper-encircle", duration_s=40.0)
     t0 = time.perf_counter()
-    result, metrics = run_scenario(sc, out=tmp_path)
+    _, metrics = run_scenario(sc, out=tmp_path)
     wall = time.perf_counter() - t0
     timing = dict(metrics["timing_s"])
     post = timing.pop("post_run")
