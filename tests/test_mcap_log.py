@@ -124,6 +124,9 @@ def test_a_geographic_run_logs_calibration_camera_frame_locations_geojson_and_me
     k = sc.vehicles[0].camera.intrinsics
     assert list(calib[0].K) == [k.fx, 0.0, k.cx, 0.0, k.fy, k.cy, 0.0, 0.0, 1.0]
     assert calib[0].frame_id == "camera" and calib[0].width == k.width_px
+    from encircle.vehicles.sensors import REALISTIC  # the profile's lens, as calibrated
+
+    assert list(calib[0].D) == pytest.approx([*REALISTIC.lens_distortion, 0.0], abs=1e-12)
     # LocationFix near the outline's centroid (38.7 N, 9.1 W), GeoJSON of the true boundary
     _, origin = read_outline(outline)
     fix = topics["/iris/location"][0]
@@ -155,3 +158,22 @@ def test_the_wall_time_base(tmp_path):
     run_scenario(sc, tmp_path)
     _, _, first = _summary(tmp_path / "run.mcap")
     assert before - 5e9 < first[2].log_time < time.time_ns()  # the run's wall-clock start
+
+
+def test_logged_lines_lose_points_but_not_shape():
+    """A raster contour (0.25 m steps, many collinear points) is logged with a fraction of its
+    points, none of the originals farther than the tolerance from the logged line."""
+    import numpy as np
+    import shapely
+
+    from encircle.io.mcap_log import LINE_TOLERANCE_M, _thinned
+
+    a = np.linspace(0.0, 2 * np.pi, 2000)
+    ring = np.column_stack((30 * np.cos(a), 20 * np.sin(a) + 2 * np.sin(7 * a)))
+    contour = np.round(ring / 0.25) * 0.25  # stairs, as an iso-contour on the raster
+    thin = _thinned(contour)
+    assert len(thin) < 0.5 * len(contour)
+    line = shapely.LineString(thin)
+    far = max(line.distance(shapely.Point(p)) for p in contour)
+    assert far <= LINE_TOLERANCE_M + 1e-12
+    assert np.array_equal(thin[0], contour[0]) and np.array_equal(thin[-1], contour[-1])

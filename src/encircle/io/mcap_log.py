@@ -24,6 +24,7 @@ from typing import Any
 import cv2
 import foxglove
 import numpy as np
+import shapely
 from foxglove import channels as fc
 from foxglove import messages as fm
 from scipy.spatial.transform import Rotation
@@ -48,6 +49,18 @@ def _quaternion(roll: float, pitch: float, yaw: float) -> fm.Quaternion:
     )
 
 
+#: the logged lines keep every point that bends them by more than this [m]: a 0.25 m raster's
+#: contour and a smooth spline lose nothing a viewer can see, and most of their points
+LINE_TOLERANCE_M = 0.02
+
+
+def _thinned(points: np.ndarray) -> np.ndarray:
+    pts = np.asarray(points, dtype=float)
+    if len(pts) < 3 or not np.all(np.isfinite(pts)):
+        return pts
+    return np.asarray(shapely.LineString(pts).simplify(LINE_TOLERANCE_M).coords)
+
+
 def _line_entity(
     entity_id: str,
     t: float,
@@ -56,7 +69,7 @@ def _line_entity(
     closed: bool,
     offset_ns: int = 0,
 ) -> fm.SceneUpdate:
-    pts = [fm.Point3(x=float(x), y=float(y), z=0.0) for x, y in points]
+    pts = [fm.Point3(x=float(x), y=float(y), z=0.0) for x, y in _thinned(points)]
     if closed and pts:
         pts.append(pts[0])
     line = fm.LinePrimitive(
