@@ -81,6 +81,7 @@ class BoundaryFollower:
         self.lost_since: float | None = None  # the boundary is out of view since
         self.lost_episodes: list[tuple[float, float]] = []
         self.continuations = 0
+        self._approached = False  # an approach plan was made before first sight
         self.last_inside: np.ndarray | None = None  # where the spill was last seen
         self._last_frame_t: float | None = None
         cfg = planner.config
@@ -129,6 +130,10 @@ class BoundaryFollower:
             if first or self.first_sight_t is None:
                 result = self._approach(result, gamma_d, t)
                 kind = "approach"
+                if not result.updated and self._approached and self._near_area_edge(gamma_d):
+                    # an approach plan flown past a spill it never reached would leave the
+                    # operating area: turn back into it as a lost drone does
+                    result, kind = self._continue(refused, gamma_d, t, turn_back=True), "search"
             else:
                 result = self._continue(result, gamma_d, t)
                 kind = "search"
@@ -209,10 +214,13 @@ class BoundaryFollower:
         result = self.planner.plan_through(guide, gamma_d, t, current_path=path)
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules
+            self._approached = True
             log.debug("t=%.0f s: approaching the spill seen %.0f m ahead", t, distance)
         return result
 
-    def _continue(self, refused: PlanResult, gamma_d: float, t: float) -> PlanResult:
+    def _continue(
+        self, refused: PlanResult, gamma_d: float, t: float, turn_back: bool = False
+    ) -> PlanResult:
         """The plan was refused: if the boundary has been out of view for a while, or the path
         ahead runs out, turn towards where the spill was last seen (the fixed camera looks
         ahead: heading for the spill brings its edge into view), back into the operating area
@@ -222,8 +230,10 @@ class BoundaryFollower:
         path = spline.path()
         ahead_m = _length(path, gamma_d, path.gamma_max)
         since = t - (self.last_seen_t if self.last_seen_t is not None else t)
-        just_lost = False
-        if self.lost_since is None and (since >= cfg.lost_after_s or ahead_m < cfg.min_ahead_m):
+        just_lost = turn_back  # at the operating area's edge: replace the plan now
+        if self.lost_since is None and (
+            turn_back or since >= cfg.lost_after_s or ahead_m < cfg.min_ahead_m
+        ):
             self.lost_since = t
             self.planner.reacquiring = True
             just_lost = True  # the rest of the old plan is a guess: replace it now
@@ -251,6 +261,14 @@ class BoundaryFollower:
         if result.updated:
             self.continuations += 1
         return result
+
+    def _near_area_edge(self, gamma_d: float) -> bool:
+        """The drone's reference point is within two search radii of the operating area's edge
+        (where a lost drone turns back into it)."""
+        if self.area is None:
+            return False
+        p = self.drone.reference.position(gamma_d)[:2]
+        return self.area.distance_to_edge(p) < 2.0 * self.planner.config.reacquire_radius_m
 
     def _search_target(self, p: np.ndarray, radius_m: float) -> np.ndarray | None:
         """Where a lost drone heads: back into the operating area when near its edge, else to

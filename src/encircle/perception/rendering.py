@@ -110,7 +110,7 @@ class LensMap:
 
     def image(self, canvas: np.ndarray) -> np.ndarray:
         """The image the lens makes of a pinhole canvas (nearest pixel: colours stay pure)."""
-        return cv2.remap(canvas, self.map_x, self.map_y, cv2.INTER_NEAREST)
+        return cv2.remap(canvas, self.map_x, self.map_y, cv2.INTER_LINEAR)
 
     def sky(self, camera: Camera, pose: CameraPose) -> np.ndarray:
         """Boolean image, True where the pixel's ray does not meet the sea in front."""
