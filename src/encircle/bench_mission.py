@@ -42,15 +42,16 @@ def _mode_set(scenario, mode: str) -> str:
     return f"vehicles[{_drone_index(scenario)}].camera.render.mode={mode}"
 
 
-def bench_mission_modes(scenario: str = "paper-encircle") -> dict:
-    """The whole run of ``scenario`` in both camera modes, with every output file."""
+def bench_mission_modes(scenario: str = "paper-encircle", duration_s: float | None = None) -> dict:
+    """The whole run of ``scenario`` in both camera modes, with every output file (to its end,
+    or ``duration_s``)."""
     from encircle.config.loading import load_scenario
     from encircle.runner import run_scenario
 
     out: dict = {"scenario": scenario}
     for mode in MODES:
         base = load_scenario(scenario)
-        sc = load_scenario(scenario, [_mode_set(base, mode)])
+        sc = load_scenario(scenario, [_mode_set(base, mode)], duration_s=duration_s)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             result, metrics = run_scenario(sc, out=Path(tmp))
@@ -122,9 +123,11 @@ def bench_team(sizes=(1, 4, 16, 64), duration_s: float = 60.0) -> dict:
     return out
 
 
-def bench_evaluation(shapes: int = 4, workers: int | None = None) -> dict:
+def bench_evaluation(
+    shapes: int = 4, workers: int | None = None, extra: tuple[str, ...] = ()
+) -> dict:
     """Missions per minute of ``encircle evaluate`` (geometry mode, default conditions) on all
-    cores, and the projected time of the 40 x 3 corpus."""
+    cores, and the projected time of the 40 x 3 corpus (``extra``: overrides, for tests)."""
     from encircle import evaluate as ev
     from encircle.config.loading import load_scenario
 
@@ -135,7 +138,7 @@ def bench_evaluation(shapes: int = 4, workers: int | None = None) -> dict:
         ev.corpus_outlines(shapes),
         (0,),
         ev.Conditions(),
-        (_mode_set(base, "geometry"),),
+        (_mode_set(base, "geometry"), *extra),
     )
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
