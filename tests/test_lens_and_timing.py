@@ -181,3 +181,34 @@ def test_a_late_frame_is_planned_with_the_pose_at_its_stamp():
     # measured: 1.0 mm from the truth at the stamp; 0.14 m (median 0.19 m) from where it is
     assert np.max(to_stamp) < 0.005
     assert np.min(to_now) > 0.1 and np.median(to_now) > 0.15
+
+
+def test_a_footprint_bowed_past_the_border_by_the_lens_does_not_crash_the_geometric_mode():
+    """A frame from the 40 x 3 evaluation (ragged corpus spill, seed 0) where the footprint's
+    chords, bowed past the image's bottom border by the lens and clipped back onto it, made a
+    self-touching ring and shapely's union raised (25 of 120 missions failed to run). The
+    geometric mode now finds what the rendered frame shows."""
+    from pathlib import Path
+
+    from scipy.spatial import cKDTree
+
+    from encircle.perception.camera import Mount
+
+    case = np.load(Path(__file__).parent / "data" / "lens_border_case.npz")
+    camera = Camera(mount=Mount(offset_m=(0.0, 0.0, -0.021), pitch_deg=float(case["pitch_deg"])))
+    camera = Camera(camera.intrinsics, camera.mount, LENS)
+    pose = CameraPose(tuple(case["position"]), *case["attitude"])
+    polygon = case["polygon"]
+    detection = geometric_detection(camera, pose, [polygon])
+    image = FrameRenderer(camera, np.random.default_rng(0)).render_polygons(pose, [polygon])
+    rendered = RedThresholdCanny().detect(image)
+    assert len(detection.pixels) > 300 and len(rendered.pixels) > 300
+    # measured: region areas 12,045 and 12,390 px; 55 of 510 geometric pixels more than 2 px
+    # from a detected one, every one of them on the row next to the bottom border, where a
+    # sliver of the spill grazes it (the detector drops edges on the border itself)
+    assert detection.region_area_px == pytest.approx(rendered.region_area_px, rel=0.05)
+    gap, _ = cKDTree(rendered.pixels).query(detection.pixels)
+    assert np.median(gap) <= 1.0
+    far = detection.pixels[gap > 2.0]
+    h = camera.intrinsics.height_px
+    assert len(far) < 0.15 * len(gap) and np.all(far[:, 1] >= h - 3)

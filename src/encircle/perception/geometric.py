@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+import shapely.errors
 
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.detection import Detection
@@ -21,7 +22,9 @@ from encircle.perception.detection import Detection
 def ground_footprint(camera: Camera, pose: CameraPose, max_range_m: float) -> shapely.Polygon:
     """The sea the image sees: its border cast on ``Z = 0``, cut at ``max_range_m``."""
     w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
-    n = 24
+    # a pinhole maps the border's straight chords to straight lines on the sea; through a
+    # distorted lens they bow, so the border is sampled every 4 px (bowing well under a pixel)
+    n = 24 if camera.distortion is None else max(24, w // 4)
     edge = np.concatenate(
         (
             np.column_stack((np.linspace(0, w - 1, n), np.zeros(n))),
@@ -87,13 +90,20 @@ def geometric_detection(
             continue
         pix = np.clip(pix, 0.0, [w - 1.0, h - 1.0])
         region = shapely.Polygon(pix)
+        if not region.is_valid:
+            # through a distorted lens the footprint's straight chords bow past the image's
+            # border; clipped back onto it, the ring can touch itself there
+            region = shapely.make_valid(region)
         if region.area < max(min_area_px, 1):
             continue
         regions.append(region)
         pixels.append(_edge_pixels(pix, w, h))
     if not regions:
         return Detection.empty()
-    union = shapely.union_all(regions)
+    try:
+        union = shapely.union_all(regions)
+    except shapely.errors.GEOSException:  # nearly coincident edges: snap to a 1e-3 px grid
+        union = shapely.union_all([shapely.make_valid(r) for r in regions], grid_size=1e-3)
     c = union.centroid
     edge = np.concatenate(pixels)
     keys = np.unique(edge[:, 1] * w + edge[:, 0])  # one of each pixel, in row order as Canny's

@@ -109,7 +109,8 @@ class LensMap:
         self.map_y = (pinhole[:, 1] - lo[1]).reshape(h, w).astype(np.float32)
 
     def image(self, canvas: np.ndarray) -> np.ndarray:
-        """The image the lens makes of a pinhole canvas (nearest pixel: colours stay pure)."""
+        """The image the lens makes of a pinhole canvas, resampled bilinearly (a lens blurs;
+        nearest pixels left stair steps where it compresses the image)."""
         return cv2.remap(canvas, self.map_x, self.map_y, cv2.INTER_LINEAR)
 
     def sky(self, camera: Camera, pose: CameraPose) -> np.ndarray:
