@@ -83,10 +83,11 @@ def test_a_circle_through_the_lens_is_found_where_it_is(seed):
 def test_both_camera_modes_give_the_same_pixels_and_paths(lens):
     """Issue 13's geometric mode against the rendered frame, on the same frames (circles of
     10-30 m whose near edge is 7.5-9.5 m ahead, small tilts, any heading): every geometric
-    boundary pixel lies next to a detected one (measured p99 of the distance 1.0 px with a
-    pinhole, 2.0 px through the lens, whose nearest-pixel resampling adds up to one), and the
-    paths the planner fits to the two agree (measured: median distance <= 0.1 m, largest
-    0.43 m with a pinhole and 0.85 m through the lens, at the far end of the view)."""
+    boundary pixel lies within 1 px of a detected one with a pinhole, 2 px through the lens
+    (its resampling moves edges by up to a pixel), but where the boundary grazes the image's
+    border, and the paths the planner fits to the two agree (measured with nearest-pixel
+    resampling: median distance <= 0.1 m, largest 0.43 m with a pinhole and 0.85 m through the
+    lens, at the far end of the view; the bounds hold with bilinear)."""
     from scipy.spatial import cKDTree
 
     from encircle.geometry.paths import Line
