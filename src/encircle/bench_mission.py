@@ -18,6 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from encircle.evaluate import camera_mode_override
+
 MODES = ("image", "geometry")
 #: the engine's components, in the order the table shows them (``timing_s`` keys)
 COMPONENTS = (
@@ -34,14 +36,6 @@ COMPONENTS = (
 )
 
 
-def _drone_index(scenario) -> int:
-    return next(i for i, v in enumerate(scenario.vehicles) if v.kind == "quadrotor")
-
-
-def _mode_set(scenario, mode: str) -> str:
-    return f"vehicles[{_drone_index(scenario)}].camera.render.mode={mode}"
-
-
 def bench_mission_modes(scenario: str = "paper-encircle", duration_s: float | None = None) -> dict:
     """The whole run of ``scenario`` in both camera modes, with every output file (to its end,
     or ``duration_s``)."""
@@ -51,7 +45,7 @@ def bench_mission_modes(scenario: str = "paper-encircle", duration_s: float | No
     out: dict = {"scenario": scenario}
     for mode in MODES:
         base = load_scenario(scenario)
-        sc = load_scenario(scenario, [_mode_set(base, mode)], duration_s=duration_s)
+        sc = load_scenario(scenario, [camera_mode_override(base, mode)], duration_s=duration_s)
         with tempfile.TemporaryDirectory() as tmp:
             t0 = time.perf_counter()
             result, metrics = run_scenario(sc, out=Path(tmp))
@@ -138,7 +132,7 @@ def bench_evaluation(
         ev.corpus_outlines(shapes),
         (0,),
         ev.Conditions(),
-        (_mode_set(base, "geometry"), *extra),
+        (camera_mode_override(base, "geometry"), *extra),
     )
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

@@ -471,7 +471,7 @@ def evaluate(
         _fail("--seeds must be >= 1 and --shapes >= 0")
     try:
         base = load_scenario(scenario, set_ or [])
-        drone = next(i for i, v in enumerate(base.vehicles) if v.kind == "quadrotor")
+        camera_set = ev.camera_mode_override(base, camera)
         outlines = ev.corpus_outlines(shapes, corpus_seed, family) if shapes else []
         if repository:
             outlines += ev.repository_outlines()
@@ -490,7 +490,7 @@ def evaluate(
         outlines,
         range(first_seed, first_seed + seeds),
         conditions,
-        (*(set_ or []), f"vehicles[{drone}].camera.render.mode={camera}"),
+        (*(set_ or []), camera_set),
         laps=laps,
         speed_mps=base.mission.speed_mps,
     )

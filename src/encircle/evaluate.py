@@ -85,6 +85,13 @@ class Evaluation:
     search_allowance_s: float = 400.0
 
 
+def camera_mode_override(scenario, mode: str) -> str:
+    """The ``--set`` that puts the drone's camera of ``scenario`` in ``mode`` (image or
+    geometry); StopIteration when it has no drone."""
+    drone = next(i for i, v in enumerate(scenario.vehicles) if v.kind == "quadrotor")
+    return f"vehicles[{drone}].camera.render.mode={mode}"
+
+
 def corpus_outlines(n: int, seed: int = 0, families: Sequence[str] | None = None) -> list[Outline]:
     from encircle.world.corpus import FAMILIES, corpus
 

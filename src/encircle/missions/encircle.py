@@ -32,7 +32,7 @@ from encircle.planning.planner import BoundaryPlanner
 from encircle.records import PATH_HISTORY_S, CameraFrame, EncirclingRecord, WorldSample
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, TickContext
-from encircle.vehicles.sensors import PROFILES
+from encircle.vehicles.sensors import PROFILES, or_profile
 
 log = logging.getLogger(__name__)
 
@@ -83,8 +83,8 @@ class EncirclingMission:
         # what the scenario leaves null comes from the profile; a noiseless world's camera
         # clock is perfect unless the scenario says otherwise
         noisy = sc.simulation.sensor_noise
-        self.time_offset_s = _or(cam.time_offset_s, profile.camera_time_offset_s * noisy)
-        latency = _or(cam.latency_s, profile.camera_latency_s * noisy)
+        self.time_offset_s = or_profile(cam.time_offset_s, profile.camera_time_offset_s * noisy)
+        latency = or_profile(cam.latency_s, profile.camera_latency_s * noisy)
         self.latency_ticks = round(latency * hz)  # frames reach the planner this many ticks on
         #: frames taken, not yet handled: (tick due, capture time, image or detection, render ms)
         self._in_flight: deque[tuple[int, float, Any, float]] = deque()
@@ -325,7 +325,3 @@ class EncirclingMission:
             n = 40 * int(path.gamma_max - path.gamma_min + 1)
             rec.final_path = path.position(np.linspace(path.gamma_min, path.gamma_max, n))
         return rec
-
-
-def _or(value: float | None, default: float) -> float:
-    return default if value is None else float(value)

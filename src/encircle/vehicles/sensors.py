@@ -74,7 +74,8 @@ REALISTIC = NavigationProfile(
 PROFILES = {"ideal": IDEAL, "realistic": REALISTIC}
 
 
-def _or(value: float | None, default: float) -> float:
+def or_profile(value: float | None, default: float) -> float:
+    """A sensor field, or the navigation profile's value where the field is null."""
     return default if value is None else float(value)
 
 
@@ -208,9 +209,11 @@ class GNSSReceiver(Sensor):
     ) -> None:
         super().__init__(config, rng, enabled, profile, slow_rng)
         c, on = config, enabled
-        horizontal = _or(c.bias_std_m, profile.gnss_bias_std_m) if on else 0.0
-        vertical = _or(c.bias_vertical_std_m, profile.gnss_bias_vertical_std_m) if on else 0.0
-        share = _or(c.common_share, profile.gnss_common_share) if common is not None else 0.0
+        horizontal = or_profile(c.bias_std_m, profile.gnss_bias_std_m) if on else 0.0
+        vertical = (
+            or_profile(c.bias_vertical_std_m, profile.gnss_bias_vertical_std_m) if on else 0.0
+        )
+        share = or_profile(c.common_share, profile.gnss_common_share) if common is not None else 0.0
         # the common part's std per axis [east, north, up]; the receiver's own part the rest
         self._common_std = np.sqrt(share) * np.array([horizontal, horizontal, vertical])
         own = math.sqrt(1.0 - share)
@@ -260,8 +263,8 @@ class DVL(Sensor):
 
     def __init__(self, config, rng, enabled=True, profile=IDEAL, slow_rng=None) -> None:
         super().__init__(config, rng, enabled, profile, slow_rng)
-        scale = _or(config.scale_std, profile.dvl_scale_std) if enabled else 0.0
-        bias = _or(config.bias_std_mps, profile.dvl_bias_std_mps) if enabled else 0.0
+        scale = or_profile(config.scale_std, profile.dvl_scale_std) if enabled else 0.0
+        bias = or_profile(config.bias_std_mps, profile.dvl_bias_std_mps) if enabled else 0.0
         self.scale = 1.0 + (self.slow_rng.normal(0.0, scale) if scale > 0 else 0.0)
         self.bias = self.slow_rng.normal(0.0, bias, 2) if bias > 0 else np.zeros(2)
 
@@ -277,7 +280,11 @@ class AHRS(Sensor):
 
     def __init__(self, config, rng, enabled=True, profile=IDEAL, slow_rng=None) -> None:
         super().__init__(config, rng, enabled, profile, slow_rng)
-        std = _or(config.heading_bias_std_deg, profile.heading_bias_std_deg) if enabled else 0.0
+        std = (
+            or_profile(config.heading_bias_std_deg, profile.heading_bias_std_deg)
+            if enabled
+            else 0.0
+        )
         self._bias = GaussMarkov(
             math.radians(std), config.heading_bias_correlation_s, 1, self.slow_rng
         )
@@ -306,7 +313,7 @@ class Barometer(Sensor):
 
     def __init__(self, config, rng, enabled=True, profile=IDEAL, slow_rng=None) -> None:
         super().__init__(config, rng, enabled, profile, slow_rng)
-        std = _or(config.drift_std_m, profile.baro_drift_std_m) if enabled else 0.0
+        std = or_profile(config.drift_std_m, profile.baro_drift_std_m) if enabled else 0.0
         self._drift = GaussMarkov(std, config.drift_correlation_s, 1, self.slow_rng)
 
     @property
