@@ -196,5 +196,6 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
         "paper-lawnmower-quad-2asv": 8,
         "paper-encircle": 10,
         "paper-encircle-faithful": 10,
+        "encircle-team": 11,
     }
     assert applied == expected[scenario]

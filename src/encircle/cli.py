@@ -95,6 +95,18 @@ def _summary_table(metrics: dict) -> Table:
             f"re-plans, planner {_fmt(p['latency_ms']['median'])} ms median, fit RMS "
             f"{_fmt(p['fit_rms_m'], 3)} m"
         )
+        team, spray = e.get("team"), e.get("dispersant")
+        if team is not None:
+            lines.append(
+                f"boundary closed at {_fmt(team['closed_at_s'], 0)} s ({team['refits']} refits); "
+                f"closest vessels {_fmt(e.get('min_vessel_separation_m'), 1)} m"
+            )
+        if spray is not None:
+            lines.append(
+                f"edge sprayed {100 * spray['sprayed_share']:.1f} %, all of it at "
+                f"{_fmt(spray['first_full_coverage_s'], 0)} s (bound {_fmt(spray['bound_s'], 0)}"
+                f" s), {spray['dispersant_l']:.0f} l of dispersant"
+            )
     rtf = metrics["real_time_factor"]
     lines.append(
         f"{metrics['sim_time_s']:.0f} s simulated in {metrics['wall_time_s']:.1f} s"

@@ -147,6 +147,12 @@ class EncirclingRecord:
     operating_area_excursions: int = 0  # record ticks with a vehicle outside the area
     #: the drone's planned path as it grew: (t, points), at most one every PATH_HISTORY_S
     path_history: list[tuple[float, np.ndarray]] = field(default_factory=list)
+    #: the perimeter formation (issue 17): when the boundary closed, who switched when, ...
+    team: dict | None = None
+    #: the dispersant model: coverage figures, the share sprayed over time, the edge points
+    #: with the time each was last sprayed (-inf: never)
+    dispersant: dict | None = None
+    min_vessel_separation_m: float | None = None
 
 
 #: spacing of the planned-path snapshots kept for the animation [s]

@@ -162,6 +162,13 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "continuations": rec.continuations,
         "operating_area_excursions": rec.operating_area_excursions,
     }
+    if rec.min_vessel_separation_m is not None:
+        encircling["min_vessel_separation_m"] = float(rec.min_vessel_separation_m)
+    if rec.team is not None:
+        encircling["team"] = dict(rec.team)
+    if rec.dispersant is not None:
+        keep = ("history", "points", "last_sprayed_s")  # for the figures, not the table
+        encircling["dispersant"] = {k: v for k, v in rec.dispersant.items() if k not in keep}
     planner = {
         "replans": len(done),
         "refused": len(rec.replans) - len(done),

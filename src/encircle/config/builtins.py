@@ -186,6 +186,56 @@ def paper_encircle_faithful() -> Scenario:
     return Scenario.model_validate(data)
 
 
+def encircle_team() -> Scenario:
+    """Issue 17: one drone maps a spill of about 440 m perimeter while four vessels wait on
+    station round it; once the boundary is closed they spread evenly round it and spray."""
+    from encircle.missions.perimeter import TeamConfig
+    from encircle.world.dispersant import DispersantConfig
+
+    # stations 25 m outside the reported spill (a 160 x 120 m ellipse), at the compass points
+    stations = [
+        ((105.0, 0.0), 90.0),
+        ((0.0, 85.0), 180.0),
+        ((-105.0, 0.0), -90.0),
+        ((0.0, -85.0), 0.0),
+    ]
+    names = ["iris"] + [f"medusa{i + 1}" for i in range(len(stations))]
+    return Scenario(
+        name="encircle-team",
+        description="Issue 17: a quadrotor at 30 m maps a 160 x 120 m spill (about 440 m of "
+        "perimeter) at 1 m/s while four Medusa ASVs loiter on station round it; once the drone "
+        "has gone round, the boundary is closed into a periodic spline and the vessels spread "
+        "evenly round it at 0.5 m/s, 5 m outside, spraying dispersant, until every metre of "
+        "the edge has been sprayed.",
+        duration_s=1500.0,
+        world=WorldSpec(current=(0.05, 0.0)),
+        mission=MissionSpec(
+            kind="encircle",
+            laps=1.0,
+            speed_mps=1.0,
+            team=TeamConfig(spread=True, deploy="stations", vessel_speed_mps=0.5),
+            dispersant=DispersantConfig(enabled=True),
+        ),
+        spill=SpillSpec(length_m=160.0, width_m=120.0),
+        vehicles=[
+            QuadrotorSpec(name="iris", altitude_m=30.0),
+            *[
+                ASVSpec(
+                    name=f"medusa{i + 1}",
+                    model="dynamic",
+                    mu=(0.0, 0.0, 0.0),
+                    limits=ASVLimits(surge_max_mps=1.0),
+                    initial=InitialSpec(frame="world", position=xy, heading_deg=psi),
+                )
+                for i, (xy, psi) in enumerate(stations)
+            ],
+        ],
+        coordination=CoordinationSpec(
+            edges=[(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
+        ),
+    )
+
+
 BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-pf-asv": paper_pf_asv,
     "paper-pf-quad": paper_pf_quad,
@@ -193,4 +243,5 @@ BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-lawnmower-quad-2asv": paper_lawnmower_quad_2asv,
     "paper-encircle": paper_encircle,
     "paper-encircle-faithful": paper_encircle_faithful,
+    "encircle-team": encircle_team,
 }

@@ -27,6 +27,7 @@ from encircle.coordination.event_triggered import ETCGains
 from encircle.coordination.graph import CommunicationGraph
 from encircle.coordination.network import LinkConfig
 from encircle.errors import GraphError
+from encircle.missions.perimeter import TeamConfig
 from encircle.missions.search import SearchConfig
 from encircle.perception.camera import CameraConfig
 from encircle.perception.rendering import RenderConfig
@@ -38,6 +39,7 @@ from encircle.vehicles.asv import ASVLimits, MedusaParams
 from encircle.vehicles.params import expand_named
 from encircle.vehicles.quadrotor import QuadrotorParams
 from encircle.vehicles.sensors import AHRSConfig, BaroConfig, DVLConfig, GNSSConfig, IMUConfig
+from encircle.world.dispersant import DispersantConfig
 from encircle.world.spill import SpillFieldConfig
 from encircle.world.wind import GustConfig
 
@@ -114,6 +116,14 @@ class MissionSpec(Section):
         default_factory=FormationConfig,
         description="how the vessels' paths follow a planned path (the search path always uses "
         "eq. 67)",
+    )
+    team: TeamConfig = Field(
+        default_factory=TeamConfig,
+        description="encircling: the vessels spread round the closed boundary (issue 17)",
+    )
+    dispersant: DispersantConfig = Field(
+        default_factory=DispersantConfig,
+        description="encircling: the vessels spray dispersant along the boundary (issue 17)",
     )
 
 

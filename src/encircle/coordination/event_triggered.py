@@ -23,6 +23,16 @@ reaches the surge reference directly, and the pair's separation ``s`` obeys abou
 broadcasts; with ``k_eps = 0.3`` (damping 0.53) speeds settle and 148 broadcasts are sent. The
 default is 0.3; set ``coordination.gains.k_eps`` to 1.0 for Table A1.
 
+Perimeter formation (issue 17, beyond the paper): on a closed path of period ``n`` (gamma
+units), vehicles spread evenly round it: each is given a desired offset ``delta_i`` and eq. 43
+becomes ``e = sum_j a_ij wrap((gamma_i - delta_i) - (gamma_hat_j - delta_j))`` (wrapped into
+``(-n/2, n/2]``). The slots follow the vehicles' cyclic order (which the separation rule keeps:
+nobody overtakes): the first present vehicle of ``order`` has ``delta = 0``, the k-th behind
+it ``-k n / N`` for the ``N`` present (a neighbour silent for the timeout is left out, so the
+rest re-spread over ``N - 1``). Safety: a vehicle closer than twice ``min_separation_m`` of
+path behind the next one ahead slows down, to a stop at ``min_separation_m`` (the one behind
+yields); the coordination never drives a vehicle backwards.
+
 Pure algorithm: no clock, no network. The caller passes the time, delivers messages and sends
 what :meth:`EventTriggeredCoordinator.step` says to send.
 """
@@ -80,6 +90,33 @@ class CoordinationOutput:
 
 
 @dataclass
+class Perimeter:
+    """A spread formation on a closed path (see the module's docstring)."""
+
+    order: tuple[str, ...]  # every vehicle of the spread, the anchor first
+    period: float  # [gamma]
+    min_separation_m: float = 3.0
+
+
+def wrapped(x: float, period: float) -> float:
+    """``x`` into ``(-period / 2, period / 2]``."""
+    return x - period * math.ceil(x / period - 0.5)
+
+
+def slot_offsets(own: str, gammas: Mapping[str, float], perimeter: Perimeter) -> dict[str, float]:
+    """Desired offsets ``delta`` of the present vehicles (``gammas`` has own and neighbours):
+    the first of ``order`` present at 0, the others by their cyclic rank behind it."""
+    n = perimeter.period
+    present = [name for name in perimeter.order if name in gammas]
+    if not present:
+        return {own: 0.0}
+    anchor = gammas[present[0]]
+    behind = sorted(present, key=lambda j: (anchor - gammas[j]) % n)
+    count = len(behind)
+    return {j: -k * n / count for k, j in enumerate(behind)}
+
+
+@dataclass
 class _Estimate:
     value: float
     time: float
@@ -100,6 +137,7 @@ class EventTriggeredCoordinator:
         the common reference; ``neighbours`` maps in-neighbour names to weights ``a_ij``.
         ``continuous`` broadcasts at every check (the comparison case of sec. 8)."""
         self.neighbours = dict(neighbours)
+        self.graph_weights = dict(neighbours)  # the communication graph's, whatever is coupled
         self.speed_profile = speed_profile
         self.tangent_norm = tangent_norm
         self.gains = gains or ETCGains()
@@ -111,6 +149,27 @@ class EventTriggeredCoordinator:
         self.v_coord = 0.0
         self.last_heard = {j: t0 for j in self.neighbours}  # a neighbour starts as present
         self._last_broadcast = t0
+        self._force = False
+        self.perimeter: Perimeter | None = None
+        self.name = ""  # this vehicle's name (the perimeter formation ranks by it)
+        self.offsets: dict[str, float] = {}
+        self.gap_ahead_m = math.inf  # perimeter formation: path to the next vehicle ahead [m]
+
+    def set_neighbours(self, weights: Mapping[str, float]) -> None:
+        """Couple to these in-neighbours from now on (a formation change); estimates of the
+        ones already known are kept, a new one starts where this vehicle is."""
+        self.neighbours = dict(weights)
+        for j in self.neighbours:
+            self.others.setdefault(j, _Estimate(self.own.value, self.own.time))
+            self.last_heard.setdefault(j, self.own.time)
+
+    def broadcast_now(self) -> None:
+        """Broadcast at the next check (after a path switch the others must hear at once)."""
+        self._force = True
+
+    def set_perimeter(self, name: str, perimeter: Perimeter | None) -> None:
+        """Spread on a closed path from now on (None: back to eq. 43 as it is)."""
+        self.name, self.perimeter = name, perimeter
 
     def threshold(self, t: float) -> float:
         """``g(t) = c + b exp(-alpha t)`` (eq. 48), in gamma units (or metres, see below)."""
@@ -175,15 +234,19 @@ class EventTriggeredCoordinator:
             self._advance(est, t)
         heartbeat = self.gains.heartbeat_s
         broadcast = (
-            self.continuous
+            self._force
+            or self.continuous
             or self.triggered(t, gamma)
             or (heartbeat is not None and t - self._last_broadcast >= heartbeat)
         )
         if broadcast:
+            self._force = False
             self.own = _Estimate(float(gamma), t)
             self.broadcasts += 1
             self._last_broadcast = t
         active = self.active_neighbours(t)
+        if self.perimeter is not None:
+            return self._perimeter_step(t, gamma, gamma_dot, active, broadcast)
         e = sum(w * (gamma - self.others[j].value) for j, w in active.items())
         e_dot = sum(
             w * (gamma_dot - float(self.speed_profile(self.others[j].value)[0]))
@@ -197,5 +260,37 @@ class EventTriggeredCoordinator:
             x = k * s * e / v_max
             v_coord = -(v_max / s) * math.tanh(x)
             v_coord_dot = -k * e_dot / math.cosh(min(abs(x), 350.0)) ** 2
+        self.v_coord = v_coord
+        return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)
+
+    def _perimeter_step(
+        self, t: float, gamma: float, gamma_dot: float, active: Mapping[str, float], broadcast
+    ) -> CoordinationOutput:
+        """Eq. 43 with the slots' offsets, wrapped; then the separation rule."""
+        per = self.perimeter
+        assert per is not None
+        n = per.period
+        gammas = {j: self.others[j].value for j in active}
+        gammas[self.name] = gamma
+        self.offsets = off = slot_offsets(self.name, gammas, per)
+        mine = gamma - off.get(self.name, 0.0)
+        e = sum(w * wrapped(mine - (gammas[j] - off.get(j, 0.0)), n) for j, w in active.items())
+        e_dot = sum(
+            w * (gamma_dot - float(self.speed_profile(gammas[j])[0])) for j, w in active.items()
+        )
+        k, v_max = self.gains.k_eps, self.gains.max_correction_mps or math.inf
+        s = max(float(self.tangent_norm(gamma)), 1e-9)
+        x = k * s * e / v_max
+        v_coord = -(v_max / s) * math.tanh(x) if math.isfinite(v_max) else -k * e
+        v_coord_dot = -k * e_dot / math.cosh(min(abs(x), 350.0)) ** 2
+        v_l = float(self.speed_profile(gamma)[0])
+        # the one behind yields: slow down within twice the minimum separation of the next
+        ahead = [(gammas[j] - gamma) % n for j in gammas if j != self.name]
+        self.gap_ahead_m = gap = min(ahead) * s if ahead else math.inf
+        d = per.min_separation_m
+        cap = v_l * min(max((gap - d) / d, 0.0), 1.0) if gap < 2 * d else math.inf
+        total = min(max(v_l + v_coord, 0.0), cap)  # never backwards
+        if total != v_l + v_coord:
+            v_coord, v_coord_dot = total - v_l, 0.0
         self.v_coord = v_coord
         return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)

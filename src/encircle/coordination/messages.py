@@ -17,9 +17,12 @@ _HEADER = struct.Struct("<BHd")
 _GAMMA = struct.Struct("<dBff")  # gamma, path epoch, current estimate (east, north)
 _PATH = struct.Struct("<IiHBff")  # seq, gamma_s, points, has rebase, spill drift (east, north)
 _REBASE = struct.Struct("<dd")  # old gamma, scale
+_CLOSED = struct.Struct("<IHff")  # epoch, points, spill drift (east, north)
 
 GAMMA_BROADCAST = 1
 PATH_UPDATE = 2
+CLOSED_PATH = 3
+MAX_POINTS = 4096  # a closed spline of 16 km at 4 m per point: more is not a path
 
 
 @dataclass(frozen=True)
@@ -71,7 +74,25 @@ class PathUpdate:
         return head + body + pts.tobytes()
 
 
-def decode(data: bytes) -> GammaBroadcast | PathUpdate:
+@dataclass(frozen=True)
+class ClosedPathUpdate:
+    """The closed boundary (issue 17): every control point of the periodic spline, each
+    time it is refitted (``epoch`` orders them). It is sent whole, so a vehicle that missed
+    one takes the next; the gamma of the curve is the same from one epoch to the next."""
+
+    sender: int
+    send_time: float
+    epoch: int
+    control_points: np.ndarray  # (n, 2)
+    drift: tuple[float, float] = (math.nan, math.nan)
+
+    def encode(self) -> bytes:
+        pts = np.asarray(self.control_points, dtype="<f8").reshape(-1, 2)
+        head = _HEADER.pack(CLOSED_PATH, self.sender, self.send_time)
+        return head + _CLOSED.pack(self.epoch, len(pts), *self.drift) + pts.tobytes()
+
+
+def decode(data: bytes) -> GammaBroadcast | PathUpdate | ClosedPathUpdate:
     if len(data) < _HEADER.size:
         raise MessageError(f"message too short: {len(data)} bytes")
     kind, sender, send_time = _HEADER.unpack_from(data)
@@ -98,4 +119,15 @@ def decode(data: bytes) -> GammaBroadcast | PathUpdate:
         if not np.all(np.isfinite(pts)):
             raise MessageError("path update: control points are not finite")
         return PathUpdate(sender, send_time, seq, gamma_s, pts, rebase, (drift_e, drift_n))
+    if kind == CLOSED_PATH:
+        if len(body) < _CLOSED.size:
+            raise MessageError("closed path: wrong length")
+        epoch, n, drift_e, drift_n = _CLOSED.unpack_from(body)
+        rest = body[_CLOSED.size :]
+        if not 4 <= n <= MAX_POINTS or len(rest) != 16 * n:
+            raise MessageError("closed path: wrong number of control points")
+        pts = np.frombuffer(rest, dtype="<f8").reshape(n, 2).astype(float)
+        if not np.all(np.isfinite(pts)):
+            raise MessageError("closed path: control points are not finite")
+        return ClosedPathUpdate(sender, send_time, epoch, pts, (drift_e, drift_n))
     raise MessageError(f"unknown message type {kind}")

@@ -47,6 +47,7 @@ class PathSharing:
         self.messages_sent = 0
         self.bytes_sent = 0
         self.gaps = 0  # updates that could not be joined (missed the first, or a gap)
+        self.follow = True  # False: pass updates on without following them (a vessel on station)
 
     def publish(self, msg: PathUpdate, network: Network, t: float) -> None:
         """Send this vehicle's own re-plan to its neighbours."""
@@ -58,6 +59,10 @@ class PathSharing:
         if msg.seq <= self.seen_seq:
             return
         vehicle = self.vehicle
+        if not self.follow:
+            self.seen_seq = msg.seq
+            self._send(msg, network, t, exclude=sender)
+            return
         vehicle.observe_drift(msg.drift)
         if self.copy is None:
             if msg.rebase is None:

@@ -317,7 +317,7 @@ class BoundaryFollower:
         slowest = self.drone.gamma_at(t)
         coordinator = self.drone.coordinator
         if coordinator is not None:
-            for name in coordinator.others:
+            for name in coordinator.neighbours:
                 slowest = min(slowest, coordinator.estimate(name))
         assert self.planner.spline is not None
         self.planner.spline.drop_passed(slowest, KEEP_BEHIND_SEGMENTS)

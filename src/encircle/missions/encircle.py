@@ -11,6 +11,7 @@ the stopping rule only.
 from __future__ import annotations
 
 import logging
+import math
 import time
 from collections import deque
 from typing import Any
@@ -25,6 +26,7 @@ from encircle.coordination.messages import PathUpdate
 from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
 from encircle.missions.boundary_follower import BoundaryFollower, PlanOutcome
+from encircle.missions.perimeter import PerimeterTeam
 from encircle.missions.search import OperatingArea, Report, search_pattern
 from encircle.perception.camera import Camera, CameraPose, drone_camera
 from encircle.perception.rendering import CameraSensor
@@ -33,6 +35,7 @@ from encircle.records import PATH_HISTORY_S, CameraFrame, EncirclingRecord, Worl
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, TickContext
 from encircle.vehicles.sensors import PROFILES, or_profile
+from encircle.world.dispersant import SprayTracker
 
 log = logging.getLogger(__name__)
 
@@ -97,7 +100,12 @@ class EncirclingMission:
         self._path_samples: tuple[int, np.ndarray | None] = (-1, None)
         self.last_frame: CameraFrame | None = None
         self._outside: set[str] = set()  # vehicles outside the operating area now
+        self.team: PerimeterTeam | None = None
         self._update_boundary(0.0)
+        dispersant = sc.mission.dispersant
+        self.spray = SprayTracker(dispersant, self.boundary) if dispersant.enabled else None
+        self.min_vessel_separation_m = math.inf
+        self._last_record_t: float | None = None
 
     # -- wiring ----------------------------------------------------------------------------
     def _true_camera(self, sc: Scenario) -> Camera:
@@ -141,6 +149,17 @@ class EncirclingMission:
         self.follower = BoundaryFollower(
             self.drone, detector, planner, self.drone.path_sharing, self.area
         )
+        team = self.scenario.mission.team
+        if team.spread:
+            self.team = PerimeterTeam(
+                team,
+                agents,
+                self.drone,
+                self.scenario.mission.spill_side,
+                self.scenario.planner.rho_m,
+                self.scenario.mission.speed_mps,
+            )
+        self.vessels = [a for a in agents if a.kind == "asv"]
 
     # -- the world -------------------------------------------------------------------------
     def _update_boundary(self, t: float) -> None:
@@ -167,8 +186,17 @@ class EncirclingMission:
         k, t = ctx.k, ctx.t
         if k > 0 and k % self.p_field == 0:
             t0 = time.perf_counter()
-            self.spill.step(self.p_field / self.physics_hz)
+            dt_field = self.p_field / self.physics_hz
+            if self.spray is not None and hasattr(self.spill, "velocity"):
+                velocity = self.spill.velocity(self.spray.points)
+            else:
+                velocity = getattr(self.spill, "drift", np.zeros(2))
+            self.spill.step(dt_field)
             self._update_boundary(t)
+            if self.spray is not None and len(self.boundary) >= 4:
+                self.spray.move(
+                    np.broadcast_to(velocity, self.spray.points.shape), dt_field, self.boundary
+                )
             self.spent_s["spill"] += time.perf_counter() - t0
         if k % self.p_plan == 0:
             self._take_frame(ctx)
@@ -199,6 +227,11 @@ class EncirclingMission:
         stamp = taken + self.time_offset_s if late else None
         self.drone.keep_pose_log = late
         t0 = time.perf_counter()
+        team = self.team
+        if team is not None and team.closed:
+            self._refine_closed(ctx, frame, stamp)
+            self.spent_s["planner"] += time.perf_counter() - t0
+            return
         if isinstance(frame, np.ndarray):
             image: np.ndarray | None = frame
             outcome = self.follower.on_frame(frame, t, ctx.network, stamp)
@@ -211,6 +244,31 @@ class EncirclingMission:
         self.spent_s["camera"] += 1e-3 * outcome.detection_ms
         self.spent_s["planner"] += max(spent - 1e-3 * outcome.detection_ms, 0.0)
         self._note(outcome, image, render_ms, t)
+        if team is not None:
+            team.drift = (float(self.follower.drift[0]), float(self.follower.drift[1]))
+            team.advect(self.follower.drift, t)
+            if outcome.result.updated and outcome.kind == "boundary":
+                team.trace(t, ctx.network)
+                if team.closed:
+                    self.path_version += 1
+                    self.perimeter_at_switch_m = float(self.ring.length)
+
+    def _refine_closed(self, ctx: TickContext, frame: Any, stamp: float | None) -> None:
+        """After the boundary closed: the frame's boundary points refit the closed spline
+        (detection as before; the pose the navigation gave at the frame's stamp)."""
+        team, follower = self.team, self.follower
+        assert team is not None
+        detection = follower.detector.detect(frame) if isinstance(frame, np.ndarray) else frame
+        drone = self.drone
+        position, attitude = (
+            drone.estimated_pose(ctx.t) if stamp is None else drone.estimated_pose_at(stamp)
+        )
+        pose = CameraPose((position[0], position[1], position[2]), *attitude)
+        pixels = np.asarray(detection.pixels, dtype=float).reshape(-1, 2)
+        points, _ = self.camera.pixel_to_plane(pixels, pose, self.scenario.planner.max_range_m)
+        team.advect(follower.drift, ctx.t)
+        if team.refine(points, ctx.t, ctx.network):
+            self.path_version += 1
 
     def _note(
         self, outcome: PlanOutcome, image: np.ndarray | None, render_ms: float, t: float
@@ -279,6 +337,16 @@ class EncirclingMission:
                 log.warning("t=%.1f s: %s is back in the operating area", t, a.name)
                 self._outside.discard(a.name)
         self._t = t
+        if len(self.vessels) >= 2:
+            xy = np.array([a.position_xy for a in self.vessels])
+            d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+            d[np.diag_indices(len(xy))] = np.inf
+            self.min_vessel_separation_m = min(self.min_vessel_separation_m, float(d.min()))
+        if self.spray is not None and len(self.boundary) >= 4:
+            dt = 0.0 if self._last_record_t is None else t - self._last_record_t
+            spraying = [a.position_xy for a in self.vessels if a.available(t)]
+            self.spray.spray(t, dt, spraying, self.boundary)
+        self._last_record_t = t
         if rec.detected_at_s is not None:
             self.laps.update(self.drone.state.position[:2], self.centroid)
         path = self._path()
@@ -292,12 +360,17 @@ class EncirclingMission:
     def _path(self) -> np.ndarray | None:
         version, samples = self._path_samples
         if version != self.path_version:
-            samples = self.follower.path_samples(10)
+            closed = self.team is not None and self.team.closed
+            samples = self.team.samples(10) if closed else self.follower.path_samples(10)
             self._path_samples = (self.path_version, samples)
         return samples
 
     def done(self) -> bool:
-        return self.laps.laps >= self.target_laps
+        laps = self.laps.laps >= self.target_laps
+        team = self.scenario.mission.team
+        if self.spray is not None and team.spread and team.stop_at_coverage:
+            return laps and self.spray.first_full_s is not None
+        return laps
 
     def status(self, t: float) -> tuple[str, float]:
         """The phase (search, encircling) and the share of the laps done."""
@@ -319,9 +392,41 @@ class EncirclingMission:
         rec.path_messages = sum(a.path_sharing.messages_sent for a in self.agents)
         rec.path_bytes = sum(a.path_sharing.bytes_sent for a in self.agents)
         rec.path_gaps = sum(a.path_sharing.gaps for a in self.agents)
+        if len(self.vessels) >= 2:
+            rec.min_vessel_separation_m = self.min_vessel_separation_m
+        if self.team is not None:
+            rec.team = self.team.summary()
+        if self.spray is not None:
+            rec.dispersant = self._dispersant_summary()
         spline = self.follower.planner.spline
         if spline is not None:
             path = spline.path()
             n = 40 * int(path.gamma_max - path.gamma_min + 1)
             rec.final_path = path.position(np.linspace(path.gamma_min, path.gamma_max, n))
         return rec
+
+    def _dispersant_summary(self) -> dict:
+        """Coverage against the physical bound: the switch to the closed boundary, then each
+        of the N vessels sprays P / N at its speed v (P: the true perimeter at the switch)."""
+        spray = self.spray
+        assert spray is not None
+        team = self.team
+        closed_at = None if team is None else team.closed_at_s
+        speed = self.scenario.mission.speed_mps if team is None else team.vessel_speed
+        n = max(len(self.vessels), 1)
+        perimeter = getattr(self, "perimeter_at_switch_m", float(self.ring.length))
+        bound = None if closed_at is None else closed_at + perimeter / (n * speed)
+        first = spray.first_full_s
+        return {
+            "first_full_coverage_s": first,
+            "switch_s": closed_at,
+            "perimeter_m": perimeter,
+            "bound_s": bound,
+            "coverage_over_bound": None if first is None or bound is None else first / bound,
+            "sprayed_share": spray.sprayed_share(),
+            "largest_unsprayed_m": spray.largest_unsprayed_m(),
+            "dispersant_l": spray.litres,
+            "history": [list(h) for h in spray.history],
+            "points": spray.points.copy(),
+            "last_sprayed_s": spray.last_sprayed.copy(),
+        }

@@ -107,6 +107,9 @@ class VehicleAgent:
         self.offset_builder = OffsetPathBuilder(spec.mu[1], spec.mu[0], self.formation)
         self.reference, self.profile = reference, profile
         self.spill_drift = (0.0, 0.0)  # the drift the drone told us the spill has [m/s]
+        #: builds the vehicle's own path from a reference when set (the perimeter formation's
+        #: offset of the closed boundary, a loiter circle as it is); None: eq. 67 or the offset
+        self.path_maker: Callable[[Path], Path] | None = None
         self.path = self._own_path(reference)
         self.epoch = 0  # path switches so far (see set_reference)
         self.rebases: list[tuple[float, float, float]] = []
@@ -154,19 +157,27 @@ class VehicleAgent:
         """The vehicle dropped out: hold still."""
         raise NotImplementedError
 
+    def estimated_xy(self) -> tuple[float, float]:
+        """Where this vehicle's navigation puts it (horizontal) [m]."""
+        raise NotImplementedError
+
     def tangent_norm(self, gamma: float) -> float:
         d1 = self.reference.first_derivative(gamma)
         return float(math.hypot(d1[0], d1[1]))
 
     def set_reference(
-        self, reference: Path, rebase: tuple[float, float, float] | None = None
+        self,
+        reference: Path,
+        rebase: tuple[float, float, float] | None = None,
+        speed_mps: float | None = None,
     ) -> None:
         """Follow a new reference curve. ``rebase = (old_gamma, new_gamma, scale)`` maps gamma
         from the old curve's scale to the new one's (``new + (gamma - old) * scale``); without it
-        the new curve shares the old one's gamma (a grown spline)."""
+        the new curve shares the old one's gamma (a grown spline). ``speed_mps``: a new V."""
         self.reference = reference
-        self.profile = SpeedProfile(reference, self.profile.speed_mps)
-        self.path = self._own_path(reference)
+        speed = self.profile.speed_mps if speed_mps is None else speed_mps
+        self.profile = SpeedProfile(reference, speed)
+        self.path = self.path_maker(reference) if self.path_maker else self._own_path(reference)
         self.law.set_path(self.path, self.profile)
         if rebase is not None:
             old, new, scale = rebase
@@ -392,6 +403,10 @@ class ASVAgent(VehicleAgent):
     def physics(self, dt: float, env: Environment) -> None:
         self.model.step(dt, env.current_at(self.position_xy))
 
+    def estimated_xy(self) -> tuple[float, float]:
+        p = self.position_filter.position
+        return float(p[0]), float(p[1])
+
     @property
     def position_xy(self) -> tuple[float, float]:
         return self.model.state.x, self.model.state.y
@@ -499,6 +514,9 @@ class QuadrotorAgent(VehicleAgent):
             sensors.gnss.position_std_m,
             sensors.gnss.velocity_std_mps,
         )
+
+    def estimated_xy(self) -> tuple[float, float]:
+        return float(self.nav.position[0]), float(self.nav.position[1])
 
     def _fuse_height(self, fix: np.ndarray) -> np.ndarray:
         """The fix's height fused with the barometer's, weighted by the inverse of each one's

@@ -83,6 +83,11 @@ class LagrangianSpill:
         base = self.uniform_current if self.uniform_current is not None else np.zeros(2)
         return base + self.config.wind_drift_factor * self.wind
 
+    def velocity(self, pts: np.ndarray, t: float | None = None) -> np.ndarray:
+        """The water's (and the wind drift's) velocity at points (N, 2) [m/s], now or at
+        ``t``: what carries the edge's material points."""
+        return self._velocity(np.asarray(pts, dtype=float), self.t if t is None else t)
+
     def _velocity(self, pts: np.ndarray, t: float) -> np.ndarray:
         v = np.broadcast_to(self.drift, pts.shape).copy()
         if self.current_fn is not None:

@@ -1,0 +1,259 @@
+"""A team spread round the whole perimeter (issue 17, beyond the paper).
+
+Once the drone has gone round the spill (``planning/closed.py`` decides it onboard from its
+own planned path), its boundary estimate becomes a closed spline that it keeps refitting
+from new frames and shares whole (:class:`~encircle.coordination.messages.ClosedPathUpdate`).
+Every vehicle that receives it switches to it: its gamma is taken from the projection of its
+own position estimate onto its own path (the drone above the boundary; a vessel on the
+closed curve offset ``offset_m`` outside it), and the vessels' coordination becomes the
+perimeter formation of ``coordination/event_triggered.py`` (even slots of ``P / N``, the one
+behind yields); the drone keeps circling at its own speed, outside the vessels' consensus.
+
+Before the switch the vessels either follow the drone in the paper's formation (``deploy:
+follow``) or hold their stations on small loiter circles (``deploy: stations``: boats spread
+round the reported spill while the drone maps it, so that the spread costs no lap).
+
+Onboard parts only: what a vehicle uses is its own estimate and what its radio brought.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+from pydantic import Field
+
+from encircle.coordination.event_triggered import Perimeter
+from encircle.coordination.messages import ClosedPathUpdate
+from encircle.coordination.network import Network
+from encircle.geometry.paths import Circle
+from encircle.geometry.periodic import PeriodicBSplinePath
+from encircle.planning.closed import ClosedBoundary, ClosedBoundaryConfig, periodic_offset
+from encircle.schema import Settings
+
+if TYPE_CHECKING:
+    from encircle.sim.agents import VehicleAgent
+
+log = logging.getLogger(__name__)
+
+
+class TeamConfig(Settings):
+    """``mission.team``: the perimeter formation (off by default: the paper's formation)."""
+
+    spread: bool = Field(
+        False,
+        description="close the boundary after the first lap and spread the vessels evenly "
+        "round it (issue 17); false: the paper's formation throughout",
+    )
+    deploy: Literal["follow", "stations"] = Field(
+        "follow",
+        description="before the boundary is closed: follow (the paper's formation behind the "
+        "drone) or stations (each vessel loiters where it starts while the drone maps alone)",
+    )
+    vessel_speed_mps: float | None = Field(
+        None, gt=0, le=5, description="the vessels' speed on the closed path [m/s]; null: V"
+    )
+    offset_m: float = Field(
+        5.0, ge=0, le=50, description="the vessels' distance outside the closed boundary [m]"
+    )
+    min_separation_m: float = Field(
+        3.0, ge=0, le=100, description="vessels closer than twice this of path slow down [m]"
+    )
+    close_m: float = Field(
+        6.0, gt=0, le=100, description="the lap closes when the drone is back this near [m]"
+    )
+    min_lap_m: float = Field(
+        60.0, gt=0, description="the lap closes only after this much boundary [m]"
+    )
+    loiter_radius_m: float = Field(
+        8.0, gt=1, le=200, description="stations: radius of a vessel's loiter circle [m]"
+    )
+    stop_at_coverage: bool = Field(
+        True,
+        description="with the dispersant model on, end the mission at the first full coverage "
+        "(after the laps)",
+    )
+
+
+class PerimeterTeam:
+    """The closed boundary and the switch to it, for the drone and every vehicle."""
+
+    def __init__(
+        self,
+        config: TeamConfig,
+        agents: list[VehicleAgent],
+        drone: VehicleAgent,
+        spill_side: str,
+        planner_rho_m: float,
+        speed_mps: float,
+    ) -> None:
+        self.config = config
+        self.agents = agents
+        self.drone = drone
+        self.side = 1.0 if spill_side == "right" else -1.0  # vessels on the left: outside
+        self.vessels = [a for a in agents if a.kind == "asv"]
+        self.order = tuple(a.name for a in sorted(self.vessels, key=lambda a: a.agent_id))
+        self.vessel_speed = config.vessel_speed_mps or speed_mps
+        self.boundary = ClosedBoundary(
+            ClosedBoundaryConfig(
+                rho_m=planner_rho_m, close_m=config.close_m, min_lap_m=config.min_lap_m
+            )
+        )
+        self.switched: dict[str, float] = {}  # vehicle -> time it switched to the closed path
+        self.closed_at_s: float | None = None
+        self.epochs_seen = {a.name: 0 for a in agents}
+        self.messages_sent = 0
+        self.bytes_sent = 0
+        self.refits = 0
+        self._last_t: float | None = None
+        for agent in agents:
+            agent.handlers[ClosedPathUpdate] = lambda msg, src, ctx, a=agent: self._received(
+                a, msg, src, ctx.network, ctx.t
+            )
+        if config.deploy == "stations":
+            for vessel in self.vessels:
+                self._hold_station(vessel)
+            for agent in agents:
+                if agent.coordinator is not None:
+                    agent.coordinator.set_neighbours({})  # nobody waits for anybody
+                if agent is not drone and agent.path_sharing is not None:
+                    agent.path_sharing.follow = False  # pass the growing path on, not follow it
+
+    # -- before the switch -----------------------------------------------------------------
+    def _hold_station(self, vessel: VehicleAgent) -> None:
+        """A loiter circle through the vessel's start, turning right of its heading (a
+        station's heading points along the spill with the spill on the left: the circle
+        stays outside)."""
+        s = vessel.state
+        r = self.config.loiter_radius_m
+        psi = float(s.psi)
+        centre = (s.x + r * math.sin(psi), s.y - r * math.cos(psi))
+        start = math.atan2(s.y - centre[1], s.x - centre[0])
+        vessel.path_maker = lambda ref: ref
+        loiter = Circle(centre, r, start, clockwise=True)
+        vessel.set_reference(loiter, (vessel.law.gamma, 0.0, 1.0))
+
+    def advect(self, drift: np.ndarray, t: float) -> None:
+        """The stored boundary moves on with the drone's estimate of the spill's drift."""
+        if self._last_t is not None:
+            dt = t - self._last_t
+            self.boundary.advect(np.asarray(drift, dtype=float) * dt, dt)
+        self._last_t = t
+
+    def trace(self, t: float, network: Network) -> None:
+        """After an accepted boundary plan: the drone's target point joins the lap; when the
+        lap closes, the closed boundary is shared and the drone switches to it."""
+        drone = self.drone
+        point = drone.reference.position(drone.gamma_at(t))
+        if self.boundary.trace(point, t):
+            self.closed_at_s = t
+            log.info("t=%.0f s: boundary closed (%d control points)", t, self._n())
+            self._publish(t, network)
+
+    def _n(self) -> int:
+        assert self.boundary.path is not None
+        return self.boundary.path.n_control
+
+    # -- after the switch --------------------------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self.boundary.closed
+
+    def refine(self, points: np.ndarray, t: float, network: Network) -> bool:
+        """A frame's boundary points after closing: refit, share."""
+        if not self.boundary.update(points, t):
+            return False
+        self.refits += 1
+        self._publish(t, network)
+        return True
+
+    def _publish(self, t: float, network: Network) -> None:
+        path = self.boundary.path
+        assert path is not None
+        drift = getattr(self, "drift", (math.nan, math.nan))
+        msg = ClosedPathUpdate(
+            self.drone.agent_id, t, self.boundary.epoch, path.closed_points, drift
+        )
+        self._adopt(self.drone, msg, t)
+        self._forward(self.drone, msg, network, t, exclude=None)
+
+    def _received(
+        self, agent: VehicleAgent, msg: ClosedPathUpdate, sender: str, network: Network, t: float
+    ) -> None:
+        if msg.epoch <= self.epochs_seen[agent.name]:
+            return
+        self._adopt(agent, msg, t)
+        self._forward(agent, msg, network, t, exclude=sender)
+
+    def _forward(
+        self, agent: VehicleAgent, msg: ClosedPathUpdate, network: Network, t: float, exclude
+    ) -> None:
+        data = msg.encode()
+        for dst in network.neighbours(agent.name):
+            if dst != exclude:
+                self.messages_sent += 1
+                self.bytes_sent += len(data)
+                network.send(agent.name, dst, data, t)
+
+    def _adopt(self, agent: VehicleAgent, msg: ClosedPathUpdate, t: float) -> None:
+        """One vehicle takes the closed path (the first time: switch and re-rank)."""
+        self.epochs_seen[agent.name] = msg.epoch
+        reference = PeriodicBSplinePath(msg.control_points)
+        first = agent.name not in self.switched
+        if agent.kind == "asv":
+            offset = self.side * self.config.offset_m
+            agent.path_maker = lambda ref, d=offset: (
+                periodic_offset(ref, d) if isinstance(ref, PeriodicBSplinePath) else ref
+            )
+        if not first:
+            agent.set_reference(reference)
+            return
+        own = agent.path_maker(reference) if agent.path_maker is not None else reference
+        planar = own if isinstance(own, PeriodicBSplinePath) else reference
+        g_new, _ = planar.nearest_gamma(np.asarray(agent.estimated_xy())[None, :])
+        g_old = float(agent.law.gamma)
+        old_norm = agent.tangent_norm(g_old)
+        d1 = reference.first_derivative(float(g_new[0]))
+        scale = old_norm / max(float(math.hypot(d1[0], d1[1])), 1e-9)
+        speed = self.vessel_speed if agent.kind == "asv" else None
+        agent.set_reference(reference, (g_old, float(g_new[0]), scale), speed_mps=speed)
+        self.switched[agent.name] = t
+        coordinator = agent.coordinator
+        if coordinator is None:
+            return
+        if agent.kind == "asv":
+            vessels = set(self.order)
+            coordinator.set_neighbours(
+                {j: w for j, w in self._graph_weights(agent).items() if j in vessels}
+            )
+            coordinator.set_perimeter(
+                agent.name,
+                Perimeter(self.order, reference.period, self.config.min_separation_m),
+            )
+            coordinator.broadcast_now()  # the others learn our new gamma at once
+        else:
+            coordinator.set_neighbours({})  # the drone maps at its own speed
+
+    def _graph_weights(self, agent: VehicleAgent) -> dict[str, float]:
+        coordinator = agent.coordinator
+        assert coordinator is not None
+        return dict(getattr(coordinator, "graph_weights", coordinator.neighbours))
+
+    def samples(self, per_point: int = 10) -> np.ndarray | None:
+        path = self.boundary.path
+        if path is None:
+            return None
+        return path.position(np.linspace(0.0, path.period, per_point * path.n_control + 1))
+
+    def summary(self) -> dict[str, Any]:
+        return {
+            "closed_at_s": self.closed_at_s,
+            "switched_at_s": dict(self.switched),
+            "refits": self.refits,
+            "control_points": self._n() if self.closed else 0,
+            "fit_rms_m": self.boundary.rms_m if self.closed else None,
+            "messages": self.messages_sent,
+            "bytes": self.bytes_sent,
+        }

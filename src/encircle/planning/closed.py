@@ -1,0 +1,294 @@
+"""The closed boundary (issue 17): once the drone has gone round the spill, its growing
+spline becomes a periodic cubic B-spline, kept up to date from new frames.
+
+* :func:`fit_periodic_bspline`: the regularised least squares of eq. 59 with the periodic
+  basis (segment ``i`` uses ``P_i .. P_{i+3}`` mod ``n``). The normal matrix is banded plus
+  the corners that wrap round (cyclic); it is small (one control point per ``rho`` metres of
+  perimeter), so it is assembled dense and solved by Cholesky.
+* :func:`periodic_chord_parameters`: eq. 55 round a closed chain (the closing chord counts).
+* :class:`ClosedBoundary`: the drone's onboard part. Before closing it keeps the boundary it
+  planned along (its virtual target's points, carried with the estimated drift) and closes the
+  lap when it comes back near where it started; after closing, each frame's boundary points
+  replace the stored ones over the span they cover (projected onto the curve, so the gamma of
+  every point, and of every vehicle, is kept) and the closed spline is refitted. The stored
+  boundary is carried with the drift the drone estimates; what a frame finds where the
+  stored curve was seen long ago (its normal displacement over the samples' age) corrects
+  that drift by least squares with forgetting: over a lap the edge is seen from every side,
+  so both components are observed (the drift estimate of the growing path only needs to be
+  good for seconds; a closed path's far side is a lap old).
+* :func:`periodic_offset`: a vessel's path at a set distance from the closed boundary, in the
+  same gamma (as ``planning/offset.py`` does for the growing spline).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
+from scipy.spatial import cKDTree
+
+from encircle.geometry.bspline import basis_columns, segment_gram
+from encircle.geometry.periodic import PeriodicBSplinePath
+
+_GRAM1 = segment_gram(1)
+_GRAM2 = segment_gram(2)
+
+
+def periodic_chord_parameters(points: np.ndarray, n_control: int) -> np.ndarray:
+    """Chord-length gamma in ``[0, n)`` round the closed chain ``points`` (eq. 55, with the
+    chord from the last point back to the first)."""
+    pts = np.asarray(points, dtype=float)
+    steps = np.hypot(*np.diff(np.vstack((pts, pts[:1])), axis=0).T)
+    total = float(steps.sum())
+    if total <= 0:
+        return np.linspace(0.0, n_control, len(pts), endpoint=False)
+    return np.concatenate(([0.0], np.cumsum(steps[:-1]))) / total * n_control
+
+
+def periodic_normal_matrix(gamma: np.ndarray, n: int, lam: float, beta: float):
+    """``B^T B + lambda R1 + beta R2`` (n x n, dense) and B's columns for the periodic basis."""
+    g = np.mod(np.asarray(gamma, dtype=float), n)
+    first, vt = basis_columns(g, n + 3)
+    cols = (first[None, :] + np.arange(4)[:, None]) % n  # (4, q)
+    a = np.zeros((n, n))
+    for i in range(4):
+        for j in range(4):
+            np.add.at(a, (cols[i], cols[j]), vt[i] * vt[j])
+    reg = lam * _GRAM1 + beta * _GRAM2
+    seg = (np.arange(n)[:, None] + np.arange(4)[None, :]) % n  # (n, 4)
+    for i in range(4):
+        for j in range(4):
+            np.add.at(a, (seg[:, i], seg[:, j]), reg[i, j])
+    return a, cols, vt
+
+
+@dataclass
+class ClosedFit:
+    control_points: np.ndarray  # (n, 2)
+    gamma: np.ndarray  # parameters of the points, in [0, n)
+    rms_m: float
+
+
+def fit_periodic_bspline(
+    points: np.ndarray,
+    n_control: int,
+    lam: float = 0.05,
+    beta: float = 0.01,
+    gamma: np.ndarray | None = None,
+) -> ClosedFit:
+    """Minimise eq. 59 over a closed spline of ``n_control`` points."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
+    if n_control < 4:
+        raise ValueError(f"n_control must be >= 4, got {n_control}")
+    if gamma is None:
+        gamma = periodic_chord_parameters(pts, n_control)
+    a, cols, vt = periodic_normal_matrix(gamma, n_control, float(lam), float(beta))
+    rhs = np.zeros((n_control, 2))
+    for i in range(4):
+        np.add.at(rhs, cols[i], vt[i][:, None] * pts)
+    try:
+        control = cho_solve(cho_factor(a), rhs)
+    except LinAlgError:
+        a[np.diag_indices(n_control)] += 1e-9 * max(1.0, float(np.abs(a).max()))
+        control = cho_solve(cho_factor(a), rhs)
+    fitted = np.einsum("kq,kqd->qd", vt, control[cols])
+    rms = math.sqrt(float(np.mean(np.sum((fitted - pts) ** 2, axis=1)))) if len(pts) else 0.0
+    return ClosedFit(control, np.mod(gamma, n_control), rms)
+
+
+def periodic_offset(
+    reference: PeriodicBSplinePath,
+    distance_m: float,
+    samples_per_segment: int = 8,
+    smoothing: float = 0.05,
+) -> PeriodicBSplinePath:
+    """The closed curve ``distance_m`` along its left normal (> 0: left of the direction of
+    travel), fitted in the reference's gamma; points that land closer than ``distance_m`` to
+    another part of the curve (a bay narrower than the offset) are left out, so the fit
+    bridges its mouth."""
+    n = reference.n_control
+    g = np.arange(0.0, n, 1.0 / samples_per_segment)
+    p, d1 = reference.derivatives(g, 1)
+    t = d1[:, :2] / np.maximum(np.hypot(*d1[:, :2].T), 1e-9)[:, None]
+    out = p[:, :2] + distance_m * np.column_stack((-t[:, 1], t[:, 0]))
+    if distance_m != 0.0:
+        dense = reference.position(np.arange(0.0, n, 1.0 / 24))[:, :2]
+        near, _ = cKDTree(dense).query(out)
+        keep = near >= 0.8 * abs(distance_m)
+        if keep.sum() >= 2 * n:
+            out, g = out[keep], g[keep]
+    return PeriodicBSplinePath(fit_periodic_bspline(out, n, 0.0, smoothing, gamma=g).control_points)
+
+
+@dataclass
+class ClosedBoundaryConfig:
+    rho_m: float = 4.0  # metres of perimeter per control point (eq. 56)
+    lam: float = 0.05
+    beta: float = 0.01
+    close_m: float = 6.0  # the lap closes when the drone comes back this near its start [m]
+    min_lap_m: float = 60.0  # ... after at least this much boundary [m]
+    max_jump_m: float = 8.0  # a frame's points farther than this from the curve are not used
+    min_points: int = 10
+    bins_per_segment: int = 6  # stored samples per segment (the newest average per bin)
+
+
+@dataclass
+class ClosedBoundary:
+    """The drone's closed estimate of the boundary (see the module's docstring)."""
+
+    config: ClosedBoundaryConfig = field(default_factory=ClosedBoundaryConfig)
+    path: PeriodicBSplinePath | None = None
+    epoch: int = 0  # refits so far (0: not closed)
+    rms_m: float = math.nan
+    _trace: list[np.ndarray] = field(default_factory=list)  # points planned along, before closing
+    _travelled_m: float = 0.0
+    _arc: list[float] = field(default_factory=list)
+    _trace_t: list[float] = field(default_factory=list)
+    _gamma: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    _xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
+    _seen: np.ndarray = field(default_factory=lambda: np.zeros(0))  # when each was seen [s]
+    #: the correction to the drift the stored boundary is carried with [m/s], and its normal
+    #: equations (information matrix and vector, forgotten by ``forget`` per frame)
+    correction: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    _info: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
+    _vec: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    forget: float = 0.98
+
+    @property
+    def closed(self) -> bool:
+        return self.path is not None
+
+    def advect(self, shift: np.ndarray, dt: float = 0.0) -> None:
+        """Carry what is stored with the spill's drift over one step (``drift * dt`` [m],
+        plus the correction found from the frames times ``dt``)."""
+        s = np.asarray(shift, dtype=float)
+        if not np.all(np.isfinite(s)):
+            s = np.zeros(2)
+        s = s + self.correction * dt
+        self._trace = [p + s for p in self._trace]
+        self._xy = self._xy + s
+
+    def trace(self, point, t: float = 0.0) -> bool:
+        """Before closing: one more point of the boundary planned along (the drone's virtual
+        target). Returns True when the lap has closed with it (:attr:`path` is then set)."""
+        p = np.asarray(point, dtype=float)[:2]
+        if self.closed or not np.all(np.isfinite(p)):
+            return False
+        step = float(np.hypot(*(p - self._trace[-1]))) if self._trace else 0.0
+        self._travelled_m += step
+        self._arc.append(self._travelled_m)
+        self._trace.append(p)
+        self._trace_t.append(float(t))
+        cfg = self.config
+        if self._travelled_m < cfg.min_lap_m:
+            return False
+        # the lap closes where the path comes back near a part at least min_lap_m behind (not
+        # only its first point: the first plans start from the search path, off the edge)
+        early = np.searchsorted(self._arc, self._travelled_m - cfg.min_lap_m, side="right")
+        d = np.hypot(*(np.array(self._trace[:early]) - p).T)
+        j = int(np.argmin(d))
+        if d[j] > cfg.close_m:
+            return False
+        self._close(j)
+        return True
+
+    def _close(self, start: int) -> None:
+        chain = np.array(self._trace[start:])
+        length = float(np.sum(np.hypot(*np.diff(np.vstack((chain, chain[:1])), axis=0).T)))
+        n = max(8, round(length / self.config.rho_m))
+        fit = fit_periodic_bspline(chain, n, self.config.lam, self.config.beta)
+        self.path = PeriodicBSplinePath(fit.control_points)
+        self._gamma, self._xy = fit.gamma, chain
+        self._seen = np.array(self._trace_t[start:])
+        self._bin()
+        self.rms_m = fit.rms_m
+        self.epoch = 1
+        self._trace, self._arc, self._trace_t = [], [], []
+
+    def update(self, points, t: float = 0.0) -> bool:
+        """After closing: a frame's boundary points (world, on the sea, drift-predicted to now)
+        replace the stored ones over the span of gamma they cover; the spline is refitted in
+        the same gamma. Returns True when the curve changed."""
+        if self.path is None:
+            return False
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        pts = pts[np.all(np.isfinite(pts), axis=1)]
+        cfg = self.config
+        if len(pts) < cfg.min_points:
+            return False
+        gamma, dist = self.path.nearest_gamma(pts)
+        near = dist <= cfg.max_jump_m
+        if near.sum() < cfg.min_points:
+            return False
+        gamma, pts = gamma[near], pts[near]
+        n = self.path.period
+        # the span covered, round the seam if need be: centred on the points' circular mean
+        angle = 2 * math.pi * gamma / n
+        centre = math.atan2(np.sin(angle).mean(), np.cos(angle).mean()) * n / (2 * math.pi)
+        rel = np.remainder(gamma - centre + n / 2, n) - n / 2
+        lo, hi = float(rel.min()), float(rel.max())
+        if hi - lo > n / 2:
+            return False  # a frame cannot see half the spill: something is wrong
+        old = np.remainder(self._gamma - centre + n / 2, n) - n / 2
+        keep = (old < lo) | (old > hi)
+        self._observe_drift(pts, gamma, t - self._seen_at(gamma))
+        self._gamma = np.concatenate((self._gamma[keep], gamma))
+        self._xy = np.vstack((self._xy[keep], pts))
+        self._seen = np.concatenate((self._seen[keep], np.full(len(pts), float(t))))
+        self._bin()
+        fit = fit_periodic_bspline(self._xy, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
+        if not np.all(np.isfinite(fit.control_points)):
+            return False
+        self.path = PeriodicBSplinePath(fit.control_points)
+        self.rms_m = fit.rms_m
+        self.epoch += 1
+        return True
+
+    def _seen_at(self, gamma: np.ndarray) -> np.ndarray:
+        """When the stored sample in the bin of each gamma was seen (NaN: none stored)."""
+        assert self.path is not None
+        n = int(self.path.period)
+        nb = n * self.config.bins_per_segment
+        table = np.full(nb, np.nan)
+        table[np.minimum((self._gamma / n * nb).astype(int), nb - 1)] = self._seen
+        return table[np.minimum((np.mod(gamma, n) / n * nb).astype(int), nb - 1)]
+
+    def _observe_drift(self, pts: np.ndarray, gamma: np.ndarray, ages: np.ndarray) -> None:
+        """Where the frame's points lie off the stored curve, along its normal, over the age
+        of what they replace: a drift the carrying missed (least squares, forgetting). Only
+        points over samples seen long ago count: over a fresh one the offset is noise."""
+        assert self.path is not None
+        old = np.isfinite(ages) & (ages >= 60.0)
+        if old.sum() < self.config.min_points:
+            return
+        pts, gamma, age = pts[old], gamma[old], ages[old]
+        p, d1 = self.path.derivatives(gamma, 1)
+        t = d1[:, :2] / np.maximum(np.hypot(*d1[:, :2].T), 1e-9)[:, None]
+        normal = np.column_stack((-t[:, 1], t[:, 0]))
+        off = np.einsum("ij,ij->i", pts - p[:, :2], normal)  # [m], along the normal
+        # each point says n . c = off / age + n . c_used: the total correction c, with the one
+        # in use while the replaced samples aged (about the present one)
+        w = 1.0 / len(pts)
+        target = off / age + normal @ self.correction
+        self._info = self.forget * self._info + w * normal.T @ normal
+        self._vec = self.forget * self._vec + w * normal.T @ target
+        info = self._info + 0.05 * np.eye(2)  # a weak prior: no correction
+        self.correction = np.linalg.solve(info, self._vec)
+
+    def _bin(self) -> None:
+        """One averaged sample per bin of gamma: bounded memory over many laps."""
+        assert self.path is not None
+        n = int(self.path.period)
+        nb = n * self.config.bins_per_segment
+        b = np.minimum((self._gamma / n * nb).astype(int), nb - 1)
+        count = np.bincount(b, minlength=nb)
+        used = count > 0
+        c = count[used]
+        # average gamma on the circle within a bin is the plain mean (a bin is tiny)
+        g = np.bincount(b, weights=self._gamma, minlength=nb)[used] / c
+        seen = np.bincount(b, weights=self._seen, minlength=nb)[used] / c
+        x = np.bincount(b, weights=self._xy[:, 0], minlength=nb)[used] / c
+        y = np.bincount(b, weights=self._xy[:, 1], minlength=nb)[used] / c
+        self._gamma, self._xy, self._seen = g, np.column_stack((x, y)), seen

@@ -1,0 +1,251 @@
+"""The closed boundary (issue 17): periodic spline, its fit, closing a lap, the offset path,
+the perimeter formation and the dispersant model, against independent references."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.interpolate import BSpline
+
+from encircle.coordination.event_triggered import (
+    ETCGains,
+    EventTriggeredCoordinator,
+    Perimeter,
+    wrapped,
+)
+from encircle.coordination.messages import ClosedPathUpdate, decode
+from encircle.errors import MessageError
+from encircle.geometry.formation import SpeedProfile
+from encircle.geometry.periodic import PeriodicBSplinePath
+from encircle.planning.closed import (
+    ClosedBoundary,
+    ClosedBoundaryConfig,
+    fit_periodic_bspline,
+    periodic_offset,
+)
+from encircle.world.dispersant import DispersantConfig, SprayTracker
+
+
+def _ring(a: float, b: float, n: int = 400) -> np.ndarray:
+    th = np.linspace(0.0, 2 * math.pi, n, endpoint=False)
+    return np.column_stack((a * np.cos(th), b * np.sin(th)))
+
+
+def test_periodic_path_is_scipy_periodic_bspline_and_c2_at_the_seam():
+    rng = np.random.default_rng(3)
+    pts = rng.normal(0.0, 10.0, (9, 2))
+    path = PeriodicBSplinePath(pts)
+    n = len(pts)
+    reference = BSpline(np.arange(-3, n + 4, dtype=float), np.vstack((pts, pts[:3])), 3)
+    g = np.linspace(0.0, n, 301)[:-1]
+    for der in range(3):
+        ours = path.derivatives(g, 2)[der]
+        np.testing.assert_allclose(ours, reference(g, nu=der), atol=1e-10)
+        left = path.derivatives(np.array([n - 1e-9]), 2)[der][0]
+        right = path.derivatives(np.array([1e-9]), 2)[der][0]
+        np.testing.assert_allclose(left, right, atol=1e-6)
+    # gamma keeps counting round the loop
+    np.testing.assert_allclose(path.position(2.3 + 3 * n), path.position(2.3), atol=1e-12)
+
+
+def test_periodic_fit_without_regularisation_is_least_squares():
+    """lam = beta = 0: the normal equations' answer equals numpy's least squares on scipy's
+    design matrix of the same periodic basis."""
+    rng = np.random.default_rng(5)
+    pts = _ring(30.0, 20.0, 120) + rng.normal(0.0, 0.3, (120, 2))
+    n = 16
+    fit = fit_periodic_bspline(pts, n, 0.0, 0.0)
+    design = BSpline.design_matrix(fit.gamma, np.arange(-3, n + 4, dtype=float), 3).toarray()
+    folded = design[:, :n].copy()
+    folded[:, :3] += design[:, n : n + 3]  # the wrapped control points are the first three
+    expected, *_ = np.linalg.lstsq(folded, pts, rcond=None)
+    np.testing.assert_allclose(fit.control_points, expected, atol=1e-8)
+
+
+def test_fit_of_a_circle_and_its_offset_keep_their_radius():
+    fit = fit_periodic_bspline(_ring(30.0, 30.0, 300), 48)
+    path = PeriodicBSplinePath(fit.control_points)
+    r = np.hypot(*path.position(np.linspace(0.0, 48.0, 997)).T)
+    assert abs(r.mean() - 30.0) < 0.01 and np.ptp(r) < 0.001  # measured 29.996, ptp 2e-5
+    inner = periodic_offset(path, 5.0)  # left of a counter-clockwise circle: inwards
+    r_in = np.hypot(*inner.position(np.linspace(0.0, 48.0, 997)).T)
+    assert abs(r_in.mean() - 25.0) < 0.01
+    # same gamma: the offset point lies along the reference's normal
+    g = np.linspace(0.0, 48.0, 13)
+    angle_ref = np.arctan2(*path.position(g)[:, ::-1].T)
+    angle_off = np.arctan2(*inner.position(g)[:, ::-1].T)
+    assert np.max(np.abs(np.angle(np.exp(1j * (angle_ref - angle_off))))) < 0.01
+
+
+def test_a_lap_closes_where_it_comes_back_and_frames_refine_it():
+    boundary = ClosedBoundary(ClosedBoundaryConfig(rho_m=4.0, close_m=3.0, min_lap_m=60.0))
+    # the first points come from the search path, off the edge; then round a 30 m circle
+    approach = [(50.0 - 2 * k, -5.0) for k in range(8)]
+    th = np.arange(0.0, 2.2 * math.pi, 0.5 / 30.0)
+    closed_at = None
+    for i, p in enumerate([*approach, *zip(30 * np.cos(th), 30 * np.sin(th), strict=True)]):
+        if boundary.trace(p, float(i)):
+            closed_at = i
+            break
+    assert closed_at is not None
+    # closed about one lap after the circle began (377 points of 0.5 m), not on the approach
+    assert abs(closed_at - len(approach) - 2 * math.pi * 30 / 0.5) < 8
+    path = boundary.path
+    assert path is not None and path.n_control == round(2 * math.pi * 30 / 4.0)
+    r = np.hypot(*path.position(np.linspace(0.0, path.period, 500)).T)
+    assert np.max(np.abs(r - 30.0)) < 0.05
+    # a frame sees a stretch 2 m further out: the curve moves there, the far side stays
+    th_seen = np.linspace(-0.3, 0.3, 40)
+    seen = np.column_stack((32 * np.cos(th_seen), 32 * np.sin(th_seen)))
+    assert boundary.update(seen, 500.0)
+    g, _ = path.nearest_gamma(np.array([[30.0, 0.0], [-30.0, 0.0]]))
+    moved = np.hypot(*boundary.path.position(g).T)
+    assert abs(moved[0] - 32.0) < 0.2 and abs(moved[1] - 30.0) < 0.05
+
+
+def test_a_frame_far_from_the_curve_is_not_used():
+    boundary = ClosedBoundary()
+    th = np.arange(0.0, 2.1 * math.pi, 0.5 / 30.0)
+    for i, p in enumerate(zip(30 * np.cos(th), 30 * np.sin(th), strict=True)):
+        boundary.trace(p, float(i))
+    assert boundary.closed
+    blob = np.random.default_rng(0).normal((0.0, 0.0), 2.0, (50, 2))  # red patch mid-spill
+    assert not boundary.update(blob, 600.0)
+    assert not boundary.update(np.full((30, 2), np.nan), 600.0)
+
+
+def _spread(path, n_vehicles: int, start_gap: float, duration_s: float):
+    """Kinematic vehicles on ``path`` (gamma' = v_L + v_coord), perfect radio at 10 Hz."""
+    profile = SpeedProfile(path, 0.5)
+
+    def norm(g):
+        d1 = path.first_derivative(g)
+        return float(math.hypot(d1[0], d1[1]))
+
+    names = [f"v{i}" for i in range(n_vehicles)]
+    per = Perimeter(tuple(names), path.period, 3.0)
+    gammas = {name: -i * start_gap for i, name in enumerate(names)}
+    coords = {}
+    for name in names:
+        c = EventTriggeredCoordinator(
+            {j: 1.0 for j in names if j != name},
+            profile,
+            norm,
+            ETCGains(max_correction_mps=0.5),
+            gamma0=gammas[name],
+        )
+        c.set_perimeter(name, per)
+        coords[name] = c
+    dt, t, min_gap = 0.1, 0.0, math.inf
+    while t < duration_s:
+        speeds = {}
+        for name, c in coords.items():
+            out = c.step(t, gammas[name])
+            for j, other in coords.items():
+                if j != name:
+                    other.on_message(name, gammas[name], t, t)
+            speeds[name] = float(profile(gammas[name])[0]) + out.v_coord
+        ordered = sorted(gammas.values(), key=lambda g: g % path.period)
+        for g0, g1 in zip(ordered, [*ordered[1:], ordered[0] + path.period], strict=True):
+            min_gap = min(min_gap, ((g1 - g0) % path.period) * norm(g0))
+        for name in names:
+            gammas[name] += dt * speeds[name]
+        t += dt
+    return gammas, min_gap
+
+
+@pytest.mark.parametrize("a, b", [(40.0, 40.0), (70.0, 30.0)])
+def test_the_perimeter_formation_spreads_evenly(a, b):
+    """Four vehicles that start 1 segment apart (about 4 m) spread to P / 4 of arc each, on a
+    circle and an ellipse; nobody comes closer than the minimum separation on the way."""
+    ring = _ring(a, b)
+    length = float(np.sum(np.hypot(*np.diff(np.vstack((ring, ring[:1])), axis=0).T)))
+    n = round(length / 4.0)
+    path = PeriodicBSplinePath(fit_periodic_bspline(ring, n).control_points)
+    gammas, min_gap = _spread(path, 4, 1.0, 900.0)
+    order = sorted(gammas.values(), key=lambda g: g % n)
+    arcs = []
+    for g0, g1 in zip(order, [*order[1:], order[0] + n], strict=True):
+        lo, hi = g0 % n, g0 % n + ((g1 - g0) % n)
+        gg = np.linspace(lo, hi, 400)
+        arcs.append(float(np.sum(np.hypot(*np.diff(path.position(gg), axis=0).T))))
+    # measured: within 0.01 m of P / 4; closest approach 3.6 m (the rule yields at 6 m)
+    assert max(abs(s - length / 4) for s in arcs) < 0.1
+    assert min_gap >= 3.4
+
+
+def test_wrapped_differences():
+    assert wrapped(0.7 * 10, 10) == pytest.approx(-3.0)
+    assert wrapped(-0.7 * 10, 10) == pytest.approx(3.0)
+    assert wrapped(0.2, 10) == pytest.approx(0.2)
+
+
+def test_dispersant_on_a_circle_against_a_hand_computation():
+    """A vessel 5 m outside a 30 m circle at 0.5 m/s: its edge point moves at 0.5 * 30 / 35
+    m/s and sprays 3 m either side, so the edge is all sprayed after (2 pi 30 - 6) m of it."""
+    ring = _ring(30.0, 30.0, 600)
+    tracker = SprayTracker(DispersantConfig(enabled=True, spacing_m=0.5), ring)
+    tracker.move(np.zeros((len(tracker.points), 2)), 1.0, ring)
+    omega = 0.5 / 35.0  # [rad/s]
+    dt, t = 0.1, 0.0
+    while t < 500.0 and tracker.first_full_s is None:
+        tracker.spray(t, dt, [(35 * math.cos(omega * t), 35 * math.sin(omega * t))], ring)
+        t += dt
+    expected = (2 * math.pi * 30 - 6.0) / (0.5 * 30 / 35)
+    assert tracker.first_full_s == pytest.approx(expected, abs=2.0)
+    assert tracker.litres == pytest.approx(20.0 / 60.0 * tracker.first_full_s, rel=0.01)
+    # 10 m out, beyond the 8 m band: nothing
+    far = SprayTracker(DispersantConfig(enabled=True), ring)
+    far.spray(1.0, 0.1, [(40.0, 0.0)], ring)
+    assert far.sprayed_share() == 0.0 and far.largest_unsprayed_m() > 180.0
+
+
+def test_closed_path_message_round_trip_and_refusals():
+    pts = np.arange(24, dtype=float).reshape(12, 2)
+    msg = ClosedPathUpdate(3, 12.5, 7, pts, (0.1, -0.2))
+    back = decode(msg.encode())
+    assert isinstance(back, ClosedPathUpdate) and back.epoch == 7
+    np.testing.assert_array_equal(back.control_points, pts)
+    with pytest.raises(MessageError):
+        decode(msg.encode()[:-8])
+    bad = ClosedPathUpdate(3, 12.5, 7, np.full((12, 2), np.nan)).encode()
+    with pytest.raises(MessageError):
+        decode(bad)
+
+
+def _small_team(seed: int, duration_s: float):
+    """encircle-team on the paper's 60 x 40 m spill with two vessels on station."""
+    from encircle.config.builtins import encircle_team
+    from encircle.config.scenario import Scenario
+
+    data = encircle_team().model_dump(mode="json")
+    data.update(seed=seed, duration_s=duration_s)
+    data["spill"].update(length_m=60.0, width_m=40.0)
+    data["vehicles"] = data["vehicles"][:3]
+    data["vehicles"][1]["initial"].update(position=[55.0, 0.0], heading_deg=90.0)
+    data["vehicles"][2]["initial"].update(position=[-55.0, 0.0], heading_deg=-90.0)
+    names = [v["name"] for v in data["vehicles"]]
+    data["coordination"]["edges"] = [[a, b] for i, a in enumerate(names) for b in names[i + 1 :]]
+    return Scenario.model_validate(data)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_team_closes_the_boundary_spreads_and_sprays(seed):
+    """Measured (500 s): closed at 194 s / 239 s; the two vessels half a period apart (0.500,
+    0.498); closest 49.6 m / 47.8 m; edge sprayed 100 % (full at 453 s, 1.25 x the bound) /
+    98.2 %."""
+    from encircle.sim.engine import Simulation
+
+    sim = Simulation(_small_team(seed, 500.0))
+    result = sim.run()
+    team = sim.mission.team
+    assert team is not None and team.closed and 150.0 < team.closed_at_s < 280.0
+    assert set(team.switched) == {a.name for a in sim.agents}
+    n = team.boundary.path.period
+    g1, g2 = (a.law.gamma for a in sim.agents[1:])
+    assert abs(((g1 - g2) % n) / n - 0.5) < 0.02
+    rec = result.encircling
+    assert rec.min_vessel_separation_m >= 3.0
+    assert rec.dispersant["sprayed_share"] >= 0.97
