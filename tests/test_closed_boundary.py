@@ -183,8 +183,9 @@ def test_wrapped_differences():
 
 
 def test_dispersant_on_a_circle_against_a_hand_computation():
-    """A vessel 5 m outside a 30 m circle at 0.5 m/s: its edge point moves at 0.5 * 30 / 35
-    m/s and sprays 3 m either side, so the edge is all sprayed after (2 pi 30 - 6) m of it."""
+    """A vessel 5 m outside a 30 m circle at 0.5 m/s (omega = 0.5 / 35 rad/s) with a 14 m
+    swath reaches the edge within 7 m, i.e. +-phi with cos phi = (35^2 + 30^2 - 7^2) /
+    (2 35 30); 99 % of the edge is sprayed when omega t + 2 phi = 0.99 * 2 pi."""
     ring = _ring(30.0, 30.0, 600)
     tracker = SprayTracker(DispersantConfig(enabled=True, spacing_m=0.5), ring)
     tracker.move(np.zeros((len(tracker.points), 2)), 1.0, ring)
@@ -193,8 +194,9 @@ def test_dispersant_on_a_circle_against_a_hand_computation():
     while t < 500.0 and tracker.first_full_s is None:
         tracker.spray(t, dt, [(35 * math.cos(omega * t), 35 * math.sin(omega * t))], ring)
         t += dt
-    expected = (2 * math.pi * 30 - 6.0) / (0.5 * 30 / 35)
-    assert tracker.first_full_s == pytest.approx(expected, abs=2.0)
+    phi = math.acos((35**2 + 30**2 - 7**2) / (2 * 35 * 30))
+    expected = (0.99 * 2 * math.pi - 2 * phi) / omega  # 414.2 s
+    assert tracker.first_full_s == pytest.approx(expected, abs=1.0)
     assert tracker.litres == pytest.approx(20.0 / 60.0 * tracker.first_full_s, rel=0.01)
     # 10 m out, beyond the 8 m band: nothing
     far = SprayTracker(DispersantConfig(enabled=True), ring)

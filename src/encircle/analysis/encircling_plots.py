@@ -206,13 +206,19 @@ def save_animation(
         for i, n in enumerate(names)
     ]
     heads = [ax.plot([], [], "o", color=COLOURS[i % len(COLOURS)])[0] for i in range(len(names))]
+    # the dispersant model: the edge sprayed so far (green) and not yet (red)
+    snapshots = (rec.dispersant or {}).get("snapshots") or []
+    edge = ax.scatter(
+        np.zeros(0), np.zeros(0), s=3, label="edge sprayed / not" if snapshots else None
+    )
     label = run_label(result)
     title = ax.set_title(f"{label}  t = {t[-1]:.0f} s", fontsize=9)  # sized for the layout
     legend = ax.legend(fontsize=7, loc="upper right")
     fig.tight_layout(pad=0.4)
     # blitting: the axes, grid and ticks are drawn once; each frame redraws only what moves
     # (then the legend, so that it stays on top, and the title)
-    moving = [boundary, planned, view, *tracks, *heads, legend, title]
+    moving = [boundary, planned, view, edge, *tracks, *heads, legend, title]
+    snap_times = np.asarray([s[0] for s in snapshots])
     for artist in moving:
         artist.set_animated(True)
     fig.canvas.draw()
@@ -235,6 +241,12 @@ def save_animation(
             s = result.series[n]
             line.set_data(s["x"][: j + 1], s["y"][: j + 1])
             head.set_data([s["x"][j]], [s["y"][j]])
+        k = int(np.searchsorted(snap_times, t[j], side="right")) - 1
+        if k >= 0:
+            _, where, done = snapshots[k]
+            edge.set_offsets(where)
+            colours = np.where(done[:, None], (0.1, 0.6, 0.2, 1.0), (0.85, 0.1, 0.1, 1.0))
+            edge.set_color(colours.tolist())
         title.set_text(f"{label}  t = {t[j]:.0f} s")
         fig.canvas.restore_region(background)  # type: ignore[attr-defined]
         for artist in moving:

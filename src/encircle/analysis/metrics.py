@@ -149,7 +149,7 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
             else {"median": None, "p95": None}
         )
 
-    encircling = {
+    encircling: dict[str, Any] = {
         "boundary_detected_at_s": detected,
         "laps": float(rec.laps),
         "perimeter_covered_fraction": float(rec.covered_bins.mean()),
@@ -167,7 +167,7 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
     if rec.team is not None:
         encircling["team"] = dict(rec.team)
     if rec.dispersant is not None:
-        keep = ("history", "points", "last_sprayed_s")  # for the figures, not the table
+        keep = ("history", "points", "last_sprayed_s", "snapshots")  # figures, not the table
         encircling["dispersant"] = {k: v for k, v in rec.dispersant.items() if k not in keep}
     planner = {
         "replans": len(done),

@@ -360,8 +360,11 @@ class EncirclingMission:
     def _path(self) -> np.ndarray | None:
         version, samples = self._path_samples
         if version != self.path_version:
-            closed = self.team is not None and self.team.closed
-            samples = self.team.samples(10) if closed else self.follower.path_samples(10)
+            team = self.team
+            if team is not None and team.closed:
+                samples = team.samples(10)
+            else:
+                samples = self.follower.path_samples(10)
             self._path_samples = (self.path_version, samples)
         return samples
 
@@ -429,4 +432,6 @@ class EncirclingMission:
             "history": [list(h) for h in spray.history],
             "points": spray.points.copy(),
             "last_sprayed_s": spray.last_sprayed.copy(),
+            "snapshots": spray.snapshots,
+            "full_share": spray.config.full_share,
         }

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import logging
 import math
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
@@ -108,10 +109,10 @@ class PerimeterTeam:
         self.bytes_sent = 0
         self.refits = 0
         self._last_t: float | None = None
+        #: the drone's estimate of the spill's drift, sent with the closed path [m/s]
+        self.drift: tuple[float, float] = (math.nan, math.nan)
         for agent in agents:
-            agent.handlers[ClosedPathUpdate] = lambda msg, src, ctx, a=agent: self._received(
-                a, msg, src, ctx.network, ctx.t
-            )
+            agent.handlers[ClosedPathUpdate] = self._handler(agent)
         if config.deploy == "stations":
             for vessel in self.vessels:
                 self._hold_station(vessel)
@@ -120,6 +121,12 @@ class PerimeterTeam:
                     agent.coordinator.set_neighbours({})  # nobody waits for anybody
                 if agent is not drone and agent.path_sharing is not None:
                     agent.path_sharing.follow = False  # pass the growing path on, not follow it
+
+    def _handler(self, agent: VehicleAgent) -> Callable[[Any, str, Any], None]:
+        def handle(msg: Any, sender: str, ctx: Any) -> None:
+            self._received(agent, msg, sender, ctx.network, ctx.t)
+
+        return handle
 
     # -- before the switch -----------------------------------------------------------------
     def _hold_station(self, vessel: VehicleAgent) -> None:
@@ -172,9 +179,8 @@ class PerimeterTeam:
     def _publish(self, t: float, network: Network) -> None:
         path = self.boundary.path
         assert path is not None
-        drift = getattr(self, "drift", (math.nan, math.nan))
         msg = ClosedPathUpdate(
-            self.drone.agent_id, t, self.boundary.epoch, path.closed_points, drift
+            self.drone.agent_id, t, self.boundary.epoch, path.closed_points, self.drift
         )
         self._adopt(self.drone, msg, t)
         self._forward(self.drone, msg, network, t, exclude=None)
@@ -188,7 +194,12 @@ class PerimeterTeam:
         self._forward(agent, msg, network, t, exclude=sender)
 
     def _forward(
-        self, agent: VehicleAgent, msg: ClosedPathUpdate, network: Network, t: float, exclude
+        self,
+        agent: VehicleAgent,
+        msg: ClosedPathUpdate,
+        network: Network,
+        t: float,
+        exclude: str | None,
     ) -> None:
         data = msg.encode()
         for dst in network.neighbours(agent.name):

@@ -3,10 +3,13 @@
 The boundary carries material points (one every ``spacing_m`` at the start), moved with the
 spill's drift and kept on the true edge as it spreads and deforms (each is moved with the
 water, then put back on the nearest point of the edge). A vessel within ``band_m`` of the edge
-sprays: the edge points within ``swath_m / 2`` of the edge point nearest the vessel are
-sprayed, at ``flow_lpm`` while it sprays. What is measured: the share of the perimeter sprayed
-(by arc length), the first time all of it has been, the largest unsprayed stretch, and the
-dispersant used. World truth: nothing onboard reads it.
+sprays, at ``flow_lpm``, a swath ``swath_m`` wide centred on its track: the edge points within
+``swath_m / 2`` of the vessel are sprayed (a crease narrower than the vessels' offset, which
+their path bridges, is sprayed as far as the swath reaches into it). What is measured: the
+share of the perimeter sprayed (by arc length), the first time at least ``full_share`` of it
+has been (the "full coverage": a crease the swath cannot reach would otherwise hold it back
+for ever; the largest unsprayed stretch says what is left), and the dispersant used. World
+truth: nothing onboard reads it.
 """
 
 from __future__ import annotations
@@ -26,12 +29,20 @@ class DispersantConfig(Settings):
     """``mission.dispersant``: the vessels' spraying (off by default)."""
 
     enabled: bool = Field(False, description="model the vessels spraying along the boundary")
-    swath_m: float = Field(6.0, gt=0, le=100, description="width of the sprayed stretch [m]")
+    swath_m: float = Field(
+        14.0, gt=0, le=100, description="width of the swath sprayed, centred on the track [m]"
+    )
     band_m: float = Field(
         8.0, gt=0, le=100, description="a vessel sprays within this distance of the edge [m]"
     )
     flow_lpm: float = Field(20.0, ge=0, description="flow while spraying [litres per minute]")
     spacing_m: float = Field(1.0, gt=0, le=20, description="edge material points every [m]")
+    full_share: float = Field(
+        0.99, gt=0, le=1, description="share of the perimeter sprayed that counts as full"
+    )
+    snapshot_s: float = Field(
+        5.0, gt=0, description="the sprayed state is kept this often for the animation [s]"
+    )
 
 
 class SprayTracker:
@@ -42,6 +53,8 @@ class SprayTracker:
         self.first_full_s: float | None = None
         self.litres = 0.0
         self.history: list[tuple[float, float]] = []  # (t, share of the perimeter sprayed)
+        #: (t, edge points, sprayed yet) every ``snapshot_s``, for the animation
+        self.snapshots: list[tuple[float, np.ndarray, np.ndarray]] = []
         self._weights = np.full(len(self.points), 1.0 / len(self.points))
         self._order = np.arange(len(self.points))
         self._ring: tuple[np.ndarray, cKDTree] | None = None
@@ -72,19 +85,21 @@ class SprayTracker:
         cfg = self.config
         if self._ring is None or self._ring[0] is not ring:
             self._ring = (np.asarray(ring, dtype=float), cKDTree(ring))
-        edge, tree = self._ring
+        _, tree = self._ring
         for xy in vessels:
-            d, k = tree.query(xy)
+            d, _ = tree.query(xy)
             if d > cfg.band_m:
                 continue
-            near = np.hypot(*(self.points - edge[k]).T) <= 0.5 * cfg.swath_m
+            near = np.hypot(*(self.points - np.asarray(xy)).T) <= 0.5 * cfg.swath_m
             self.last_sprayed[near] = t
             self.litres += cfg.flow_lpm / 60.0 * dt
         share = self.sprayed_share()
-        if self.first_full_s is None and share >= 1.0 - 1e-9:
+        if self.first_full_s is None and share >= cfg.full_share - 1e-12:
             self.first_full_s = t
         if not self.history or t - self.history[-1][0] >= 1.0:
             self.history.append((t, share))
+        if not self.snapshots or t - self.snapshots[-1][0] >= cfg.snapshot_s:
+            self.snapshots.append((t, self.points.copy(), np.isfinite(self.last_sprayed)))
 
     def sprayed_share(self) -> float:
         return float(self._weights[np.isfinite(self.last_sprayed)].sum())
