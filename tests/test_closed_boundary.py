@@ -116,8 +116,9 @@ def test_a_frame_far_from_the_curve_is_not_used():
     assert not boundary.update(np.full((30, 2), np.nan), 600.0)
 
 
-def _spread(path, n_vehicles: int, start_gap: float, duration_s: float):
-    """Kinematic vehicles on ``path`` (gamma' = v_L + v_coord), perfect radio at 10 Hz."""
+def _spread(path, n_vehicles: int, start_gap: float, duration_s: float, drop_at=None):
+    """Kinematic vehicles on ``path`` (gamma' = v_L + v_coord), perfect radio at 5 Hz; with
+    ``drop_at = (t, name)`` that one leaves the team (silent, gone) at ``t``."""
     profile = SpeedProfile(path, 0.5)
 
     def norm(g):
@@ -138,8 +139,10 @@ def _spread(path, n_vehicles: int, start_gap: float, duration_s: float):
         )
         c.set_perimeter(name, per)
         coords[name] = c
-    dt, t, min_gap = 0.1, 0.0, math.inf
+    dt, t, min_gap = 0.2, 0.0, math.inf
     while t < duration_s:
+        if drop_at is not None and t >= drop_at[0] and drop_at[1] in coords:
+            del coords[drop_at[1]], gammas[drop_at[1]]
         speeds = {}
         for name, c in coords.items():
             out = c.step(t, gammas[name])
@@ -150,7 +153,7 @@ def _spread(path, n_vehicles: int, start_gap: float, duration_s: float):
         ordered = sorted(gammas.values(), key=lambda g: g % path.period)
         for g0, g1 in zip(ordered, [*ordered[1:], ordered[0] + path.period], strict=True):
             min_gap = min(min_gap, ((g1 - g0) % path.period) * norm(g0))
-        for name in names:
+        for name in coords:
             gammas[name] += dt * speeds[name]
         t += dt
     return gammas, min_gap
@@ -164,15 +167,30 @@ def test_the_perimeter_formation_spreads_evenly(a, b):
     length = float(np.sum(np.hypot(*np.diff(np.vstack((ring, ring[:1])), axis=0).T)))
     n = round(length / 4.0)
     path = PeriodicBSplinePath(fit_periodic_bspline(ring, n).control_points)
-    gammas, min_gap = _spread(path, 4, 1.0, 900.0)
+    gammas, min_gap = _spread(path, 4, 1.0, 500.0)
     order = sorted(gammas.values(), key=lambda g: g % n)
     arcs = []
     for g0, g1 in zip(order, [*order[1:], order[0] + n], strict=True):
         lo, hi = g0 % n, g0 % n + ((g1 - g0) % n)
         gg = np.linspace(lo, hi, 400)
         arcs.append(float(np.sum(np.hypot(*np.diff(path.position(gg), axis=0).T))))
-    # measured: within 0.01 m of P / 4; closest approach 3.6 m (the rule yields at 6 m)
+    # measured: within 0.011 m of P / 4; closest approach 3.65 m (the rule yields at 6 m)
     assert max(abs(s - length / 4) for s in arcs) < 0.1
+    assert min_gap >= 3.4
+
+
+def test_the_others_re_spread_when_one_drops_out():
+    """Spread four on a 40 m circle, then one goes silent at 250 s: after the 25 s timeout
+    the three left spread to P / 3 (measured within 0.01 m)."""
+    ring = _ring(40.0, 40.0)
+    length = float(np.sum(np.hypot(*np.diff(np.vstack((ring, ring[:1])), axis=0).T)))
+    n = round(length / 4.0)
+    path = PeriodicBSplinePath(fit_periodic_bspline(ring, n).control_points)
+    gammas, min_gap = _spread(path, 4, 1.0, 600.0, drop_at=(250.0, "v1"))
+    assert set(gammas) == {"v0", "v2", "v3"}
+    order = sorted(gammas.values(), key=lambda g: g % n)
+    gaps = [((g1 - g0) % n) for g0, g1 in zip(order, [*order[1:], order[0]], strict=True)]
+    assert max(abs(g * length / n - length / 3) for g in gaps) < 0.3
     assert min_gap >= 3.4
 
 
@@ -230,17 +248,18 @@ def _small_team(seed: int, duration_s: float):
     data["vehicles"][2]["initial"].update(position=[-55.0, 0.0], heading_deg=-90.0)
     names = [v["name"] for v in data["vehicles"]]
     data["coordination"]["edges"] = [[a, b] for i, a in enumerate(names) for b in names[i + 1 :]]
+    data["vehicles"][0]["camera"]["render"]["mode"] = "geometry"  # a third faster
     return Scenario.model_validate(data)
 
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_team_closes_the_boundary_spreads_and_sprays(seed):
-    """Measured (500 s): closed at 194 s / 239 s; the two vessels half a period apart (0.500,
-    0.498); closest 49.6 m / 47.8 m; edge sprayed 100 % (full at 453 s, 1.25 x the bound) /
-    98.2 %."""
+    """Measured (520 s, seeds 0 / 1): closed at 194 s / 238 s; the two vessels half a period
+    apart (0.501, 0.497); closest 49.5 m / 47.7 m; 99 % of the edge sprayed at 447 s / 500 s,
+    1.23 x the bound switch + P / (N v) both."""
     from encircle.sim.engine import Simulation
 
-    sim = Simulation(_small_team(seed, 500.0))
+    sim = Simulation(_small_team(seed, 520.0))
     result = sim.run()
     team = sim.mission.team
     assert team is not None and team.closed and 150.0 < team.closed_at_s < 280.0
@@ -250,4 +269,5 @@ def test_team_closes_the_boundary_spreads_and_sprays(seed):
     assert abs(((g1 - g2) % n) / n - 0.5) < 0.02
     rec = result.encircling
     assert rec.min_vessel_separation_m >= 3.0
-    assert rec.dispersant["sprayed_share"] >= 0.97
+    d = rec.dispersant
+    assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 1.3

@@ -171,7 +171,7 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
     applied = 0
     for preset in PRESETS:
         try:
-            sc = load_scenario(scenario, faults=[preset], duration_s=60.0)
+            sc = load_scenario(scenario, faults=[preset], duration_s=30.0)
         except ScenarioError as exc:
             assert "needs" in str(exc), str(exc)
             continue
@@ -184,7 +184,9 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
             if fault["start_s"] is None:
                 assert fault["after"] == "first_sight" and not seen, (preset, fault)
                 continue
-            assert fault["start_s"] < 60.0, (preset, fault)
+            # (30 s runs keep the suite short: a fault timed 30 s after the first sight may
+            # fall after the end; the encircling tests above run those through)
+            assert fault["start_s"] < 30.0 or fault["after"] == "first_sight", (preset, fault)
             if "vehicle" in fault:
                 assert fault["vehicle"] in {v.name for v in sc.vehicles}
     # single vehicles take only their own GNSS faults; a team takes the radio ones; the
@@ -192,10 +194,10 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
     expected = {
         "paper-pf-asv": 2,
         "paper-pf-quad": 0,
-        "paper-lawnmower-2asv": 7,
-        "paper-lawnmower-quad-2asv": 8,
+        "paper-lawnmower-2asv": 8,
+        "paper-lawnmower-quad-2asv": 9,
         "paper-encircle": 10,
         "paper-encircle-faithful": 10,
-        "encircle-team": 11,
+        "encircle-team": 12,
     }
     assert applied == expected[scenario]

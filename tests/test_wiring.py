@@ -106,6 +106,7 @@ SPECIAL: dict[tuple, list] = {
     ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
     ("vehicles", 0, "camera", "distortion"): [{"k1": -0.1, "k2": 0.01}],
     ("mission", "formation", "kind"): ["paper"],
+    ("mission", "team", "deploy"): ["stations"],
 }
 
 
@@ -175,6 +176,9 @@ SECTIONS = {
     ("world", "gusts"): lambda sim: sim.environment.gusts.config,
     ("mission", "search"): lambda sim: sim.mission.search,
     ("mission", "formation"): lambda sim: _asv(sim).offset_builder.config,
+    # the perimeter team and the spray model are built only when on: the mission holds them
+    ("mission", "team"): lambda sim: sim.mission.team_config,
+    ("mission", "dispersant"): lambda sim: sim.mission.dispersant_config,
     ("vehicles", 0, "gains", "kp"): lambda sim: _quad(sim).law.gains.kp,
     ("vehicles", 0, "gains", "kv"): lambda sim: _quad(sim).law.gains.kv,
     ("vehicles", 0, "gains", "k1"): lambda sim: _quad(sim).law.gains.k1,

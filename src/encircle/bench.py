@@ -116,7 +116,7 @@ def bench_planner_step(frames: int = 40, seed: int = 0) -> dict:
     }
 
 
-BENCHMARKS = ("planner", "sim", "team", "scaling", "evaluate", "laps", "all")
+BENCHMARKS = ("planner", "sim", "team", "coverage", "scaling", "evaluate", "laps", "all")
 
 
 def run(what: str) -> dict:
@@ -133,6 +133,8 @@ def run(what: str) -> dict:
         out["sim"] = bench_mission.bench_mission_modes()
     if what in ("team", "all"):
         out["team"] = bench_mission.bench_team()
+    if what in ("coverage", "all"):
+        out["coverage"] = bench_mission.bench_coverage()
     if what in ("evaluate", "all"):
         out["evaluate"] = bench_mission.bench_evaluation()
     if what in ("scaling", "all"):

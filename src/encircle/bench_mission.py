@@ -1,11 +1,13 @@
-"""Benchmarks of whole missions (``encircle bench sim | team | evaluate``), side by side.
+"""Benchmarks of whole missions (``encircle bench sim | team | coverage | evaluate``).
 
 ``sim``: ``paper-encircle`` as ``encircle run`` runs it (MCAP log, figures, GIF and MP4), once
 with rendered frames and once in the geometric camera mode: the real-time factor of the
 simulation loop, its wall time per simulated second split by component (the engine's own
 account, ``metrics["timing_s"]``), and the post-run time (closing the log, tables, figures,
 animation) against the simulation's wall time. ``team``: the cost per simulated second of the
-encircling mission with 1, 4, 16 and 64 vessels in both camera modes. ``evaluate``: missions
+encircling mission with 1, 4, 16 and 64 vessels in both camera modes. ``coverage``: the
+perimeter formation (issue 17) with 1, 2, 4, 8 and 16 vessels on station: full coverage against
+its bound, the closest vessels, the cost per simulated second. ``evaluate``: missions
 per minute of ``encircle evaluate`` on all cores, and what that makes of the robustness corpus
 (40 shapes x 3 seeds). Figures are from one run each; never asserted in tests.
 """
@@ -117,6 +119,68 @@ def bench_team(sizes=(1, 4, 16, 64), duration_s: float = 60.0) -> dict:
     return out
 
 
+def coverage_scenario(n_vessels: int, seed: int = 0, duration_s: float = 2400.0):
+    """``encircle-team`` with ``n_vessels`` on stations evenly round the spill (on the ellipse
+    25 m outside its built-in size, at angles 2 pi k / N, heading along it counter-clockwise so
+    that the spill is on their left); a complete graph, as the built-in."""
+    import math
+
+    from encircle.config.builtins import encircle_team
+    from encircle.config.scenario import Scenario
+
+    data = encircle_team().model_dump(mode="json")
+    drone, vessel = data["vehicles"][0], data["vehicles"][1]
+    a = 0.5 * data["spill"]["length_m"] + 25.0
+    b = 0.5 * data["spill"]["width_m"] + 25.0
+    vessels = []
+    for k in range(n_vessels):
+        th = 2 * math.pi * k / n_vessels
+        heading = math.degrees(math.atan2(b * math.cos(th), -a * math.sin(th)))
+        initial = {**vessel["initial"], "position": [a * math.cos(th), b * math.sin(th)]}
+        initial["heading_deg"] = heading
+        vessels.append({**vessel, "name": f"medusa{k + 1}", "initial": initial})
+    names = [drone["name"]] + [v["name"] for v in vessels]
+    data["vehicles"] = [drone, *vessels]
+    data["coordination"]["edges"] = [[x, y] for i, x in enumerate(names) for y in names[i + 1 :]]
+    data.update(seed=seed, duration_s=duration_s, name=f"encircle-team-{n_vessels}")
+    data["outputs"].update(mcap=False, figures=False, animation=False)
+    return Scenario.model_validate(data)
+
+
+def bench_coverage(sizes=(1, 2, 4, 8, 16), seed: int = 0) -> dict:
+    """The perimeter formation's coverage against the team's size: time to full coverage
+    against the bound (switch + P / (N v)), the closest two vessels, the cost per simulated
+    second."""
+    from encircle.sim.engine import Simulation
+
+    rows = []
+    for n in sizes:
+        sim = Simulation(coverage_scenario(n, seed))
+        t0 = time.perf_counter()
+        res = sim.run()
+        wall = time.perf_counter() - t0
+        rec = res.encircling
+        assert rec is not None and rec.dispersant is not None
+        d = rec.dispersant
+        rows.append(
+            {
+                "vessels": n,
+                "switch_s": d["switch_s"],
+                "first_full_coverage_s": d["first_full_coverage_s"],
+                "bound_s": d["bound_s"],
+                "coverage_over_bound": d["coverage_over_bound"],
+                "min_vessel_separation_m": rec.min_vessel_separation_m,
+                "sim_time_s": res.sim_time_s,
+                "wall_per_sim_s_ms": 1e3 * wall / res.sim_time_s,
+            }
+        )
+    first, last = rows[0], rows[-1]
+    growth = (last["wall_per_sim_s_ms"] / first["wall_per_sim_s_ms"]) / (
+        (last["vessels"] + 1) / (first["vessels"] + 1)
+    )
+    return {"seed": seed, "sizes": rows, "cost_growth_vs_linear": growth}
+
+
 def bench_evaluation(
     shapes: int = 4, workers: int | None = None, extra: tuple[str, ...] = ()
 ) -> dict:
@@ -194,6 +258,22 @@ def table_rows(results: dict) -> list[tuple[str, str]]:
                     f"{team[mode]['cost_growth_vs_linear']:.2f}",
                 )
             )
+    if "coverage" in results:
+        cov = results["coverage"]
+        for row in cov["sizes"]:
+            full, bound = row["first_full_coverage_s"], row["bound_s"]
+            ratio = row["coverage_over_bound"]
+            rows.append(
+                (
+                    f"perimeter formation, {row['vessels']} vessels: full coverage / bound [s]",
+                    f"{_s(full)} / {_s(bound)} ({'-' if ratio is None else f'{ratio:.2f}x'}); "
+                    f"closest {_s(row['min_vessel_separation_m'], 1)} m; "
+                    f"{row['wall_per_sim_s_ms']:.1f} ms per sim s",
+                )
+            )
+        rows.append(
+            ("  cost growth against linear (1 = linear)", f"{cov['cost_growth_vs_linear']:.2f}")
+        )
     if "evaluate" in results:
         e = results["evaluate"]
         rows.append(
@@ -204,3 +284,7 @@ def table_rows(results: dict) -> list[tuple[str, str]]:
             )
         )
     return rows
+
+
+def _s(value, digits: int = 0) -> str:
+    return "-" if value is None or value == float("inf") else f"{value:.{digits}f}"

@@ -609,7 +609,8 @@ def bench(
         str,
         typer.Argument(
             help="planner, sim (paper-encircle in both camera modes, by component, post-run), "
-            "team (1-64 vessels, both modes), scaling (convoy without camera), evaluate "
+            "team (1-64 vessels, both modes), coverage (perimeter formation, 1-16 vessels), "
+            "scaling (convoy without camera), evaluate "
             "(missions per minute), laps, or all (sim, evaluate and laps take minutes)"
         ),
     ] = "all",

@@ -141,6 +141,7 @@ PRESETS: dict[str, list[dict]] = {
         }
     ],
     "dropout": [{"kind": "dropout", "vehicle": "vessel[1]", "start_fraction": 0.1}],
+    "dropout-mid": [{"kind": "dropout", "vehicle": "vessel[1]", "start_fraction": 0.45}],
     "silent-30s": [
         {"kind": "silence", "vehicle": "vessel", "start_fraction": 0.25, "duration_s": 30.0}
     ],
@@ -170,6 +171,8 @@ PRESET_HELP = {
     "slow-radio": "every link: 0.5 s latency plus up to 0.5 s jitter",
     "link-cut-30s": "the drone-vessel link cut for 30 s from a quarter of the run",
     "dropout": "the second vessel drops out (radio and controllers off) from a tenth of the run",
+    "dropout-mid": "the second vessel drops out at 45 % of the run (after encircle-team's "
+    "switch to the closed boundary: the others re-spread)",
     "silent-30s": "the first vessel's radio off for 30 s from a quarter of the run",
     "detection-dropout-20s": "the camera sees no spill for 20 s, 30 s after the first sight",
     "noisy-frames": "sun glint and red pixel noise in every frame",

@@ -102,9 +102,12 @@ class EncirclingMission:
         self._outside: set[str] = set()  # vehicles outside the operating area now
         self.team: PerimeterTeam | None = None
         self._update_boundary(0.0)
-        dispersant = sc.mission.dispersant
+        #: the perimeter team's and the spray model's settings (each built only when on)
+        self.team_config = sc.mission.team
+        self.dispersant_config = dispersant = sc.mission.dispersant
         self.spray = SprayTracker(dispersant, self.boundary) if dispersant.enabled else None
         self.min_vessel_separation_m = math.inf
+        self.min_distance_to_dropped_m = math.inf
         self._last_record_t: float | None = None
 
     # -- wiring ----------------------------------------------------------------------------
@@ -149,7 +152,7 @@ class EncirclingMission:
         self.follower = BoundaryFollower(
             self.drone, detector, planner, self.drone.path_sharing, self.area
         )
-        team = self.scenario.mission.team
+        team = self.team_config
         if team.spread:
             self.team = PerimeterTeam(
                 team,
@@ -338,10 +341,18 @@ class EncirclingMission:
                 self._outside.discard(a.name)
         self._t = t
         if len(self.vessels) >= 2:
+            # between working vessels; a dropped-out one is an obstacle the others do not
+            # avoid (that is issue 16's keep-out), counted apart
             xy = np.array([a.position_xy for a in self.vessels])
             d = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
             d[np.diag_indices(len(xy))] = np.inf
-            self.min_vessel_separation_m = min(self.min_vessel_separation_m, float(d.min()))
+            working = np.array([a.available(t) for a in self.vessels])
+            both = d[np.ix_(working, working)]
+            if both.size:
+                self.min_vessel_separation_m = min(self.min_vessel_separation_m, float(both.min()))
+            if (~working).any() and working.any():
+                near = float(d[np.ix_(working, ~working)].min())
+                self.min_distance_to_dropped_m = min(self.min_distance_to_dropped_m, near)
         if self.spray is not None and len(self.boundary) >= 4:
             dt = 0.0 if self._last_record_t is None else t - self._last_record_t
             spraying = [a.position_xy for a in self.vessels if a.available(t)]
@@ -399,6 +410,8 @@ class EncirclingMission:
             rec.min_vessel_separation_m = self.min_vessel_separation_m
         if self.team is not None:
             rec.team = self.team.summary()
+            if math.isfinite(self.min_distance_to_dropped_m):
+                rec.team["min_distance_to_dropped_vessel_m"] = self.min_distance_to_dropped_m
         if self.spray is not None:
             rec.dispersant = self._dispersant_summary()
         spline = self.follower.planner.spline
