@@ -105,6 +105,23 @@ def test_a_lap_closes_where_it_comes_back_and_frames_refine_it():
     assert abs(moved[0] - 32.0) < 0.2 and abs(moved[1] - 30.0) < 0.05
 
 
+def test_two_sides_of_a_narrow_neck_do_not_close_the_lap():
+    """A hairpin: 100 m east, a half turn of 5 m radius, back west 10 m from the first leg
+    (within close_m, 60 m on): it has turned by pi, not a loop; it closes only when the
+    path comes round to where it began."""
+    boundary = ClosedBoundary()  # close_m 12 m, min_lap_m 60 m, min_turn 1.5 pi
+    leg = [(x, 0.0) for x in np.arange(0.0, 100.0, 0.5)]
+    turn = [(100 + 5 * math.sin(a), 5 - 5 * math.cos(a)) for a in np.linspace(0, math.pi, 32)]
+    back = [(x, 10.0) for x in np.arange(100.0, 0.0, -0.5)]
+    t = 0.0
+    for p in [*leg, *turn, *back]:
+        t += 1.0
+        assert not boundary.trace(p, t)
+    # round the west end back to the start: now it is a loop
+    west = [(-5 * math.sin(a), 5 + 5 * math.cos(a)) for a in np.linspace(0, math.pi, 32)]
+    assert any(boundary.trace(p, t + i) for i, p in enumerate([*west, *leg[1:40]]))
+
+
 def test_a_frame_far_from_the_curve_is_not_used():
     boundary = ClosedBoundary()
     th = np.arange(0.0, 2.1 * math.pi, 0.5 / 30.0)
@@ -254,12 +271,12 @@ def _small_team(seed: int, duration_s: float):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_team_closes_the_boundary_spreads_and_sprays(seed):
-    """Measured (520 s, seeds 0 / 1): closed at 194 s / 238 s; the two vessels half a period
-    apart (0.501, 0.497); closest 49.5 m / 47.7 m; 99 % of the edge sprayed at 447 s / 500 s,
-    1.23 x the bound switch + P / (N v) both."""
+    """Measured (seeds 0 / 1; the run ends at full coverage): closed at 188 s / 232 s; the two
+    vessels half a period apart (0.499 both); closest 49.3 m / 47.8 m; 99 % of the edge
+    sprayed at 449 s / 472 s, 1.26 / 1.18 x the bound switch + P / (N v)."""
     from encircle.sim.engine import Simulation
 
-    sim = Simulation(_small_team(seed, 520.0))
+    sim = Simulation(_small_team(seed, 650.0))
     result = sim.run()
     team = sim.mission.team
     assert team is not None and team.closed and 150.0 < team.closed_at_s < 280.0

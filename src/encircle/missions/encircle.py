@@ -231,10 +231,6 @@ class EncirclingMission:
         self.drone.keep_pose_log = late
         t0 = time.perf_counter()
         team = self.team
-        if team is not None and team.closed:
-            self._refine_closed(ctx, frame, stamp)
-            self.spent_s["planner"] += time.perf_counter() - t0
-            return
         if isinstance(frame, np.ndarray):
             image: np.ndarray | None = frame
             outcome = self.follower.on_frame(frame, t, ctx.network, stamp)
@@ -248,29 +244,25 @@ class EncirclingMission:
         self.spent_s["planner"] += max(spent - 1e-3 * outcome.detection_ms, 0.0)
         self._note(outcome, image, render_ms, t)
         if team is not None:
-            team.drift = (float(self.follower.drift[0]), float(self.follower.drift[1]))
-            team.advect(self.follower.drift, t)
+            t1 = time.perf_counter()
+            self._team_frame(ctx, outcome)
+            self.spent_s["planner"] += time.perf_counter() - t1
+
+    def _team_frame(self, ctx: TickContext, outcome: PlanOutcome) -> None:
+        """The closed boundary's part of a frame: the drone keeps following the boundary with
+        its planner (the live path is the best near it); before closing, its target point
+        joins the lap; after, the frame's boundary points refit the closed spline."""
+        team, t = self.team, ctx.t
+        assert team is not None
+        team.drift = (float(self.follower.drift[0]), float(self.follower.drift[1]))
+        team.advect(self.follower.drift, t)
+        if not team.closed:
             if outcome.result.updated and outcome.kind == "boundary":
                 team.trace(t, ctx.network)
                 if team.closed:
                     self.path_version += 1
                     self.perimeter_at_switch_m = float(self.ring.length)
-
-    def _refine_closed(self, ctx: TickContext, frame: Any, stamp: float | None) -> None:
-        """After the boundary closed: the frame's boundary points refit the closed spline
-        (detection as before; the pose the navigation gave at the frame's stamp)."""
-        team, follower = self.team, self.follower
-        assert team is not None
-        detection = follower.detector.detect(frame) if isinstance(frame, np.ndarray) else frame
-        drone = self.drone
-        position, attitude = (
-            drone.estimated_pose(ctx.t) if stamp is None else drone.estimated_pose_at(stamp)
-        )
-        pose = CameraPose((position[0], position[1], position[2]), *attitude)
-        pixels = np.asarray(detection.pixels, dtype=float).reshape(-1, 2)
-        points, _ = self.camera.pixel_to_plane(pixels, pose, self.scenario.planner.max_range_m)
-        team.advect(follower.drift, ctx.t)
-        if team.refine(points, ctx.t, ctx.network):
+        elif outcome.kind == "boundary" and team.refine(outcome.result.points, t, ctx.network):
             self.path_version += 1
 
     def _note(

@@ -3,11 +3,12 @@
 Once the drone has gone round the spill (``planning/closed.py`` decides it onboard from its
 own planned path), its boundary estimate becomes a closed spline that it keeps refitting
 from new frames and shares whole (:class:`~encircle.coordination.messages.ClosedPathUpdate`).
-Every vehicle that receives it switches to it: its gamma is taken from the projection of its
-own position estimate onto its own path (the drone above the boundary; a vessel on the
-closed curve offset ``offset_m`` outside it), and the vessels' coordination becomes the
-perimeter formation of ``coordination/event_triggered.py`` (even slots of ``P / N``, the one
-behind yields); the drone keeps circling at its own speed, outside the vessels' consensus.
+Every vessel that receives it switches to it: its gamma is taken from the projection of its
+own position estimate onto its own path (the closed curve offset ``offset_m`` outside), and
+the vessels' coordination becomes the perimeter formation of
+``coordination/event_triggered.py`` (even slots of ``P / N``, the one behind yields). The
+drone leaves the vessels' consensus and keeps following the boundary with its planner at
+its own speed (what it sees is better than any map), its frames refitting the closed spline.
 
 Before the switch the vessels either follow the drone in the paper's formation (``deploy:
 follow``) or hold their stations on small loiter circles (``deploy: stations``: boats spread
@@ -63,7 +64,11 @@ class TeamConfig(Settings):
         3.0, ge=0, le=100, description="vessels closer than twice this of path slow down [m]"
     )
     close_m: float = Field(
-        6.0, gt=0, le=100, description="the lap closes when the drone is back this near [m]"
+        12.0,
+        gt=0,
+        le=100,
+        description="the lap closes when the drone's path is back this near a part it planned "
+        "at least min_lap_m before, having turned by at least 1.5 pi since [m]",
     )
     min_lap_m: float = Field(
         60.0, gt=0, description="the lap closes only after this much boundary [m]"
@@ -218,6 +223,14 @@ class PerimeterTeam:
             agent.path_maker = lambda ref, d=offset: (
                 periodic_offset(ref, d) if isinstance(ref, PeriodicBSplinePath) else ref
             )
+        if agent is self.drone:
+            # the drone keeps following the boundary with its own planner (what it sees is
+            # better than any map of it) and leaves the vessels' consensus
+            if first:
+                self.switched[agent.name] = t
+                if agent.coordinator is not None:
+                    agent.coordinator.set_neighbours({})
+            return
         if not first:
             agent.set_reference(reference)
             return
@@ -234,23 +247,19 @@ class PerimeterTeam:
         coordinator = agent.coordinator
         if coordinator is None:
             return
-        if agent.kind == "asv":
-            vessels = set(self.order)
-            coordinator.set_neighbours(
-                {j: w for j, w in self._graph_weights(agent).items() if j in vessels}
-            )
-            coordinator.set_perimeter(
-                agent.name,
-                Perimeter(self.order, reference.period, self.config.min_separation_m),
-            )
-            coordinator.broadcast_now()  # the others learn our new gamma at once
-        else:
-            coordinator.set_neighbours({})  # the drone maps at its own speed
+        vessels = set(self.order)
+        coordinator.set_neighbours(
+            {j: w for j, w in self._graph_weights(agent).items() if j in vessels}
+        )
+        coordinator.set_perimeter(
+            agent.name, Perimeter(self.order, reference.period, self.config.min_separation_m)
+        )
+        coordinator.broadcast_now()  # the others learn our new gamma at once
 
     def _graph_weights(self, agent: VehicleAgent) -> dict[str, float]:
         coordinator = agent.coordinator
         assert coordinator is not None
-        return dict(getattr(coordinator, "graph_weights", coordinator.neighbours))
+        return dict(coordinator.graph_weights)
 
     def samples(self, per_point: int = 10) -> np.ndarray | None:
         path = self.boundary.path

@@ -98,6 +98,16 @@ def fit_periodic_bspline(
     return ClosedFit(control, np.mod(gamma, n_control), rms)
 
 
+def _turning(chain: np.ndarray) -> float:
+    """The total turn of a polyline's direction [rad] (steps under 1 cm skipped)."""
+    steps = np.diff(chain, axis=0)
+    steps = steps[np.hypot(*steps.T) > 0.01]
+    if len(steps) < 2:
+        return 0.0
+    heading = np.unwrap(np.arctan2(steps[:, 1], steps[:, 0]))
+    return float(heading[-1] - heading[0])
+
+
 def periodic_offset(
     reference: PeriodicBSplinePath,
     distance_m: float,
@@ -127,9 +137,16 @@ class ClosedBoundaryConfig:
     rho_m: float = 4.0  # metres of perimeter per control point (eq. 56)
     lam: float = 0.05
     beta: float = 0.01
-    close_m: float = 6.0  # the lap closes when the drone comes back this near its start [m]
+    close_m: float = 12.0  # the lap closes when the drone comes back this near its start [m]
     min_lap_m: float = 60.0  # ... after at least this much boundary [m]
-    max_jump_m: float = 8.0  # a frame's points farther than this from the curve are not used
+    max_step_m: float = 20.0  # a step longer than this between frames starts the lap again
+    #: ... and when the path between has turned by at least this [rad] (a full loop turns by
+    #: 2 pi; two sides of a narrow neck come near each other after turning half as much)
+    min_turn_rad: float = 1.5 * math.pi
+    #: a frame's points this far from the curve are not used [m], unless the frame as a whole
+    #: sits off it (its median distance, up to three times this): a stretch the map has wrong
+    #: must still be corrected by what the camera sees there
+    max_jump_m: float = 8.0
     min_points: int = 10
     bins_per_segment: int = 6  # stored samples per segment (the newest average per bin)
 
@@ -152,8 +169,9 @@ class ClosedBoundary:
     #: the correction to the drift the stored boundary is carried with [m/s], and its normal
     #: equations (information matrix and vector, forgotten by ``forget`` per frame)
     correction: np.ndarray = field(default_factory=lambda: np.zeros(2))
-    _info: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))
-    _vec: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    spreading_mps: float = 0.0  # the edge's mean outward speed the frames show [m/s]
+    _info: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    _vec: np.ndarray = field(default_factory=lambda: np.zeros(3))
     forget: float = 0.98
 
     @property
@@ -169,6 +187,10 @@ class ClosedBoundary:
         s = s + self.correction * dt
         self._trace = [p + s for p in self._trace]
         self._xy = self._xy + s
+        if self.path is not None and self.spreading_mps != 0.0 and len(self._gamma):
+            d1 = self.path.first_derivative(self._gamma)[:, :2]
+            t = d1 / np.maximum(np.hypot(*d1.T), 1e-9)[:, None]
+            self._xy = self._xy + self.spreading_mps * dt * np.column_stack((-t[:, 1], t[:, 0]))
 
     def trace(self, point, t: float = 0.0) -> bool:
         """Before closing: one more point of the boundary planned along (the drone's virtual
@@ -177,6 +199,9 @@ class ClosedBoundary:
         if self.closed or not np.all(np.isfinite(p)):
             return False
         step = float(np.hypot(*(p - self._trace[-1]))) if self._trace else 0.0
+        if step > self.config.max_step_m:  # not the same path (a rebase, a jump): start again
+            self._trace, self._arc, self._trace_t = [], [], []
+            self._travelled_m = step = 0.0
         self._travelled_m += step
         self._arc.append(self._travelled_m)
         self._trace.append(p)
@@ -187,12 +212,15 @@ class ClosedBoundary:
         # the lap closes where the path comes back near a part at least min_lap_m behind (not
         # only its first point: the first plans start from the search path, off the edge)
         early = np.searchsorted(self._arc, self._travelled_m - cfg.min_lap_m, side="right")
-        d = np.hypot(*(np.array(self._trace[:early]) - p).T)
-        j = int(np.argmin(d))
-        if d[j] > cfg.close_m:
-            return False
-        self._close(j)
-        return True
+        trace = np.array(self._trace)
+        d = np.hypot(*(trace[:early] - p).T)
+        for j in np.argsort(d)[:8]:  # the nearest few, as long as near enough
+            if d[j] > cfg.close_m:
+                break
+            if abs(_turning(trace[j:])) >= cfg.min_turn_rad:
+                self._close(int(j))
+                return True
+        return False
 
     def _close(self, start: int) -> None:
         chain = np.array(self._trace[start:])
@@ -219,7 +247,8 @@ class ClosedBoundary:
         if len(pts) < cfg.min_points:
             return False
         gamma, dist = self.path.nearest_gamma(pts)
-        near = dist <= cfg.max_jump_m
+        gate = min(max(cfg.max_jump_m, 1.5 * float(np.median(dist))), 3.0 * cfg.max_jump_m)
+        near = dist <= gate
         if near.sum() < cfg.min_points:
             return False
         gamma, pts = gamma[near], pts[near]
@@ -268,14 +297,18 @@ class ClosedBoundary:
         t = d1[:, :2] / np.maximum(np.hypot(*d1[:, :2].T), 1e-9)[:, None]
         normal = np.column_stack((-t[:, 1], t[:, 0]))
         off = np.einsum("ij,ij->i", pts - p[:, :2], normal)  # [m], along the normal
-        # each point says n . c = off / age + n . c_used: the total correction c, with the one
-        # in use while the replaced samples aged (about the present one)
+        # each point says n . c + s = off / age + n . c_used: the total correction c (with the
+        # one in use while the replaced samples aged, about the present one) and a uniform
+        # normal speed s (the slick spreading, or shrinking): over a lap the normals turn
+        # round, so the two are told apart
         w = 1.0 / len(pts)
+        rows = np.column_stack((normal, np.ones(len(pts))))
         target = off / age + normal @ self.correction
-        self._info = self.forget * self._info + w * normal.T @ normal
-        self._vec = self.forget * self._vec + w * normal.T @ target
-        info = self._info + 0.05 * np.eye(2)  # a weak prior: no correction
-        self.correction = np.linalg.solve(info, self._vec)
+        self._info = self.forget * self._info + w * rows.T @ rows
+        self._vec = self.forget * self._vec + w * rows.T @ target
+        info = self._info + 0.05 * np.eye(3)  # a weak prior: no correction, no spreading
+        solution = np.linalg.solve(info, self._vec)
+        self.correction, self.spreading_mps = solution[:2], float(solution[2])
 
     def _bin(self) -> None:
         """One averaged sample per bin of gamma: bounded memory over many laps."""
