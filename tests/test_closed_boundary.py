@@ -272,8 +272,8 @@ def _small_team(seed: int, duration_s: float):
 @pytest.mark.parametrize("seed", [0, 1])
 def test_team_closes_the_boundary_spreads_and_sprays(seed):
     """Measured (seeds 0 / 1; the run ends at full coverage): closed at 188 s / 232 s; the two
-    vessels half a period apart (0.499 both); closest 49.3 m / 47.8 m; 99 % of the edge
-    sprayed at 449 s / 472 s, 1.26 / 1.18 x the bound switch + P / (N v)."""
+    vessels half a period apart (0.500, 0.501); closest 45.3 m / 43.9 m; 99 % of the edge
+    sprayed at 439 s / 462 s, 1.23 / 1.15 x the bound switch + P / (N v)."""
     from encircle.sim.engine import Simulation
 
     sim = Simulation(_small_team(seed, 650.0))

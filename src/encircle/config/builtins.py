@@ -187,7 +187,7 @@ def paper_encircle_faithful() -> Scenario:
 
 
 def encircle_team() -> Scenario:
-    """Issue 17: one drone maps a spill of about 440 m perimeter while four vessels wait on
+    """Issue 17: one drone maps a spill of about 470 m perimeter while four vessels wait on
     station round it; once the boundary is closed they spread evenly round it and spray."""
     from encircle.missions.perimeter import TeamConfig
     from encircle.world.dispersant import DispersantConfig
@@ -202,11 +202,12 @@ def encircle_team() -> Scenario:
     names = ["iris"] + [f"medusa{i + 1}" for i in range(len(stations))]
     return Scenario(
         name="encircle-team",
-        description="Issue 17: a quadrotor at 30 m maps a 160 x 120 m spill (about 440 m of "
+        description="Issue 17: a quadrotor at 30 m maps a 160 x 120 m spill (about 470 m of "
         "perimeter) at 1 m/s while four Medusa ASVs loiter on station round it; once the drone "
         "has gone round, the boundary is closed into a periodic spline and the vessels spread "
-        "evenly round it at 0.5 m/s, 5 m outside, spraying dispersant, until every metre of "
-        "the edge has been sprayed.",
+        "evenly round it at 0.5 m/s, 3 m outside, spraying dispersant, until 99 % of the "
+        "edge has been sprayed (the 0.05 m/s current carries the spill about 25 m east "
+        "while the drone maps it).",
         duration_s=1500.0,
         world=WorldSpec(current=(0.05, 0.0)),
         mission=MissionSpec(

@@ -58,7 +58,12 @@ class TeamConfig(Settings):
         None, gt=0, le=5, description="the vessels' speed on the closed path [m/s]; null: V"
     )
     offset_m: float = Field(
-        5.0, ge=0, le=50, description="the vessels' distance outside the closed boundary [m]"
+        3.0,
+        ge=0,
+        le=50,
+        description="the vessels' distance outside the closed boundary [m]: with the map's and "
+        "the tracking's errors (2-3 m) it must stay inside half the spray swath (7 m); at the "
+        "paper's 5 m, convex corners were missed and waited for the next vessel",
     )
     min_separation_m: float = Field(
         3.0, ge=0, le=100, description="vessels closer than twice this of path slow down [m]"
