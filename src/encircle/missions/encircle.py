@@ -108,6 +108,7 @@ class EncirclingMission:
         self.spray = SprayTracker(dispersant, self.boundary) if dispersant.enabled else None
         self.min_vessel_separation_m = math.inf
         self.min_distance_to_dropped_m = math.inf
+        self.perimeter_at_switch_m: float | None = None  # the true perimeter when it closed
         self._last_record_t: float | None = None
 
     # -- wiring ----------------------------------------------------------------------------
@@ -422,7 +423,7 @@ class EncirclingMission:
         closed_at = None if team is None else team.closed_at_s
         speed = self.scenario.mission.speed_mps if team is None else team.vessel_speed
         n = max(len(self.vessels), 1)
-        perimeter = getattr(self, "perimeter_at_switch_m", float(self.ring.length))
+        perimeter = self.perimeter_at_switch_m or float(self.ring.length)
         bound = None if closed_at is None else closed_at + perimeter / (n * speed)
         first = spray.first_full_s
         return {

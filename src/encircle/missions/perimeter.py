@@ -223,7 +223,7 @@ class PerimeterTeam:
         self.epochs_seen[agent.name] = msg.epoch
         reference = PeriodicBSplinePath(msg.control_points)
         first = agent.name not in self.switched
-        if agent.kind == "asv":
+        if agent.kind == "asv" and first:
             offset = self.side * self.config.offset_m
             agent.path_maker = lambda ref, d=offset: (
                 periodic_offset(ref, d) if isinstance(ref, PeriodicBSplinePath) else ref

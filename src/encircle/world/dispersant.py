@@ -58,6 +58,7 @@ class SprayTracker:
         self._weights = np.full(len(self.points), 1.0 / len(self.points))
         self._order = np.arange(len(self.points))
         self._ring: tuple[np.ndarray, cKDTree] | None = None
+        self.length_m = float(shapely.LinearRing(self.points).length)
 
     def move(self, velocity: np.ndarray, dt: float, ring: np.ndarray) -> None:
         """Carry the points with the water (``velocity`` per point [m/s]) and put them back
@@ -106,9 +107,7 @@ class SprayTracker:
 
     def largest_unsprayed_m(self) -> float:
         """The longest run of unsprayed edge [m] (round the ring)."""
-        length = getattr(self, "length_m", None)
-        if length is None:
-            length = float(shapely.LinearRing(self.points).length)
+        length = self.length_m
         unsprayed = ~np.isfinite(self.last_sprayed[self._order])
         if unsprayed.all():
             return length
