@@ -285,6 +285,6 @@ def test_team_closes_the_boundary_spreads_and_sprays(seed):
     g1, g2 = (a.law.gamma for a in sim.agents[1:])
     assert abs(((g1 - g2) % n) / n - 0.5) < 0.02
     rec = result.encircling
-    assert rec.min_vessel_separation_m >= 3.0
+    assert rec.min_vessel_separation_m >= 40.0  # measured 45.3 / 43.9 (stations far apart)
     d = rec.dispersant
     assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 1.3
