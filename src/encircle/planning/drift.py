@@ -49,6 +49,9 @@ def wind_from_disturbance(
     return v + air * d / size  # the air moves the drone the way the drag pushes it
 
 
+UNKNOWN_PRIOR_STD_MPS = 0.5  # the prior's spread when none is known [m/s]
+
+
 class DriftEstimator:
     """The spill's drift [m/s] (east, north), from a prior and boundary observations."""
 
@@ -89,7 +92,11 @@ class DriftEstimator:
             self.history.popleft()
         prior_info = np.eye(2) / self.prior_std_mps**2
         if not np.all(np.isfinite(prior)):
-            prior, prior_info = np.zeros(2), np.eye(2) * 1e-6
+            # no prior yet (the team has no current estimate): a slick drifts at a fraction
+            # of a knot, so zero within UNKNOWN_PRIOR_STD_MPS. A near-zero information here
+            # left the direction along a straight edge unobserved: the first estimate was
+            # once (-216, -429) m/s, and it moved the operating area 480 m away for good
+            prior, prior_info = np.zeros(2), np.eye(2) / UNKNOWN_PRIOR_STD_MPS**2
         total = prior_info + self.info
         self.estimate = np.linalg.solve(total, prior_info @ prior + self.info_vector)
         return self.estimate
@@ -111,11 +118,15 @@ class DriftEstimator:
             return
         # the old boundary's normal at each match: the minor axis of its 8 nearest points
         _, near = tree.query(old[idx[ok]], k=min(8, len(old)))
-        local = old[near] - old[near].mean(axis=1, keepdims=True)
+        centre = old[near].mean(axis=1)
+        local = old[near] - centre[:, None, :]
         cov = np.einsum("nki,nkj->nij", local, local)
         _, vectors = np.linalg.eigh(cov)
         normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
-        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
+        # off the old boundary's local line (through its 8 points' mean), not off the nearest
+        # old point: with noisy points the nearest is picked for being near, which shrank
+        # the residuals (a drift of 0.05 m/s came out as 0.03)
+        residual = np.einsum("ij,ij->i", normal, new[ok] - centre)
         keep = np.abs(residual) < 2.0
         normal, residual = normal[keep], residual[keep]
         if len(residual) < 10:
