@@ -9,13 +9,15 @@ spline becomes a periodic cubic B-spline, kept up to date from new frames.
 * :class:`ClosedBoundary`: the drone's onboard part. Before closing it keeps the boundary it
   planned along (its virtual target's points, carried with the estimated drift) and closes the
   lap when it comes back near where it started; after closing, each frame's boundary points
-  replace the stored ones over the span they cover (projected onto the curve, so the gamma of
-  every point, and of every vehicle, is kept) and the closed spline is refitted. The stored
-  boundary is carried with the drift the drone estimates; what a frame finds where the
-  stored curve was seen long ago (its normal displacement over the samples' age) corrects
-  that drift by least squares with forgetting: over a lap the edge is seen from every side,
-  so both components are observed (the drift estimate of the growing path only needs to be
-  good for seconds; a closed path's far side is a lap old).
+  replace the stored ones over the stretches they cover (projected onto the curve, so the
+  gamma of every point, and of every vehicle, is kept) and the closed spline is refitted.
+  The samples are stored where and when they were seen and moved to the time of each refit
+  with the boundary's own drift estimate. That estimate starts as the time average of the
+  drone's (the growing path's drift only needs to be good for seconds, and it wanders by
+  0.02 m/s; the far side of a closed path is a lap old, 8 m at that error); every frame that
+  sees the edge where it was seen long before measures it (the normal displacement over the
+  age), and over a lap the normals turn round so that both components and a uniform
+  spreading are told apart.
 * :func:`periodic_offset`: a vessel's path at a set distance from the closed boundary, in the
   same gamma (as ``planning/offset.py`` does for the growing spline).
 """
@@ -108,6 +110,20 @@ def _turning(chain: np.ndarray) -> float:
     return float(heading[-1] - heading[0])
 
 
+def _covered(gamma: np.ndarray, seen: np.ndarray, max_gap: float) -> np.ndarray:
+    """Which of ``gamma`` lie within the stretches that the sorted ``seen`` cover (runs of
+    points no more than ``max_gap`` apart; the same unwrapped frame as ``gamma``)."""
+    if len(seen) == 0:
+        return np.zeros(len(gamma), dtype=bool)
+    breaks = np.flatnonzero(np.diff(seen) > max_gap)
+    starts = seen[np.concatenate(([0], breaks + 1))]
+    ends = seen[np.concatenate((breaks, [len(seen) - 1]))]
+    k = np.searchsorted(starts, gamma, side="right") - 1  # the run starting at or before
+    inside = k >= 0
+    inside[inside] = gamma[inside] <= ends[k[inside]]
+    return inside
+
+
 def periodic_offset(
     reference: PeriodicBSplinePath,
     distance_m: float,
@@ -148,7 +164,21 @@ class ClosedBoundaryConfig:
     #: must still be corrected by what the camera sees there
     max_jump_m: float = 8.0
     min_points: int = 10
+    #: a frame's points further apart than this in gamma (segments) leave what is stored
+    #: between them: a frame that sees two stretches of the edge (a crease's two sides, a
+    #: corner) says nothing of the part it does not see
+    max_gap: float = 1.0
     bins_per_segment: int = 6  # stored samples per segment (the newest average per bin)
+    #: the drift: the drone's own estimate averaged over this time is the prior [s]; its
+    #: standard deviation [m/s]; the spreading's prior (none) [m/s]; a frame's error over
+    #: samples at least ``min_revisit_age_s`` old [m]; forgetting per frame (about 200
+    #: frames, half a lap of a 400-500 m spill at 1 m/s)
+    prior_tau_s: float = 300.0
+    drift_sigma_mps: float = 0.02
+    spreading_sigma_mps: float = 0.005
+    frame_error_m: float = 1.5
+    min_revisit_age_s: float = 60.0
+    forget: float = 0.995
 
 
 @dataclass
@@ -163,34 +193,42 @@ class ClosedBoundary:
     _travelled_m: float = 0.0
     _arc: list[float] = field(default_factory=list)
     _trace_t: list[float] = field(default_factory=list)
+    _raw: list[np.ndarray] = field(default_factory=list)  # ... where each was when planned
     _gamma: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    #: the stored samples where they were seen (not carried: they are moved to the time of a
+    #: refit with the drift estimate, so that a better estimate moves the whole map)
     _xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _seen: np.ndarray = field(default_factory=lambda: np.zeros(0))  # when each was seen [s]
-    #: the correction to the drift the stored boundary is carried with [m/s], and its normal
-    #: equations (information matrix and vector, forgotten by ``forget`` per frame)
-    correction: np.ndarray = field(default_factory=lambda: np.zeros(2))
-    spreading_mps: float = 0.0  # the edge's mean outward speed the frames show [m/s]
+    #: the boundary's drift [m/s] and uniform outward speed (spreading, along the curve's
+    #: left normal) [m/s], estimated from the revisits; before any, the drift follows the
+    #: drone's own estimate (its time average, the prior)
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    spreading_mps: float = 0.0
+    revisits: int = 0  # frames that measured the drift (over samples seen long before)
+    _prior: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
     _info: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
     _vec: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    forget: float = 0.98
 
     @property
     def closed(self) -> bool:
         return self.path is not None
 
-    def advect(self, shift: np.ndarray, dt: float = 0.0) -> None:
-        """Carry what is stored with the spill's drift over one step (``drift * dt`` [m],
-        plus the correction found from the frames times ``dt``)."""
-        s = np.asarray(shift, dtype=float)
-        if not np.all(np.isfinite(s)):
-            s = np.zeros(2)
-        s = s + self.correction * dt
-        self._trace = [p + s for p in self._trace]
-        self._xy = self._xy + s
-        if self.path is not None and self.spreading_mps != 0.0 and len(self._gamma):
-            d1 = self.path.first_derivative(self._gamma)[:, :2]
-            t = d1 / np.maximum(np.hypot(*d1.T), 1e-9)[:, None]
-            self._xy = self._xy + self.spreading_mps * dt * np.column_stack((-t[:, 1], t[:, 0]))
+    def carry(self, drift, dt: float) -> None:
+        """The drone's estimate of the spill's drift over one step of ``dt`` seconds: the
+        lap being traced moves with it, and its time average is the prior of the closed
+        boundary's drift."""
+        v = np.asarray(drift, dtype=float)[:2]
+        if not np.all(np.isfinite(v)) or dt <= 0:
+            return
+        self._trace = [p + v * dt for p in self._trace]
+        if not np.all(np.isfinite(self._prior)):
+            self._prior = v.copy()
+        else:
+            k = min(dt / self.config.prior_tau_s, 1.0)
+            self._prior = self._prior + k * (v - self._prior)
+        if self.revisits == 0:
+            self.velocity = self._prior.copy()
+            self._solve()
 
     def trace(self, point, t: float = 0.0) -> bool:
         """Before closing: one more point of the boundary planned along (the drone's virtual
@@ -200,11 +238,12 @@ class ClosedBoundary:
             return False
         step = float(np.hypot(*(p - self._trace[-1]))) if self._trace else 0.0
         if step > self.config.max_step_m:  # not the same path (a rebase, a jump): start again
-            self._trace, self._arc, self._trace_t = [], [], []
+            self._trace, self._arc, self._trace_t, self._raw = [], [], [], []
             self._travelled_m = step = 0.0
         self._travelled_m += step
         self._arc.append(self._travelled_m)
         self._trace.append(p)
+        self._raw.append(p)
         self._trace_t.append(float(t))
         cfg = self.config
         if self._travelled_m < cfg.min_lap_m:
@@ -228,17 +267,34 @@ class ClosedBoundary:
         n = max(8, round(length / self.config.rho_m))
         fit = fit_periodic_bspline(chain, n, self.config.lam, self.config.beta)
         self.path = PeriodicBSplinePath(fit.control_points)
-        self._gamma, self._xy = fit.gamma, chain
+        self._gamma, self._xy = fit.gamma, np.array(self._raw[start:])
         self._seen = np.array(self._trace_t[start:])
         self._bin()
         self.rms_m = fit.rms_m
         self.epoch = 1
-        self._trace, self._arc, self._trace_t = [], [], []
+        self._trace, self._arc, self._trace_t, self._raw = [], [], [], []
+
+    def stored_at(self, t: float) -> np.ndarray:
+        """The stored samples moved to time ``t`` with the drift and spreading estimates."""
+        assert self.path is not None
+        age = (t - self._seen)[:, None]
+        moved = self._xy + self.velocity * age
+        if self.spreading_mps != 0.0 and len(self._gamma):
+            moved = moved + self.spreading_mps * age * self._normals(self._gamma)
+        return moved
+
+    def _normals(self, gamma: np.ndarray) -> np.ndarray:
+        assert self.path is not None
+        d1 = self.path.first_derivative(gamma)[:, :2]
+        tangent = d1 / np.maximum(np.hypot(*d1.T), 1e-9)[:, None]
+        return np.column_stack((-tangent[:, 1], tangent[:, 0]))
 
     def update(self, points, t: float = 0.0) -> bool:
         """After closing: a frame's boundary points (world, on the sea, drift-predicted to now)
-        replace the stored ones over the span of gamma they cover; the spline is refitted in
-        the same gamma. Returns True when the curve changed."""
+        replace the stored ones over the stretches of gamma they cover (a gap of more than
+        ``max_gap`` between them keeps what is stored there: a frame that saw both sides of
+        a corner once erased the corner, and the refit cut across it); the spline is refitted
+        in the same gamma. Returns True when the curve changed."""
         if self.path is None:
             return False
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
@@ -261,13 +317,14 @@ class ClosedBoundary:
         if hi - lo > n / 2:
             return False  # a frame cannot see half the spill: something is wrong
         old = np.remainder(self._gamma - centre + n / 2, n) - n / 2
-        keep = (old < lo) | (old > hi)
-        self._observe_drift(pts, gamma, t - self._seen_at(gamma))
+        keep = ~_covered(old, np.sort(rel), cfg.max_gap)
+        self._observe_drift(pts, gamma, t)
         self._gamma = np.concatenate((self._gamma[keep], gamma))
         self._xy = np.vstack((self._xy[keep], pts))
         self._seen = np.concatenate((self._seen[keep], np.full(len(pts), float(t))))
         self._bin()
-        fit = fit_periodic_bspline(self._xy, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
+        now = self.stored_at(t)
+        fit = fit_periodic_bspline(now, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
         if not np.all(np.isfinite(fit.control_points)):
             return False
         self.path = PeriodicBSplinePath(fit.control_points)
@@ -275,40 +332,50 @@ class ClosedBoundary:
         self.epoch += 1
         return True
 
-    def _seen_at(self, gamma: np.ndarray) -> np.ndarray:
-        """When the stored sample in the bin of each gamma was seen (NaN: none stored)."""
+    def _stored_bins(self, gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The stored sample in the bin of each gamma: where and when it was seen (NaN where
+        none is stored)."""
         assert self.path is not None
         n = int(self.path.period)
         nb = n * self.config.bins_per_segment
-        table = np.full(nb, np.nan)
-        table[np.minimum((self._gamma / n * nb).astype(int), nb - 1)] = self._seen
-        return table[np.minimum((np.mod(gamma, n) / n * nb).astype(int), nb - 1)]
+        seen, xy = np.full(nb, np.nan), np.full((nb, 2), np.nan)
+        b = np.minimum((self._gamma / n * nb).astype(int), nb - 1)
+        seen[b], xy[b] = self._seen, self._xy
+        k = np.minimum((np.mod(gamma, n) / n * nb).astype(int), nb - 1)
+        return xy[k], seen[k]
 
-    def _observe_drift(self, pts: np.ndarray, gamma: np.ndarray, ages: np.ndarray) -> None:
-        """Where the frame's points lie off the stored curve, along its normal, over the age
-        of what they replace: a drift the carrying missed (least squares, forgetting). Only
-        points over samples seen long ago count: over a fresh one the offset is noise."""
-        assert self.path is not None
-        old = np.isfinite(ages) & (ages >= 60.0)
-        if old.sum() < self.config.min_points:
+    def _observe_drift(self, pts: np.ndarray, gamma: np.ndarray, t: float) -> None:
+        """What a frame finds where the edge was seen long ago: each point's displacement
+        from the sample stored in its bin, along the curve's normal, over the sample's age,
+        is ``n . v + s`` (drift ``v``, spreading ``s``). The frame's points share its pose
+        error, so a frame counts as one measurement of a few metres (weighted by its mean
+        age squared); the normal equations forget per frame (``forget``) and a prior holds
+        the drift to the drone's own estimate and the spreading to none. Over a lap the
+        normals turn round, so both components and the spreading are told apart."""
+        cfg = self.config
+        xy, seen = self._stored_bins(gamma)
+        age = t - seen
+        old = np.isfinite(age) & (age >= cfg.min_revisit_age_s)
+        if old.sum() < 3:  # a frame sees about 1 m of edge it has not seen for a lap
             return
-        pts, gamma, age = pts[old], gamma[old], ages[old]
-        p, d1 = self.path.derivatives(gamma, 1)
-        t = d1[:, :2] / np.maximum(np.hypot(*d1[:, :2].T), 1e-9)[:, None]
-        normal = np.column_stack((-t[:, 1], t[:, 0]))
-        off = np.einsum("ij,ij->i", pts - p[:, :2], normal)  # [m], along the normal
-        # each point says n . c + s = off / age + n . c_used: the total correction c (with the
-        # one in use while the replaced samples aged, about the present one) and a uniform
-        # normal speed s (the slick spreading, or shrinking): over a lap the normals turn
-        # round, so the two are told apart
-        w = 1.0 / len(pts)
+        pts, gamma, age, xy = pts[old], gamma[old], age[old], xy[old]
+        normal = self._normals(gamma)
+        rate = np.einsum("ij,ij->i", pts - xy, normal) / age  # [m/s] along the normal
         rows = np.column_stack((normal, np.ones(len(pts))))
-        target = off / age + normal @ self.correction
-        self._info = self.forget * self._info + w * rows.T @ rows
-        self._vec = self.forget * self._vec + w * rows.T @ target
-        info = self._info + 0.05 * np.eye(3)  # a weak prior: no correction, no spreading
-        solution = np.linalg.solve(info, self._vec)
-        self.correction, self.spreading_mps = solution[:2], float(solution[2])
+        weight = (float(np.mean(age)) / cfg.frame_error_m) ** 2 / len(pts)
+        self._info = cfg.forget * self._info + weight * rows.T @ rows
+        self._vec = cfg.forget * self._vec + weight * rows.T @ rate
+        self.revisits += 1
+        self._solve()
+
+    def _solve(self) -> None:
+        cfg = self.config
+        prior = np.zeros(3)
+        if np.all(np.isfinite(self._prior)):
+            prior[:2] = self._prior
+        p = np.diag([cfg.drift_sigma_mps**-2] * 2 + [cfg.spreading_sigma_mps**-2])
+        solution = np.linalg.solve(self._info + p, self._vec + p @ prior)
+        self.velocity, self.spreading_mps = solution[:2], float(solution[2])
 
     def _bin(self) -> None:
         """One averaged sample per bin of gamma: bounded memory over many laps."""
