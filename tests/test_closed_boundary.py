@@ -80,7 +80,10 @@ def test_fit_of_a_circle_and_its_offset_keep_their_radius():
 
 
 def test_a_lap_closes_where_it_comes_back_and_frames_refine_it():
-    boundary = ClosedBoundary(ClosedBoundaryConfig(rho_m=4.0, close_m=3.0, min_lap_m=60.0))
+    # drift measurement off (no sample is old enough): a frame that sees the edge moved
+    # moves that stretch only (with it on, the same frame also says the spill has drifted)
+    config = ClosedBoundaryConfig(rho_m=4.0, close_m=3.0, min_lap_m=60.0, min_revisit_age_s=1e9)
+    boundary = ClosedBoundary(config)
     # the first points come from the search path, off the edge; then round a 30 m circle
     approach = [(50.0 - 2 * k, -5.0) for k in range(8)]
     th = np.arange(0.0, 2.2 * math.pi, 0.5 / 30.0)
@@ -103,6 +106,52 @@ def test_a_lap_closes_where_it_comes_back_and_frames_refine_it():
     g, _ = path.nearest_gamma(np.array([[30.0, 0.0], [-30.0, 0.0]]))
     moved = np.hypot(*boundary.path.position(g).T)
     assert abs(moved[0] - 32.0) < 0.2 and abs(moved[1] - 30.0) < 0.05
+
+
+def _circling(seed: int, drift, bias, spreading: float = 0.0, laps: float = 2.5):
+    """A drone circling a 40 m circle at 1 m/s that drifts at ``drift`` and grows at
+    ``spreading`` [m/s]; the drone's own drift estimate is off by ``bias`` and wanders
+    (0.005 m/s per frame); each frame sees +-12 m of edge round it with a 0.5 m pose error
+    and 0.3 m of noise per point. Returns the boundary and the end time."""
+    rng = np.random.default_rng(seed)
+    boundary = ClosedBoundary()
+    v = np.asarray(drift, dtype=float)
+    t = 0.0
+    while t < laps * 2 * math.pi * 40.0:
+        t += 1.0
+        centre, radius, th = v * t, 40.0 + spreading * t, t / 40.0
+        boundary.carry(v + np.asarray(bias) + rng.normal(0.0, 0.005, 2), 1.0)
+        if not boundary.closed:
+            boundary.trace(centre + radius * np.array([math.cos(th), math.sin(th)]), t)
+            continue
+        a = th + np.linspace(-0.3, 0.3, 40)
+        edge = centre + radius * np.column_stack((np.cos(a), np.sin(a)))
+        boundary.update(edge + rng.normal(0.0, 0.5, 2) + rng.normal(0.0, 0.3, (40, 2)), t)
+    return boundary, t
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_revisits_measure_the_drift_the_drone_has_wrong(seed):
+    """The drone's drift estimate is off by (0.015, -0.012) m/s (8 m over a lap of 250 s):
+    the revisits find the true (0.03, -0.02) to 0.001 m/s (measured 0.0003-0.0009 off over
+    seeds 0-2) and the map stays within 1.5 m of the circle (measured 0.84-1.44 m). Carried
+    with the drone's estimate instead (no revisit counted), it was 11.3-12.1 m off."""
+    boundary, t = _circling(seed, (0.03, -0.02), (0.015, -0.012))
+    assert boundary.revisits > 50
+    assert np.hypot(*(boundary.velocity - (0.03, -0.02))) < 0.001
+    path = boundary.path
+    assert path is not None
+    r = np.hypot(*(path.position(np.linspace(0, path.period, 400)) - np.array([0.03, -0.02]) * t).T)
+    assert np.max(np.abs(r - 40.0)) < 1.6
+
+
+def test_revisits_tell_spreading_from_drift():
+    """A circle drifting east at 0.02 m/s and growing at 0.01 m/s (the left normal of an
+    anticlockwise lap points in: -0.01): measured -0.0093 to -0.0096 over seeds 0-2."""
+    for seed in range(3):
+        boundary, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), spreading=0.01)
+        assert abs(boundary.spreading_mps + 0.01) < 0.0015
+        assert np.hypot(*(boundary.velocity - (0.02, 0.0))) < 0.0015
 
 
 def test_two_sides_of_a_narrow_neck_do_not_close_the_lap():
@@ -131,6 +180,31 @@ def test_a_frame_far_from_the_curve_is_not_used():
     blob = np.random.default_rng(0).normal((0.0, 0.0), 2.0, (50, 2))  # red patch mid-spill
     assert not boundary.update(blob, 600.0)
     assert not boundary.update(np.full((30, 2), np.nan), 600.0)
+
+
+def test_a_frame_of_two_stretches_keeps_what_lies_between():
+    """A frame that sees two stretches of a 30 m circle, 90 degrees apart, 1 m outside it:
+    each moves out by 1 m, and the quarter between, unseen, stays on the circle (it was
+    erased and the refit cut a chord, 5.4 m inside at its middle). Drift measurement off:
+    the frame is a local change."""
+    boundary = ClosedBoundary(ClosedBoundaryConfig(min_revisit_age_s=1e9))
+    th = np.arange(0.0, 2.1 * math.pi, 0.5 / 30.0)
+    for i, p in enumerate(zip(30 * np.cos(th), 30 * np.sin(th), strict=True)):
+        boundary.trace(p, float(i))
+    assert boundary.closed
+    arcs = np.concatenate((np.linspace(-0.2, 0.1, 30), np.linspace(1.47, 1.77, 30)))
+    assert boundary.update(np.column_stack((31 * np.cos(arcs), 31 * np.sin(arcs))), 600.0)
+    path = boundary.path
+    assert path is not None
+
+    def radius(angle):
+        g, _ = path.nearest_gamma(np.array([[30 * math.cos(angle), 30 * math.sin(angle)]]))
+        return float(np.hypot(*path.position(g)[0]))
+
+    # where the new samples meet the old the fit bends over one segment: 31.05 / 31.11 m
+    assert abs(radius(0.0) - 31.0) < 0.15 and abs(radius(1.62) - 31.0) < 0.15
+    assert abs(radius(0.8) - 30.0) < 0.05  # the unseen middle of the quarter
+    assert abs(radius(math.pi) - 30.0) < 0.05
 
 
 def _spread(path, n_vehicles: int, start_gap: float, duration_s: float, drop_at=None):
@@ -271,9 +345,11 @@ def _small_team(seed: int, duration_s: float):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_team_closes_the_boundary_spreads_and_sprays(seed):
-    """Measured (seeds 0 / 1; the run ends at full coverage): closed at 188 s / 232 s; the two
-    vessels half a period apart (0.500, 0.501); closest 45.3 m / 43.9 m; 99 % of the edge
-    sprayed at 439 s / 462 s, 1.23 / 1.15 x the bound switch + P / (N v)."""
+    """Measured (seeds 0 / 1; the run ends at full coverage): closed at 188 s / 231 s; the two
+    vessels half a period apart (0.504, 0.502); closest 44.9 m / 43.7 m; 99 % of the edge
+    sprayed at 420 s / 439 s, 1.18 / 1.10 x the bound switch + P / (N v). The stations moved
+    with the vessels' current estimates until the switch: 0.7-1.7 m from 0.05 m/s east times
+    the time on station."""
     from encircle.sim.engine import Simulation
 
     sim = Simulation(_small_team(seed, 650.0))
@@ -285,6 +361,10 @@ def test_team_closes_the_boundary_spreads_and_sprays(seed):
     g1, g2 = (a.law.gamma for a in sim.agents[1:])
     assert abs(((g1 - g2) % n) / n - 0.5) < 0.02
     rec = result.encircling
-    assert rec.min_vessel_separation_m >= 40.0  # measured 45.3 / 43.9 (stations far apart)
+    assert rec.min_vessel_separation_m >= 40.0  # measured 44.9 / 43.7 (stations far apart)
+    for name, start in (("medusa1", (63.0, 0.0)), ("medusa2", (-63.0, 0.0))):
+        centre, _ = team.stations[name]
+        expected = np.array(start) + (0.05 * team.switched[name], 0.0)  # the world's current
+        assert np.hypot(*(centre - expected)) < 2.5
     d = rec.dispersant
     assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 1.3

@@ -257,6 +257,7 @@ class EncirclingMission:
         assert team is not None
         team.drift = (float(self.follower.drift[0]), float(self.follower.drift[1]))
         team.advect(self.follower.drift, t)
+        team.keep_stations(t)
         if not team.closed:
             if outcome.result.updated and outcome.kind == "boundary":
                 team.trace(t, ctx.network)

@@ -40,6 +40,8 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
+STATION_STEP_S = 10.0  # a station moves with the current in steps this long [s]
+
 
 class TeamConfig(Settings):
     """``mission.team``: the perimeter formation (off by default: the paper's formation)."""
@@ -81,6 +83,11 @@ class TeamConfig(Settings):
     loiter_radius_m: float = Field(
         8.0, gt=1, le=200, description="stations: radius of a vessel's loiter circle [m]"
     )
+    stations_drift: bool = Field(
+        True,
+        description="stations: each loiter circle moves with the vessel's own estimate of the "
+        "current (eq. 19), so that a station keeps its place by the drifting spill",
+    )
     stop_at_coverage: bool = Field(
         True,
         description="with the dispersant model on, end the mission at the first full coverage "
@@ -121,6 +128,8 @@ class PerimeterTeam:
         self._last_t: float | None = None
         #: the drone's estimate of the spill's drift, sent with the closed path [m/s]
         self.drift: tuple[float, float] = (math.nan, math.nan)
+        self.stations: dict[str, tuple[np.ndarray, float]] = {}  # loiter centre, start angle
+        self._stations_t: float | None = None
         for agent in agents:
             agent.handlers[ClosedPathUpdate] = self._handler(agent)
         if config.deploy == "stations":
@@ -151,12 +160,37 @@ class PerimeterTeam:
         vessel.path_maker = lambda ref: ref
         loiter = Circle(centre, r, start, clockwise=True)
         vessel.set_reference(loiter, (vessel.law.gamma, 0.0, 1.0))
+        self.stations[vessel.name] = (np.array(centre), start)
+
+    def keep_stations(self, t: float) -> None:
+        """Stations that move with the water: every ``STATION_STEP_S`` each vessel still on
+        station moves its loiter circle by its own current estimate times the time since
+        (the same gamma: the target point moves by the shift, a few decimetres)."""
+        if not self.config.stations_drift or self.config.deploy != "stations":
+            return
+        if self._stations_t is None:
+            self._stations_t = t
+        dt = t - self._stations_t
+        if dt < STATION_STEP_S:
+            return
+        self._stations_t = t
+        for vessel in self.vessels:
+            if vessel.name in self.switched or vessel.name not in self.stations:
+                continue
+            current = np.asarray(vessel.current_estimate(), dtype=float)
+            if not np.all(np.isfinite(current)):
+                continue
+            centre, start = self.stations[vessel.name]
+            centre = centre + current * dt
+            self.stations[vessel.name] = (centre, start)
+            loiter = Circle(tuple(centre), self.config.loiter_radius_m, start, clockwise=True)
+            g = float(vessel.law.gamma)
+            vessel.set_reference(loiter, (g, g, 1.0))
 
     def advect(self, drift: np.ndarray, t: float) -> None:
-        """The stored boundary moves on with the drone's estimate of the spill's drift."""
+        """The drone's estimate of the spill's drift over the step since the last frame."""
         if self._last_t is not None:
-            dt = t - self._last_t
-            self.boundary.advect(np.asarray(drift, dtype=float) * dt, dt)
+            self.boundary.carry(drift, t - self._last_t)
         self._last_t = t
 
     def trace(self, t: float, network: Network) -> None:
