@@ -364,7 +364,7 @@ def test_team_closes_the_boundary_spreads_and_sprays(seed):
     assert rec.min_vessel_separation_m >= 40.0  # measured 44.9 / 43.7 (stations far apart)
     for name, start in (("medusa1", (63.0, 0.0)), ("medusa2", (-63.0, 0.0))):
         centre, _ = team.stations[name]
-        expected = np.array(start) + (0.05 * team.switched[name], 0.0)  # the world's current
+        expected = np.array(start) + np.array([0.05 * team.switched[name], 0.0])  # the current
         assert np.hypot(*(centre - expected)) < 2.5
     d = rec.dispersant
     assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 1.3

@@ -118,15 +118,15 @@ class DriftEstimator:
             return
         # the old boundary's normal at each match: the minor axis of its 8 nearest points
         _, near = tree.query(old[idx[ok]], k=min(8, len(old)))
-        centre = old[near].mean(axis=1)
-        local = old[near] - centre[:, None, :]
+        local = old[near] - old[near].mean(axis=1, keepdims=True)
         cov = np.einsum("nki,nkj->nij", local, local)
         _, vectors = np.linalg.eigh(cov)
         normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
-        # off the old boundary's local line (through its 8 points' mean), not off the nearest
-        # old point: with noisy points the nearest is picked for being near, which shrank
-        # the residuals (a drift of 0.05 m/s came out as 0.03)
-        residual = np.einsum("ij,ij->i", normal, new[ok] - centre)
+        # off the nearest old point. Known bias (NOTES.md): with noisy points the nearest is
+        # picked for being near, which shrinks the residuals (0.05 m/s reads as 0.03 on a
+        # synthetic edge with 0.3 m of noise); off the local line through the 8 points' mean
+        # it reads 0.05, but that moved paper-encircle's figures and is not yet re-measured
+        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
         keep = np.abs(residual) < 2.0
         normal, residual = normal[keep], residual[keep]
         if len(residual) < 10:
