@@ -345,9 +345,9 @@ def _small_team(seed: int, duration_s: float):
 
 @pytest.mark.parametrize("seed", [0, 1])
 def test_team_closes_the_boundary_spreads_and_sprays(seed):
-    """Measured (seeds 0 / 1; the run ends at full coverage): closed at 188 s / 231 s; the two
-    vessels half a period apart (0.504, 0.502); closest 44.9 m / 43.7 m; 99 % of the edge
-    sprayed at 420 s / 439 s, 1.18 / 1.10 x the bound switch + P / (N v). The stations moved
+    """Measured (seeds 0 / 1; the run ends at full coverage): closed at 188 s / 232 s; the two
+    vessels half a period apart (0.503, 0.502); closest 45.0 m / 43.4 m; 99 % of the edge
+    sprayed at 419 s / 437 s, 1.17 / 1.09 x the bound switch + P / (N v). The stations moved
     with the vessels' current estimates until the switch: 0.7-1.7 m from 0.05 m/s east times
     the time on station."""
     from encircle.sim.engine import Simulation
@@ -361,7 +361,7 @@ def test_team_closes_the_boundary_spreads_and_sprays(seed):
     g1, g2 = (a.law.gamma for a in sim.agents[1:])
     assert abs(((g1 - g2) % n) / n - 0.5) < 0.02
     rec = result.encircling
-    assert rec.min_vessel_separation_m >= 40.0  # measured 44.9 / 43.7 (stations far apart)
+    assert rec.min_vessel_separation_m >= 40.0  # measured 45.0 / 43.4 (stations far apart)
     for name, start in (("medusa1", (63.0, 0.0)), ("medusa2", (-63.0, 0.0))):
         centre, _ = team.stations[name]
         expected = np.array(start) + np.array([0.05 * team.switched[name], 0.0])  # the current
