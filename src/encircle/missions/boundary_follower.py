@@ -199,15 +199,7 @@ class BoundaryFollower:
         if refused.inside is None or len(refused.points) < cfg.min_points:
             return refused
         path = self.drone.reference
-        spline = self.planner.spline
-        if spline is None:  # the first plan starts at the drone's virtual target
-            p, d1 = path.derivatives(gamma_d, 1)
-        else:
-            # a later one from the re-planning start p_s (eq. 60), as every re-plan does:
-            # guide points from the drone's own point began behind p_s, and the fit through
-            # p_s and them doubled back (a loop that the held control points then kept)
-            gamma_s, _ = spline.replanning_start(gamma_d)
-            p, d1 = spline.path().derivatives(float(gamma_s), 1)
+        p, d1 = path.derivatives(gamma_d, 1)
         heading = math.atan2(d1[1], d1[0])
         edge = _widest_cluster(refused.points)  # the spill's edge, not a small red patch
         ahead = edge[(edge - p[:2]) @ np.array([d1[0], d1[1]]) > 0]
