@@ -3,6 +3,7 @@ the perimeter formation and the dispersant model, against independent references
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -248,6 +249,79 @@ def _spread(path, n_vehicles: int, start_gap: float, duration_s: float, drop_at=
             gammas[name] += dt * speeds[name]
         t += dt
     return gammas, min_gap
+
+
+def test_a_line_behind_the_leader_on_an_open_path():
+    """deploy: follow before the switch: the leader and three behind it on an open curve
+    whose gamma is not arc length (a cubic B-spline with uneven control points), starting
+    0.5 of gamma apart before its start. The slots are 15 m of curve apart, found by every
+    vehicle on the common reference, so they agree: measured gaps 14.95-15.03 m at 300 s,
+    nobody passed the one ahead, the closest approach 3.58 m (the ones behind wait)."""
+    from encircle.geometry.paths import BSplinePath
+
+    ctrl = np.array(
+        [
+            [0, 0],
+            [8, 0],
+            [20, 4],
+            [30, 20],
+            [32, 40],
+            [30, 60],
+            [40, 80],
+            [60, 90],
+            [90, 92],
+            [130, 90],
+            [170, 80],
+            [200, 60],
+            [220, 40],
+            [240, 30],
+        ],
+        float,
+    )
+    path = BSplinePath(ctrl)
+    profile = SpeedProfile(path, 0.5)
+
+    def norm(g):
+        d1 = path.first_derivative(min(max(g, path.gamma_min), path.gamma_max))
+        return float(math.hypot(d1[0], d1[1]))
+
+    names = ["drone", "v1", "v2", "v3"]
+    line = Perimeter(tuple(names), math.inf, 3.0, 15.0)
+    gammas = {name: -0.5 * k for k, name in enumerate(names)}  # 4 m apart, before the start
+    coords = {}
+    for name in names:
+        c = EventTriggeredCoordinator(
+            {j: 1.0 for j in names if j != name},
+            profile,
+            norm,
+            ETCGains(max_correction_mps=0.5),
+            gamma0=gammas[name],
+        )
+        c.set_perimeter(name, line)
+        coords[name] = c
+    arc = np.concatenate(([0.0], np.cumsum([norm(g) * 0.01 for g in np.arange(0, 11, 0.01)])))
+
+    def metres(g):  # arc length from gamma 0 (before it, |C'| at the start carries on)
+        return float(np.interp(g, np.arange(0, 11.01, 0.01)[: len(arc)], arc)) + min(g, 0) * norm(0)
+
+    dt, t, closest, passed = 0.2, 0.0, math.inf, False
+    while t < 300.0:
+        speeds = {}
+        for name, c in coords.items():
+            out = c.step(t, gammas[name])
+            for j, other in coords.items():
+                if j != name:
+                    other.on_message(name, gammas[name], t, t)
+            speeds[name] = float(profile(gammas[name])[0]) + out.v_coord
+        for a, b in itertools.pairwise(names):
+            gap = metres(gammas[a]) - metres(gammas[b])
+            closest, passed = min(closest, gap), passed or gap < 0
+        for name in names:
+            gammas[name] += dt * speeds[name]
+        t += dt
+    gaps = [metres(gammas[a]) - metres(gammas[b]) for a, b in itertools.pairwise(names)]
+    assert np.allclose(gaps, 15.0, atol=0.1), gaps
+    assert not passed and closest >= 3.0
 
 
 @pytest.mark.parametrize("a, b", [(40.0, 40.0), (70.0, 30.0)])

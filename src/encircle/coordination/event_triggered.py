@@ -91,26 +91,49 @@ class CoordinationOutput:
 
 @dataclass
 class Perimeter:
-    """A spread formation on a closed path (see the module's docstring)."""
+    """A spread formation on a closed path (see the module's docstring); with ``period``
+    infinite, a line on an open one: the k-th behind the anchor ``k spacing_m`` of path back
+    (the team following the drone before the boundary is closed)."""
 
     order: tuple[str, ...]  # every vehicle of the spread, the anchor first
-    period: float  # [gamma]
+    period: float  # [gamma]; math.inf: an open path
     min_separation_m: float = 3.0
+    spacing_m: float = 15.0  # open path only: between consecutive vehicles [m]
+
+    @property
+    def closed(self) -> bool:
+        return math.isfinite(self.period)
 
 
 def wrapped(x: float, period: float) -> float:
-    """``x`` into ``(-period / 2, period / 2]``."""
+    """``x`` into ``(-period / 2, period / 2]`` (an infinite period: ``x``)."""
+    if not math.isfinite(period):
+        return x
     return x - period * math.ceil(x / period - 0.5)
 
 
-def slot_offsets(own: str, gammas: Mapping[str, float], perimeter: Perimeter) -> dict[str, float]:
+def slot_offsets(
+    own: str,
+    gammas: Mapping[str, float],
+    perimeter: Perimeter,
+    gamma_behind: Callable[[float, float], float] | None = None,
+) -> dict[str, float]:
     """Desired offsets ``delta`` of the present vehicles (``gammas`` has own and neighbours):
-    the first of ``order`` present at 0, the others by their cyclic rank behind it."""
+    the first of ``order`` present at 0, the others by their (cyclic) rank behind it; on an
+    open path ``spacing_m`` apart along the common reference (``gamma_behind(g, m)``: the
+    gamma ``m`` metres of reference behind ``g``; every vehicle has the reference, so all
+    find the same slots, where a per-vehicle ``|C'|`` would not)."""
     n = perimeter.period
     present = [name for name in perimeter.order if name in gammas]
     if not present:
         return {own: 0.0}
-    anchor = gammas[present[0]]
+    head = present[0]
+    anchor = gammas[head]
+    if not perimeter.closed:
+        assert gamma_behind is not None  # the line keeps the order given: nobody overtakes
+        return {
+            j: gamma_behind(anchor, k * perimeter.spacing_m) - anchor for k, j in enumerate(present)
+        }
     behind = sorted(present, key=lambda j: (anchor - gammas[j]) % n)
     count = len(behind)
     return {j: -k * n / count for k, j in enumerate(behind)}
@@ -263,6 +286,17 @@ class EventTriggeredCoordinator:
         self.v_coord = v_coord
         return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)
 
+    def gamma_behind(self, gamma: float, metres: float, step: float = 0.25) -> float:
+        """The gamma ``metres`` of the common reference behind ``gamma`` (midpoint rule in
+        steps of ``step``; before the path's start its ``|C'|`` there carries on)."""
+        g, left = float(gamma), float(metres)
+        while left > 0.0:
+            norm = max(float(self.tangent_norm(g - 0.5 * step)), 1e-6)
+            if norm * step >= left:
+                return g - left / norm
+            g, left = g - step, left - norm * step
+        return g
+
     def _perimeter_step(
         self, t: float, gamma: float, gamma_dot: float, active: Mapping[str, float], broadcast
     ) -> CoordinationOutput:
@@ -272,20 +306,25 @@ class EventTriggeredCoordinator:
         n = per.period
         gammas = {j: self.others[j].value for j in active}
         gammas[self.name] = gamma
-        self.offsets = off = slot_offsets(self.name, gammas, per)
+        s = max(float(self.tangent_norm(gamma)), 1e-9)
+        self.offsets = off = slot_offsets(self.name, gammas, per, self.gamma_behind)
         mine = gamma - off.get(self.name, 0.0)
         e = sum(w * wrapped(mine - (gammas[j] - off.get(j, 0.0)), n) for j, w in active.items())
         e_dot = sum(
             w * (gamma_dot - float(self.speed_profile(gammas[j])[0])) for j, w in active.items()
         )
         k, v_max = self.gains.k_eps, self.gains.max_correction_mps or math.inf
-        s = max(float(self.tangent_norm(gamma)), 1e-9)
         x = k * s * e / v_max
         v_coord = -(v_max / s) * math.tanh(x) if math.isfinite(v_max) else -k * e
         v_coord_dot = -k * e_dot / math.cosh(min(abs(x), 350.0)) ** 2
         v_l = float(self.speed_profile(gamma)[0])
         # the one behind yields: slow down within twice the minimum separation of the next
-        ahead = [(gammas[j] - gamma) % n for j in gammas if j != self.name]
+        if per.closed:
+            ahead = [(gammas[j] - gamma) % n for j in gammas if j != self.name]
+        else:  # the next one up the line, even when it is behind (then: stop until it passes)
+            line = [j for j in per.order if j in gammas]
+            rank = line.index(self.name) if self.name in line else 0
+            ahead = [gammas[line[rank - 1]] - gamma] if rank > 0 else []
         self.gap_ahead_m = gap = min(ahead) * s if ahead else math.inf
         d = per.min_separation_m
         cap = v_l * min(max((gap - d) / d, 0.0), 1.0) if gap < 2 * d else math.inf

@@ -11,8 +11,10 @@ drone leaves the vessels' consensus and keeps following the boundary with its pl
 its own speed (what it sees is better than any map), its frames refitting the closed spline.
 
 Before the switch the vessels either follow the drone in the paper's formation (``deploy:
-follow``) or hold their stations on small loiter circles (``deploy: stations``: boats spread
-round the reported spill while the drone maps it, so that the spread costs no lap).
+follow``: in a line behind it, ``follow_spacing_m`` apart along the path, through the same
+line formation on the open path) or hold their stations on small loiter circles
+(``deploy: stations``: boats spread round the reported spill while the drone maps it, so
+that the spread costs no lap).
 
 Onboard parts only: what a vehicle uses is its own estimate and what its radio brought.
 """
@@ -55,6 +57,13 @@ class TeamConfig(Settings):
         "follow",
         description="before the boundary is closed: follow (the paper's formation behind the "
         "drone) or stations (each vessel loiters where it starts while the drone maps alone)",
+    )
+    follow_spacing_m: float = Field(
+        15.0,
+        gt=0,
+        le=500,
+        description="follow: the drone and the vessels behind it on their (shared) path, this "
+        "far apart along it; each vessel's mu puts its path beside the drone's [m]",
     )
     vessel_speed_mps: float | None = Field(
         None, gt=0, le=5, description="the vessels' speed on the closed path [m/s]; null: V"
@@ -132,6 +141,18 @@ class PerimeterTeam:
         self._stations_t: float | None = None
         for agent in agents:
             agent.handlers[ClosedPathUpdate] = self._handler(agent)
+        if config.deploy == "follow":
+            # a line behind the drone (with the vessels' equal mu, on one offset path): the
+            # one behind yields, so they reach the closed path at distinct gammas
+            line = Perimeter(
+                (drone.name, *self.order),
+                math.inf,
+                config.min_separation_m,
+                config.follow_spacing_m,
+            )
+            for agent in agents:
+                if agent.coordinator is not None:
+                    agent.coordinator.set_perimeter(agent.name, line)
         if config.deploy == "stations":
             for vessel in self.vessels:
                 self._hold_station(vessel)
@@ -269,6 +290,7 @@ class PerimeterTeam:
                 self.switched[agent.name] = t
                 if agent.coordinator is not None:
                     agent.coordinator.set_neighbours({})
+                    agent.coordinator.set_perimeter(agent.name, None)
             return
         if not first:
             agent.set_reference(reference)

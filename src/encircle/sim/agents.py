@@ -162,7 +162,13 @@ class VehicleAgent:
         raise NotImplementedError
 
     def tangent_norm(self, gamma: float) -> float:
-        d1 = self.reference.first_derivative(gamma)
+        """``|C'|`` of the reference; beyond a non-periodic curve's ends (a part already
+        dropped, or not yet planned) the end's value, not the end polynomial's growth."""
+        ref = self.reference
+        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
+        if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
+            gamma = min(max(gamma, lo), hi)
+        d1 = ref.first_derivative(gamma)
         return float(math.hypot(d1[0], d1[1]))
 
     def set_reference(
