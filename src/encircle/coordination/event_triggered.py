@@ -155,6 +155,7 @@ class EventTriggeredCoordinator:
         gamma0: float = 0.0,
         t0: float = 0.0,
         continuous: bool = False,
+        reference_norm: Callable[[float], float] | None = None,
     ) -> None:
         """``speed_profile(gamma) -> (v_L, dv_L/dgamma)`` and ``tangent_norm(gamma) = |C'|`` of
         the common reference; ``neighbours`` maps in-neighbour names to weights ``a_ij``.
@@ -163,6 +164,9 @@ class EventTriggeredCoordinator:
         self.graph_weights = dict(neighbours)  # the communication graph's, whatever is coupled
         self.speed_profile = speed_profile
         self.tangent_norm = tangent_norm
+        #: ``|C'|`` anywhere along the reference, for the line formation's slots (beyond the
+        #: ends of this vehicle's copy, the end's value); by default ``tangent_norm``
+        self.reference_norm = reference_norm or tangent_norm
         self.gains = gains or ETCGains()
         self.continuous = continuous
         self.own = _Estimate(float(gamma0), t0)
@@ -291,7 +295,7 @@ class EventTriggeredCoordinator:
         steps of ``step``; before the path's start its ``|C'|`` there carries on)."""
         g, left = float(gamma), float(metres)
         while left > 0.0:
-            norm = max(float(self.tangent_norm(g - 0.5 * step)), 1e-6)
+            norm = max(float(self.reference_norm(g - 0.5 * step)), 1e-6)
             if norm * step >= left:
                 return g - left / norm
             g, left = g - step, left - norm * step

@@ -162,14 +162,18 @@ class VehicleAgent:
         raise NotImplementedError
 
     def tangent_norm(self, gamma: float) -> float:
-        """``|C'|`` of the reference; beyond a non-periodic curve's ends (a part already
-        dropped, or not yet planned) the end's value, not the end polynomial's growth."""
+        d1 = self.reference.first_derivative(gamma)
+        return float(math.hypot(d1[0], d1[1]))
+
+    def tangent_norm_within(self, gamma: float) -> float:
+        """``|C'|`` of the reference, beyond a non-periodic curve's ends (a part already
+        dropped from this copy, or not yet planned) the end's value rather than the end
+        polynomial's growth (265 m per unit two units before a trimmed copy's start)."""
         ref = self.reference
         lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
         if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
             gamma = min(max(gamma, lo), hi)
-        d1 = ref.first_derivative(gamma)
-        return float(math.hypot(d1[0], d1[1]))
+        return self.tangent_norm(gamma)
 
     def set_reference(
         self,

@@ -125,6 +125,7 @@ class Simulation:
                 coord.gains,
                 gamma0=agent.spec.initial.gamma,
                 continuous=coord.mode == "continuous",
+                reference_norm=agent.tangent_norm_within,
             )
         self.coord_period = period(scenario.simulation.physics_hz, coord.trigger_rate_hz)
 
