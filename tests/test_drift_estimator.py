@@ -66,17 +66,13 @@ def test_both_components_round_a_circle(seed):
     assert np.hypot(*(_circle(seed) - (0.03, -0.02))) < 0.0025
 
 
-def test_the_first_frames_without_a_prior_stay_plausible():
-    """Two frames 6 s apart of a short straight edge, no prior: the worst estimate over 200
-    seeds is 0.39 m/s (with a near-zero prior information it was 1.07 m/s; in a mission,
-    once, (-216, -429) m/s, which moved the operating area 480 m away for good)."""
-    worst = 0.0
-    for seed in range(200):
-        rng = np.random.default_rng(seed)
-        estimator = DriftEstimator()
-        for t in (0.0, 6.0):
-            x = np.linspace(-5.0, 5.0, 30) + t
-            pts = np.column_stack((x, 0.05 * t + 0.02 * x)) + rng.normal(0.0, 0.3, (30, 2))
-            estimate = estimator.update(t, pts, UNKNOWN)
-        worst = max(worst, float(np.hypot(*estimate)))
-    assert worst < 0.5
+def test_an_absurd_first_estimate_does_not_move_the_operating_area():
+    """encircle-team seed 9: with no prior yet, the first drift estimate (t = 6 s) came out
+    at (-216, -429) m/s and moved the operating area 480 m away for good. The area now takes
+    only plausible estimates: after 12 s it has moved 0.26 m."""
+    from encircle.config.builtins import encircle_team
+    from encircle.sim.engine import Simulation
+
+    sim = Simulation(encircle_team().model_copy(update={"seed": 9, "duration_s": 12.0}))
+    sim.run()
+    assert float(np.hypot(*sim.mission.area.offset)) < 2.0

@@ -59,6 +59,9 @@ class PlanOutcome:
     kind: str = "boundary"
 
 
+MAX_DRIFT_MPS = 2.0  # faster than any slick drifts (about 4 knots) [m/s]
+
+
 class BoundaryFollower:
     """Detector + planner + path publishing on the drone (its agent gives navigation)."""
 
@@ -188,6 +191,10 @@ class BoundaryFollower:
         """The area drifts with the reported drift until first sight, the estimate after."""
         if self.area is not None and self._last_frame_t is not None:
             velocity = drift if self.detected else self.area.reported_drift
+            if not (np.all(np.isfinite(velocity)) and np.hypot(*velocity) <= MAX_DRIFT_MPS):
+                # an absurd estimate (the first, with no prior, once (-216, -429) m/s) moved
+                # the area 480 m away for good: every vehicle was outside it from then on
+                velocity = self.area.reported_drift
             self.area.drift(velocity, t - self._last_frame_t)
         self._last_frame_t = t
 

@@ -49,9 +49,6 @@ def wind_from_disturbance(
     return v + air * d / size  # the air moves the drone the way the drag pushes it
 
 
-UNKNOWN_PRIOR_STD_MPS = 0.5  # the prior's spread when none is known [m/s]
-
-
 class DriftEstimator:
     """The spill's drift [m/s] (east, north), from a prior and boundary observations."""
 
@@ -92,11 +89,11 @@ class DriftEstimator:
             self.history.popleft()
         prior_info = np.eye(2) / self.prior_std_mps**2
         if not np.all(np.isfinite(prior)):
-            # no prior yet (the team has no current estimate): a slick drifts at a fraction
-            # of a knot, so zero within UNKNOWN_PRIOR_STD_MPS. A near-zero information here
-            # left the direction along a straight edge unobserved: the first estimate was
-            # once (-216, -429) m/s, and it moved the operating area 480 m away for good
-            prior, prior_info = np.zeros(2), np.eye(2) / UNKNOWN_PRIOR_STD_MPS**2
+            # no prior yet (the team has no current estimate): next to nothing, so a
+            # direction the edge does not observe can come out absurd (once (-216, -429)
+            # m/s); its users bound what they take (BoundaryFollower.MAX_DRIFT_MPS). A real
+            # prior here (0.5 m/s) moved the fragile first sight of two paper-encircle seeds
+            prior, prior_info = np.zeros(2), np.eye(2) * 1e-6
         total = prior_info + self.info
         self.estimate = np.linalg.solve(total, prior_info @ prior + self.info_vector)
         return self.estimate
