@@ -442,3 +442,37 @@ def test_team_closes_the_boundary_spreads_and_sprays(seed):
         assert np.hypot(*(centre - expected)) < 2.5
     d = rec.dispersant
     assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 1.3
+
+
+def _small_follow(seed: int, duration_s: float):
+    """The small team following the drone (deploy: follow) in a line on one offset path, the
+    paper's 5 m behind and outside, the drone at 0.5 m/s; the vessels start 12 m apart."""
+    from encircle.config.scenario import Scenario
+
+    data = _small_team(seed, duration_s).model_dump(mode="json")
+    data["mission"]["speed_mps"] = 0.5
+    data["mission"]["team"]["deploy"] = "follow"
+    for k, vessel in enumerate(data["vehicles"][1:]):
+        vessel["mu"] = [-5.0, 5.0, 0.0]
+        vessel["initial"] = {"frame": "path", "position": [-12.0 * k, 0.0], "heading_deg": 0.0}
+    return Scenario.model_validate(data)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_following_team_switches_to_the_closed_path_apart(seed):
+    """deploy: follow, the transition from the paper's formation to the spread one. Measured
+    (seeds 0 / 1): closed at 367 s / 459 s; closest two vessels 3.10 m / 3.91 m (the one
+    behind yields down to 3 m of path, the spec's minimum: the bound is the requirement);
+    99 % sprayed at 414 s / 489 s, 0.77 / 0.78 x the bound (they spray while they follow, so
+    they beat the bound, which counts from the switch)."""
+    from encircle.sim.engine import Simulation
+
+    sim = Simulation(_small_follow(seed, 900.0))
+    result = sim.run()
+    team = sim.mission.team
+    assert team is not None and team.closed
+    assert set(team.switched) == {a.name for a in sim.agents}
+    rec = result.encircling
+    assert rec.min_vessel_separation_m >= 3.0
+    d = rec.dispersant
+    assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 0.9
