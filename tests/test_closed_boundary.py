@@ -208,6 +208,18 @@ def test_a_frame_of_two_stretches_keeps_what_lies_between():
     assert abs(radius(math.pi) - 30.0) < 0.05
 
 
+def _coordinate(coords, gammas, profile, t: float) -> dict[str, float]:
+    """One check of every coordinator over a perfect radio: each vehicle's gamma speed."""
+    speeds = {}
+    for name, c in coords.items():
+        out = c.step(t, gammas[name])
+        for j, other in coords.items():
+            if j != name:
+                other.on_message(name, gammas[name], t, t)
+        speeds[name] = float(profile(gammas[name])[0]) + out.v_coord
+    return speeds
+
+
 def _spread(path, n_vehicles: int, start_gap: float, duration_s: float, drop_at=None):
     """Kinematic vehicles on ``path`` (gamma' = v_L + v_coord), perfect radio at 5 Hz; with
     ``drop_at = (t, name)`` that one leaves the team (silent, gone) at ``t``."""
@@ -235,13 +247,7 @@ def _spread(path, n_vehicles: int, start_gap: float, duration_s: float, drop_at=
     while t < duration_s:
         if drop_at is not None and t >= drop_at[0] and drop_at[1] in coords:
             del coords[drop_at[1]], gammas[drop_at[1]]
-        speeds = {}
-        for name, c in coords.items():
-            out = c.step(t, gammas[name])
-            for j, other in coords.items():
-                if j != name:
-                    other.on_message(name, gammas[name], t, t)
-            speeds[name] = float(profile(gammas[name])[0]) + out.v_coord
+        speeds = _coordinate(coords, gammas, profile, t)
         ordered = sorted(gammas.values(), key=lambda g: g % path.period)
         for g0, g1 in zip(ordered, [*ordered[1:], ordered[0] + path.period], strict=True):
             min_gap = min(min_gap, ((g1 - g0) % path.period) * norm(g0))
@@ -306,13 +312,7 @@ def test_a_line_behind_the_leader_on_an_open_path():
 
     dt, t, closest, passed = 0.2, 0.0, math.inf, False
     while t < 300.0:
-        speeds = {}
-        for name, c in coords.items():
-            out = c.step(t, gammas[name])
-            for j, other in coords.items():
-                if j != name:
-                    other.on_message(name, gammas[name], t, t)
-            speeds[name] = float(profile(gammas[name])[0]) + out.v_coord
+        speeds = _coordinate(coords, gammas, profile, t)
         for a, b in itertools.pairwise(names):
             gap = metres(gammas[a]) - metres(gammas[b])
             closest, passed = min(closest, gap), passed or gap < 0

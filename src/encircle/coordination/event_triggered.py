@@ -116,12 +116,12 @@ def slot_offsets(
     own: str,
     gammas: Mapping[str, float],
     perimeter: Perimeter,
-    gamma_behind: Callable[[float, float], float] | None = None,
+    gammas_behind: Callable[[float, list[float]], list[float]] | None = None,
 ) -> dict[str, float]:
     """Desired offsets ``delta`` of the present vehicles (``gammas`` has own and neighbours):
     the first of ``order`` present at 0, the others by their (cyclic) rank behind it; on an
-    open path ``spacing_m`` apart along the common reference (``gamma_behind(g, m)``: the
-    gamma ``m`` metres of reference behind ``g``; every vehicle has the reference, so all
+    open path ``spacing_m`` apart along the common reference (``gammas_behind(g, ms)``: the
+    gammas ``ms`` metres of reference behind ``g``; every vehicle has the reference, so all
     find the same slots, where a per-vehicle ``|C'|`` would not)."""
     n = perimeter.period
     present = [name for name in perimeter.order if name in gammas]
@@ -130,10 +130,9 @@ def slot_offsets(
     head = present[0]
     anchor = gammas[head]
     if not perimeter.closed:
-        assert gamma_behind is not None  # the line keeps the order given: nobody overtakes
-        return {
-            j: gamma_behind(anchor, k * perimeter.spacing_m) - anchor for k, j in enumerate(present)
-        }
+        assert gammas_behind is not None  # the line keeps the order given: nobody overtakes
+        slots = gammas_behind(anchor, [k * perimeter.spacing_m for k in range(len(present))])
+        return {j: g - anchor for j, g in zip(present, slots, strict=True)}
     behind = sorted(present, key=lambda j: (anchor - gammas[j]) % n)
     count = len(behind)
     return {j: -k * n / count for k, j in enumerate(behind)}
@@ -290,16 +289,25 @@ class EventTriggeredCoordinator:
         self.v_coord = v_coord
         return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)
 
-    def gamma_behind(self, gamma: float, metres: float, step: float = 0.25) -> float:
-        """The gamma ``metres`` of the common reference behind ``gamma`` (midpoint rule in
-        steps of ``step``; before the path's start its ``|C'|`` there carries on)."""
-        g, left = float(gamma), float(metres)
-        while left > 0.0:
+    def gammas_behind(self, gamma: float, distances: list[float], step: float = 0.25) -> list:
+        """The gammas ``distances`` metres of the common reference behind ``gamma``, in one
+        walk back (midpoint rule in steps of ``step``; before the path's start its ``|C'|``
+        there carries on)."""
+        g = float(gamma)
+        left = [float(m) for m in distances]
+        out = [g] * len(left)
+        pending = [i for i, m in enumerate(left) if m > 0.0]
+        while pending:
             norm = max(float(self.reference_norm(g - 0.5 * step)), 1e-6)
-            if norm * step >= left:
-                return g - left / norm
-            g, left = g - step, left - norm * step
-        return g
+            still = []
+            for i in pending:
+                if norm * step >= left[i]:
+                    out[i] = g - left[i] / norm
+                else:
+                    left[i] -= norm * step
+                    still.append(i)
+            pending, g = still, g - step
+        return out
 
     def _perimeter_step(
         self, t: float, gamma: float, gamma_dot: float, active: Mapping[str, float], broadcast
@@ -311,7 +319,7 @@ class EventTriggeredCoordinator:
         gammas = {j: self.others[j].value for j in active}
         gammas[self.name] = gamma
         s = max(float(self.tangent_norm(gamma)), 1e-9)
-        self.offsets = off = slot_offsets(self.name, gammas, per, self.gamma_behind)
+        self.offsets = off = slot_offsets(self.name, gammas, per, self.gammas_behind)
         mine = gamma - off.get(self.name, 0.0)
         e = sum(w * wrapped(mine - (gammas[j] - off.get(j, 0.0)), n) for j, w in active.items())
         e_dot = sum(
