@@ -177,6 +177,7 @@ def paper_encircle_faithful() -> Scenario:
         held_control_points_extra=0,
         reacquisition=False,
         max_link_m=1e6,
+        max_join_deg=180.0,
     )
     data["vehicles"][0]["gains"]["yaw_lookahead_m"] = 0.0
     data["vehicles"][1]["limits"]["surge_max_mps"] = 0.7

@@ -26,7 +26,7 @@ from encircle.coordination.path_sharing import KEEP_BEHIND_SEGMENTS, PathSharing
 from encircle.geometry.paths import Path
 from encircle.perception.camera import CameraPose
 from encircle.perception.detection import Detection
-from encircle.planning.continuation import search_spiral, turn_towards
+from encircle.planning.continuation import join_line, search_spiral, turn_towards
 from encircle.planning.drift import DriftEstimator, drift_prior, wind_at_10m, wind_from_disturbance
 from encircle.planning.planner import BoundaryPlanner, PlanResult
 
@@ -199,25 +199,41 @@ class BoundaryFollower:
         self._last_frame_t = t
 
     def _approach(self, refused: PlanResult, gamma_d: float, t: float) -> PlanResult:
-        """Before first sight: the spill is in view but too far to start on its edge. Head for
-        the nearest point of its edge seen ahead (the search would pass it by); first sight
-        then comes when the edge is close."""
+        """Before first sight: the spill is in view but too far to start on its edge. Fly onto
+        the edge seen ahead, along it the way the encircling goes (the spill on its side), so
+        that the first plan on the edge is not a right-angle turn; first sight then comes when
+        the edge is close ahead of the re-planning start."""
         cfg = self.planner.config
         if refused.inside is None or len(refused.points) < cfg.min_points:
             return refused
         path = self.drone.reference
-        p, d1 = path.derivatives(gamma_d, 1)
-        heading = math.atan2(d1[1], d1[0])
+        spline = self.planner.spline
+        if spline is None:  # the first approach plan starts at the drone's virtual target
+            p, d1 = path.derivatives(gamma_d, 1)
+        else:
+            # a later one from the re-planning start p_s (eq. 60), as every re-plan does:
+            # guide points from the drone's own point began behind p_s, and the fit through
+            # p_s and them doubled back (encircle-team seed 3: 388 degrees within 6
+            # segments), a loop the held control points then kept
+            gamma_s, _ = spline.replanning_start(gamma_d)
+            p, d1 = spline.path().derivatives(float(gamma_s), 1)
+        p, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
         edge = _widest_cluster(refused.points)  # the spill's edge, not a small red patch
-        ahead = edge[(edge - p[:2]) @ np.array([d1[0], d1[1]]) > 0]
+        ahead = edge[(edge - p) @ np.array([d1[0], d1[1]]) > 0]
         if len(ahead) < cfg.min_points:
             return refused
-        d = np.hypot(*(ahead - p[:2]).T)
+        d = np.hypot(*(ahead - p).T)
         target = ahead[int(np.argmin(d))]
         distance = float(d.min())
         if distance < self.planner.acquisition_limit_m():
             return refused  # close enough: first sight is the planner's to decide
-        guide = turn_towards(p[:2], heading, target, cfg.reacquire_radius_m, distance)
+        direction = _edge_direction(edge, target, refused.inside, self.planner.spill_side)
+        if direction is None:
+            guide = turn_towards(p, heading, target, cfg.reacquire_radius_m, distance)
+        else:
+            guide = join_line(
+                p, heading, target, direction, cfg.reacquire_radius_m, distance + cfg.min_ahead_m
+            )
         result = self.planner.plan_through(guide, gamma_d, t, current_path=path)
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules
@@ -360,3 +376,23 @@ def _widest_cluster(points: np.ndarray, link_m: float = 3.0) -> np.ndarray:
         return points
     spans = [float(np.ptp(points[labels == k], axis=0).max()) for k in range(n)]
     return points[labels == int(np.argmax(spans))]
+
+
+def _edge_direction(
+    edge: np.ndarray, point: np.ndarray, inside: np.ndarray, spill_side: str, reach_m: float = 8.0
+) -> np.ndarray | None:
+    """The edge's direction at ``point`` (the principal axis of the edge points within
+    ``reach_m``), pointing the way the encircling goes: with ``inside`` on ``spill_side``."""
+    near = edge[np.hypot(*(edge - point).T) <= reach_m]
+    if len(near) < 3:
+        return None
+    centred = near - near.mean(axis=0)
+    _, sv, vt = np.linalg.svd(centred, full_matrices=False)
+    if sv[0] <= 1e-9:
+        return None
+    t = vt[0]
+    to_inside = np.asarray(inside, dtype=float) - point
+    left = t[0] * to_inside[1] - t[1] * to_inside[0] > 0  # inside lies left of t
+    if left == (spill_side == "right"):
+        t = -t
+    return t

@@ -28,7 +28,7 @@ from encircle.planning.fitting import (
     number_of_control_points,
 )
 from encircle.planning.growing import GrowingSpline
-from encircle.planning.pointcloud import order_points, remove_behind
+from encircle.planning.pointcloud import bounded_join, order_points, remove_behind
 from encircle.schema import Settings
 
 
@@ -47,6 +47,12 @@ class PlannerConfig(Settings):
         80.0, gt=0, description="farther boundary points are dropped (grazing pixels) [m]"
     )
     max_curvature_per_m: float = Field(1.0, gt=0, description="a tighter bend is refused [1/m]")
+    kink_smoothing: float = Field(
+        10.0,
+        ge=1.0,
+        description="beyond the paper: a fit that bends tighter than max_curvature_per_m is "
+        "fitted again with beta this many times larger before it is refused (1: refused at once)",
+    )
     held_control_points_extra: int = Field(
         3,
         ge=0,
@@ -66,6 +72,14 @@ class PlannerConfig(Settings):
         ge=0,
         description="first sight: the red region must cover this much sea (a buoy or a small "
         "red patch is not the spill to encircle) [m^2]",
+    )
+    max_join_deg: float = Field(
+        45.0,
+        gt=0,
+        le=180,
+        description="beyond the paper: a chain that starts abeam of p_s (the chord to it more "
+        "than this off the edge) starts instead at its first point whose chord is within this "
+        "of both the heading and the edge; nearer ones make the plan a hairpin (180: off) [deg]",
     )
     max_link_m: float = Field(
         15.0,
@@ -298,7 +312,15 @@ class BoundaryPlanner:
                 raise _Refused(f"ordered chain too short ({len(ordered) - 1} points)", ordered)
             ordered = self._predict_drift(ordered, drift_mps)
             fit = self._fit(ordered, start)
-            self._check_curvature(fit.control_points, ordered)
+            try:
+                self._check_curvature(fit.control_points, ordered)
+            except _Refused:
+                if cfg.kink_smoothing <= 1.0:
+                    raise
+                # a crease a little sharper than the limit is smoothed, not refused frame
+                # after frame (the drone then flies the old plan's end and loses the edge)
+                fit = self._fit(ordered, start, cfg.kink_smoothing)
+                self._check_curvature(fit.control_points, ordered)
         except _Refused as refusal:
             return PlanResult(None, refusal.reason, points=pts, ordered=refusal.ordered)
         return self._grow(fit, start, pts, ordered, t)
@@ -370,7 +392,7 @@ class BoundaryPlanner:
                 )
         elif chain.link_m > max(cfg.max_link_m, near + 8.0):
             raise _Refused(f"boundary {chain.link_m:.0f} m from the path: another part of it")
-        return chain.points
+        return bounded_join(chain.points, start.heading, cfg.max_join_deg)
 
     def acquisition_limit_m(self) -> float:
         """How close ahead the boundary must be for a first plan on it [m]: the configured
@@ -399,8 +421,9 @@ class BoundaryPlanner:
         ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
         return ordered
 
-    def _fit(self, ordered: np.ndarray, start: _Start):
-        """Eqs. 54-59 and 62: chord-length parameters, N_C, the constrained regularised fit."""
+    def _fit(self, ordered: np.ndarray, start: _Start, smoothing: float = 1.0):
+        """Eqs. 54-59 and 62: chord-length parameters, N_C, the constrained regularised fit
+        (``smoothing``: beta multiplied by it)."""
         cfg = self.config
         n_control = min(
             number_of_control_points(chord_length(ordered), cfg.rho_m)
@@ -411,7 +434,7 @@ class BoundaryPlanner:
             ordered,
             n_control,
             cfg.lam,
-            cfg.beta,
+            cfg.beta * smoothing,
             fixed=start.fixed,
             gamma=chord_parameters(ordered, n_control),
         )

@@ -121,3 +121,42 @@ def order_points(
         return OrderedPoints(p_s[None, :].copy(), len(pts), link_m)
     chain = _chain(pred, int(reached[np.argmax(depth[reached])]))
     return OrderedPoints(all_nodes[chain], len(pts) - (len(chain) - 1), link_m)
+
+
+def bounded_join(
+    ordered: np.ndarray, heading: float, max_join_deg: float, tangent_m: float = 3.0
+) -> np.ndarray:
+    """Beyond the paper: when the chain starts abeam of ``p_s`` (the chord to its first point
+    more than ``max_join_deg`` off the chain's own direction there, over ``tangent_m``),
+    ``ordered`` (``p_s`` first, then the chain) without the chain's first points, up to the
+    first one whose chord is within ``max_join_deg`` of both ``heading`` and the chain. Seen
+    from a drone flying at the edge, the chain starts beside ``p_s`` and runs away at a right
+    angle: a fit through its first point turns 90 degrees within metres (a kink, refused
+    plan after plan). On the edge, the chord runs along the chain and nothing is dropped; in
+    a corner ahead the first point's chord is along the chain too, so the corner is kept.
+    Unchanged when no point within twice the first one's distance (plus ``tangent_m``)
+    qualifies: a join farther along is across a bay, not beside ``p_s``."""
+    pts = np.asarray(ordered, dtype=float)
+    if len(pts) < 3:
+        return pts
+    p_s, chain = pts[0], pts[1:]
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(chain, axis=0).T))))
+    ahead = np.minimum(np.searchsorted(s, s + tangent_m), len(chain) - 1)
+    tangent = chain[ahead] - chain
+    tangent[ahead == np.arange(len(chain))] = np.nan  # the last metres: no direction of their own
+    chord = chain - p_s
+    cos_limit = math.cos(math.radians(max_join_deg))
+    h = np.array([math.cos(heading), math.sin(heading)])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        chord_n = np.hypot(*chord.T)
+        along_edge = np.einsum("ij,ij->i", chord, tangent) / (chord_n * np.hypot(*tangent.T))
+        along_heading = chord @ h / chord_n
+    if not along_edge[0] < cos_limit:
+        return pts  # not abeam (or the chain too short to tell)
+    # the join abeam of an edge o metres off is about o along it (a chord of 1.4 o): farther,
+    # the chain has left the edge beside p_s (round a bay or a crease) and is not joined
+    reach = 2.0 * chord_n[0] + tangent_m
+    ok = np.flatnonzero((along_edge >= cos_limit) & (along_heading >= cos_limit))
+    if len(ok) == 0 or chord_n[ok[0]] > reach:
+        return pts
+    return np.vstack((p_s, chain[int(ok[0]) :]))
