@@ -141,3 +141,42 @@ def test_no_video_when_turned_off(tmp_path):
     )
     run_scenario(sc, tmp_path)
     assert (tmp_path / "mission.gif").exists() and not (tmp_path / "mission.mp4").exists()
+
+
+def test_approach_plans_do_not_double_back():
+    """Before first sight the drone re-plans towards the edge it sees ahead. Those plans
+    began at the drone's own point while the fit began at the re-planning start p_s ahead of
+    it: the path doubled back and the held control points kept the loop (encircle-team seed
+    3, geometry camera: an approach path turned by 388 degrees within 6 segments; in image
+    mode the drone never reached first sight in 1500 s). Re-planned every frame from p_s it
+    then weaved in 8 m swings and had not reached first sight at 260 s. Now the largest turn
+    within 6 segments is the first one off the search path (82 degrees), and first sight
+    comes at 169 s."""
+    import math
+
+    from encircle.config.builtins import encircle_team
+    from encircle.config.scenario import Scenario
+
+    data = encircle_team().model_dump(mode="json")
+    data.update(seed=3, duration_s=185.0)
+    data["vehicles"][0]["camera"]["render"]["mode"] = "geometry"
+    data["outputs"].update(mcap=False, figures=False, animation=False)
+    sim = Simulation(Scenario.model_validate(data))
+    mission = sim.mission
+    turns: list[float] = []
+    handle = mission.follower.on_detection
+
+    def watched(detection, t, network, detection_ms=0.0, stamp=None):
+        outcome = handle(detection, t, network, detection_ms, stamp)
+        if outcome.kind == "approach" and outcome.result.updated:
+            path, g = mission.drone.reference, mission.drone.gamma_at(t)
+            d1 = path.first_derivative(np.linspace(g, min(g + 6.0, path.gamma_max), 60))
+            turns.append(float(np.ptp(np.unwrap(np.arctan2(d1[:, 1], d1[:, 0])))))
+        return outcome
+
+    mission.follower.on_detection = watched
+    sim.run()
+    assert len(turns) > 3  # the approach ran
+    assert math.degrees(max(turns)) < 90.0
+    assert mission.follower.first_sight_t is not None
+    assert mission.follower.first_sight_t < 180.0

@@ -36,6 +36,9 @@ if TYPE_CHECKING:
 
 log = logging.getLogger(__name__)
 
+APPROACH_HOLD_M = 3.0  # an approach plan is kept while the edge seen stays this near its line
+APPROACH_HOLD_DEG = 15.0  # ... and this near its direction
+
 
 def _length(path: Path, lo: float, hi: float) -> float:
     """Arc length of ``path`` from gamma ``lo`` to ``hi`` [m] (0 if ``hi <= lo``)."""
@@ -85,6 +88,7 @@ class BoundaryFollower:
         self.lost_episodes: list[tuple[float, float]] = []
         self.continuations = 0
         self._approached = False  # an approach plan was made before first sight
+        self._approach_line: tuple[np.ndarray, np.ndarray] | None = None  # the edge it joins
         self.last_inside: np.ndarray | None = None  # where the spill was last seen
         self._last_frame_t: float | None = None
         cfg = planner.config
@@ -228,6 +232,9 @@ class BoundaryFollower:
         if distance < self.planner.acquisition_limit_m():
             return refused  # close enough: first sight is the planner's to decide
         direction = _edge_direction(edge, target, refused.inside, self.planner.spill_side)
+        far = distance > 2.0 * self.planner.acquisition_limit_m()
+        if far and self._holds_approach(path, gamma_d, target, direction):
+            return refused  # the plan flown already leads onto this edge
         if direction is None:
             guide = turn_towards(p, heading, target, cfg.reacquire_radius_m, distance)
         else:
@@ -238,8 +245,30 @@ class BoundaryFollower:
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules
             self._approached = True
+            self._approach_line = None if direction is None else (target, direction)
             log.debug("t=%.0f s: approaching the spill seen %.0f m ahead", t, distance)
         return result
+
+    def _holds_approach(
+        self, path: Path, gamma_d: float, target: np.ndarray, direction: np.ndarray | None
+    ) -> bool:
+        """The approach plan being flown joins the line just seen (its point within
+        ``APPROACH_HOLD_M`` of it, its direction within ``APPROACH_HOLD_DEG``) and has
+        ``min_ahead_m`` left: re-planned every frame from ``p_s``, which its C2 join holds on
+        the old plan's curvature, the approach weaves (encircle-team seed 3 at 1 m/s: 8 m
+        swings, creeping towards an edge it never reached in 260 s). Asked only while the
+        edge is far (over twice the acquisition limit): nearer, the join needs each frame's
+        view (held there too, paper-encircle seeds 0 and 3 lost the edge after first sight)."""
+        line = self._approach_line
+        if line is None or direction is None or self.planner.spline is None:
+            return False
+        point, old = line
+        if float(direction @ old) < math.cos(math.radians(APPROACH_HOLD_DEG)):
+            return False
+        normal = np.array([-old[1], old[0]])
+        if abs(float((target - point) @ normal)) > APPROACH_HOLD_M:
+            return False
+        return _length(path, gamma_d, path.gamma_max) >= self.planner.config.min_ahead_m
 
     def _continue(
         self, refused: PlanResult, gamma_d: float, t: float, turn_back: bool = False
