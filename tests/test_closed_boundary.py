@@ -476,3 +476,43 @@ def test_a_following_team_switches_to_the_closed_path_apart(seed):
     assert rec.min_vessel_separation_m >= 3.0
     d = rec.dispersant
     assert d["first_full_coverage_s"] is not None and d["coverage_over_bound"] <= 0.9
+
+
+def _line_pair(position_at=None):
+    """Vessel b behind a on an open straight path (gamma = metres along x), 0.5 m/s."""
+    c = EventTriggeredCoordinator(
+        {"a": 1.0},
+        lambda g: (0.5, 0.0),
+        lambda g: 1.0,
+        ETCGains(max_correction_mps=0.5),
+        gamma0=2.0,
+        position_at=position_at,
+    )
+    c.set_perimeter("b", Perimeter(("a", "b"), math.inf, 3.0, 8.0))
+    return c
+
+
+@pytest.mark.parametrize(
+    "own, expected_speed",
+    [((9.5, 1.0), 0.0), ((5.0, 0.0), 0.5 * (5.0 - 3.0) / 3.0), ((2.0, 0.0), None)],
+)
+def test_separation_by_reported_positions(own, expected_speed):
+    """b is 8 m of path behind a (its slot: the gap rule does not act), but b's navigation
+    puts it off its path at ``own``: 1.1 m from where a says it is, it stops; 5 m from it,
+    it slows to v_L (5 - 3) / 3; on its slot, 8 m away, the consensus alone acts (nothing
+    to correct). a reported (6, 0) at gamma 6 and its estimate is now 10: carried along the
+    path to (10, 0)."""
+    c = _line_pair(position_at=lambda g: (g, 0.0))
+    c.on_message("a", 6.0, send_time=0.0, now=0.0, position=(6.0, 0.0))
+    c.on_message("a", 10.0, send_time=0.0, now=0.0)  # a newer gamma, no position
+    out = c.step(0.0, 2.0, 0.5, position=own)
+    speed = 0.5 + out.v_coord
+    if expected_speed is None:
+        assert speed == pytest.approx(0.5, abs=1e-6)
+        assert c.closest_m == pytest.approx(8.0)
+    else:
+        assert speed == pytest.approx(expected_speed, abs=1e-9)
+    # without positions, gammas alone: b is on its slot and nothing slows it
+    blind = _line_pair()
+    blind.on_message("a", 10.0, send_time=0.0, now=0.0)
+    assert 0.5 + blind.step(0.0, 2.0, 0.5).v_coord == pytest.approx(0.5, abs=1e-6)

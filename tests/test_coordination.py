@@ -42,10 +42,13 @@ def test_graph_refuses_bad_topologies():
 def test_messages_round_trip_compactly():
     msg = GammaBroadcast(3, 12.5, 1.23456789)
     data = msg.encode()
-    assert len(data) == 28
+    assert len(data) == 36  # 11 of header, 8 + 1 + 4 x 4 of body
     back = decode(data)
     assert (back.sender, back.send_time, back.gamma) == (3, 12.5, 1.23456789)
-    assert math.isnan(back.current[0])
+    assert math.isnan(back.current[0]) and math.isnan(back.position[1])
+    placed = decode(GammaBroadcast(3, 12.5, 1.0, 2, (0.25, -0.5), (1234.5, -87.25)).encode())
+    assert placed.epoch == 2 and placed.current == (0.25, -0.5)
+    assert placed.position == (1234.5, -87.25)  # exact in float32
     pts = np.array([[1.0, 2.0], [3.5, -4.25], [1000.0, 2000.0]])
     path = decode(PathUpdate(0, 4.0, 5, 17, pts).encode())
     assert path.gamma_s == 17 and path.send_time == 4.0 and path.seq == 5 and path.rebase is None

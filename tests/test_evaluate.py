@@ -10,8 +10,6 @@ import json
 import subprocess
 import sys
 
-import pytest
-
 
 def test_a_small_evaluation_completes_its_laps_within_bounds(tmp_path):
     proc = subprocess.run(
@@ -32,15 +30,16 @@ def test_a_small_evaluation_completes_its_laps_within_bounds(tmp_path):
     assert summary["missions"] == 3 and summary["failed_to_run"] == 0
     assert summary["operating_area_excursions"] == 0
     by_family = {r["param.family"]: r for r in csv.DictReader((tmp_path / "evaluation.csv").open())}
-    # the blob and the lobed spill complete their lap; the elongated 124 m slick (an S about
-    # 6 m wide, narrower than the view's near edge is far) is a known failure (NOTES.md): with
-    # the realistic camera its first plan came at 688 s of 797 (measured 2026-12-15)
-    assert float(by_family["blob"]["encircling.laps"]) >= 1.0
-    assert float(by_family["lobed"]["encircling.laps"]) >= 1.0
-    assert summary["success_rate"] == pytest.approx(2 / 3)
-    # measured: drone p95 0.55 / 0.61 / 0.72 m, vessel 1.07 / 0.80 / 1.26 m (blob, elongated,
-    # lobed)
-    assert summary["drone_boundary_distance_p95_m"]["median"] < 0.75
-    assert summary["vessel_offset_error_p95_m"]["median"] < 1.4
+    # all three complete their lap. The elongated 124 m slick (an S about 6 m wide, narrower
+    # than the view's near edge is far) did not until session 7 (its first plan came at 688 s
+    # of 797); since the first-sight redesign it is sighted at 57 s and completes the lap,
+    # but loses the edge at its tips (drone p95 15.2 m, NOTES.md)
+    for family in ("blob", "elongated", "lobed"):
+        assert float(by_family[family]["encircling.laps"]) >= 1.0
+    assert summary["success_rate"] == 1.0
+    # measured: drone p95 0.55 / 15.2 / 0.53 m, vessel 0.97 / 14.8 / 1.15 m (blob, elongated,
+    # lobed): the medians are the blob's and the lobed spill's
+    assert summary["drone_boundary_distance_p95_m"]["median"] < 0.65
+    assert summary["vessel_offset_error_p95_m"]["median"] < 1.3
     rows = list(csv.DictReader((tmp_path / "evaluation.csv").open()))
     assert [r["status"] for r in rows] == ["ok"] * 3

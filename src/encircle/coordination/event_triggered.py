@@ -155,6 +155,7 @@ class EventTriggeredCoordinator:
         t0: float = 0.0,
         continuous: bool = False,
         reference_norm: Callable[[float], float] | None = None,
+        position_at: Callable[[float], tuple[float, float]] | None = None,
     ) -> None:
         """``speed_profile(gamma) -> (v_L, dv_L/dgamma)`` and ``tangent_norm(gamma) = |C'|`` of
         the common reference; ``neighbours`` maps in-neighbour names to weights ``a_ij``.
@@ -166,6 +167,13 @@ class EventTriggeredCoordinator:
         #: ``|C'|`` anywhere along the reference, for the line formation's slots (beyond the
         #: ends of this vehicle's copy, the end's value); by default ``tangent_norm``
         self.reference_norm = reference_norm or tangent_norm
+        #: the common reference's point at a gamma: a neighbour's reported position is carried
+        #: along it by the gamma its estimator has advanced since (None: not carried)
+        self.position_at = position_at
+        #: neighbours' reported positions: (east, north, their gamma when they sent it)
+        self.positions: dict[str, tuple[float, float, float]] = {}
+        self.own_position: tuple[float, float] | None = None
+        self.closest_m = math.inf  # perimeter formation: the nearest neighbour ahead [m]
         self.gains = gains or ETCGains()
         self.continuous = continuous
         self.own = _Estimate(float(gamma0), t0)
@@ -225,10 +233,20 @@ class EventTriggeredCoordinator:
             value += h * float(self.speed_profile(half)[0])
         est.value, est.time = value, t
 
-    def on_message(self, sender: str, gamma: float, send_time: float, now: float) -> None:
-        """Algorithm 1: reset the estimate of an in-neighbour on receiving its gamma."""
+    def on_message(
+        self,
+        sender: str,
+        gamma: float,
+        send_time: float,
+        now: float,
+        position: tuple[float, float] | None = None,
+    ) -> None:
+        """Algorithm 1: reset the estimate of an in-neighbour on receiving its gamma (and keep
+        the position it reported, when finite)."""
         if sender not in self.others or not math.isfinite(gamma):
             return
+        if position is not None and all(math.isfinite(c) for c in position):
+            self.positions[sender] = (float(position[0]), float(position[1]), float(gamma))
         est = _Estimate(float(gamma), min(send_time, now))
         self._advance(est, now)  # the message is ``now - send_time`` old
         self.others[sender] = est
@@ -249,12 +267,22 @@ class EventTriggeredCoordinator:
         """
         for est in (self.own, *self.others.values()):
             est.value = new_gamma + (est.value - old_gamma) * scale
+        for j, (x, y, g) in self.positions.items():
+            self.positions[j] = (x, y, new_gamma + (g - old_gamma) * scale)
 
     def estimate(self, name: str) -> float:
         return self.others[name].value
 
-    def step(self, t: float, gamma: float, gamma_dot: float = 0.0) -> CoordinationOutput:
-        """Algorithm 1 at one trigger check: estimators, trigger, eq. 43."""
+    def step(
+        self,
+        t: float,
+        gamma: float,
+        gamma_dot: float = 0.0,
+        position: tuple[float, float] | None = None,
+    ) -> CoordinationOutput:
+        """Algorithm 1 at one trigger check: estimators, trigger, eq. 43. ``position``: this
+        vehicle's own estimate (the spread formation's separation rule uses it)."""
+        self.own_position = position
         self._advance(self.own, t)
         for est in self.others.values():
             self._advance(est, t)
@@ -339,9 +367,39 @@ class EventTriggeredCoordinator:
             ahead = [gammas[line[rank - 1]] - gamma] if rank > 0 else []
         self.gap_ahead_m = gap = min(ahead) * s if ahead else math.inf
         d = per.min_separation_m
+        self.closest_m = near = self._nearest_ahead_m(gammas, gamma)
+        gap = min(gap, near)  # by path, and by where the ones ahead say they are
         cap = v_l * min(max((gap - d) / d, 0.0), 1.0) if gap < 2 * d else math.inf
         total = min(max(v_l + v_coord, 0.0), cap)  # never backwards
         if total != v_l + v_coord:
             v_coord, v_coord_dot = total - v_l, 0.0
         self.v_coord = v_coord
         return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)
+
+    def _nearest_ahead_m(self, gammas: Mapping[str, float], gamma: float) -> float:
+        """The distance to the nearest neighbour with the right of way (ahead on the closed
+        path, up the line on an open one) by the positions reported, each carried along the
+        reference by the gamma its estimator has advanced since [m]; inf if none is known.
+        A vessel still converging to its path after the switch can be metres from one that is
+        7 m of path ahead (encircle-team, deploy follow: 0.70 m), which gammas alone miss."""
+        per, own = self.perimeter, self.own_position
+        if per is None or own is None or not all(math.isfinite(c) for c in own):
+            return math.inf
+        if per.closed:
+            ahead = [
+                j for j in gammas if j != self.name and wrapped(gammas[j] - gamma, per.period) > 0
+            ]
+        else:
+            line = [j for j in per.order if j in gammas]
+            rank = line.index(self.name) if self.name in line else 0
+            ahead = line[:rank]
+        nearest = math.inf
+        for j in ahead:
+            if j not in self.positions:
+                continue
+            x, y, sent = self.positions[j]
+            if self.position_at is not None:
+                a, b = self.position_at(sent), self.position_at(gammas[j])
+                x, y = x + b[0] - a[0], y + b[1] - a[1]
+            nearest = min(nearest, math.hypot(x - own[0], y - own[1]))
+        return nearest

@@ -14,7 +14,7 @@ import numpy as np
 from encircle.errors import MessageError
 
 _HEADER = struct.Struct("<BHd")
-_GAMMA = struct.Struct("<dBff")  # gamma, path epoch, current estimate (east, north)
+_GAMMA = struct.Struct("<dBffff")  # gamma, path epoch, current estimate, position (east, north)
 _PATH = struct.Struct("<IiHBff")  # seq, gamma_s, points, has rebase, spill drift (east, north)
 _REBASE = struct.Struct("<dd")  # old gamma, scale
 _CLOSED = struct.Struct("<IHff")  # epoch, points, spill drift (east, north)
@@ -32,17 +32,21 @@ class GammaBroadcast:
     ``epoch`` counts the path switches (rebases) the sender has made, so that a gamma of the
     search path still in flight is not taken for a gamma of the planned path. ``current`` is the
     sender's estimate of the ocean current (eq. 19; NaN if it has none): the drone's planner uses
-    the team's estimate to predict how the spill drifts."""
+    the team's estimate to predict how the spill drifts. ``position`` is where the sender's
+    navigation puts it (NaN: unknown): the separation rule of the spread formation keeps
+    vessels apart by it, not only by their gammas (a vessel still converging to its path can be
+    metres from a neighbour that is far along the path)."""
 
     sender: int
     send_time: float
     gamma: float
     epoch: int = 0
     current: tuple[float, float] = (math.nan, math.nan)  # the sender's ocean-current estimate
+    position: tuple[float, float] = (math.nan, math.nan)  # the sender's own position estimate
 
     def encode(self) -> bytes:
         head = _HEADER.pack(GAMMA_BROADCAST, self.sender, self.send_time)
-        return head + _GAMMA.pack(self.gamma, self.epoch, *self.current)
+        return head + _GAMMA.pack(self.gamma, self.epoch, *self.current, *self.position)
 
 
 @dataclass(frozen=True)
@@ -100,8 +104,8 @@ def decode(data: bytes) -> GammaBroadcast | PathUpdate | ClosedPathUpdate:
     if kind == GAMMA_BROADCAST:
         if len(body) != _GAMMA.size:
             raise MessageError("gamma broadcast: wrong length")
-        gamma, epoch, ce, cn = _GAMMA.unpack(body)
-        return GammaBroadcast(sender, send_time, gamma, epoch, (ce, cn))
+        gamma, epoch, ce, cn, pe, pn = _GAMMA.unpack(body)
+        return GammaBroadcast(sender, send_time, gamma, epoch, (ce, cn), (pe, pn))
     if kind == PATH_UPDATE:
         if len(body) < _PATH.size:
             raise MessageError("path update: wrong length")

@@ -175,6 +175,15 @@ class VehicleAgent:
             gamma = min(max(gamma, lo), hi)
         return self.tangent_norm(gamma)
 
+    def position_within(self, gamma: float) -> tuple[float, float]:
+        """The reference's point at ``gamma`` (clamped to a non-periodic curve's ends)."""
+        ref = self.reference
+        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
+        if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
+            gamma = min(max(gamma, lo), hi)
+        p = ref.position(gamma)
+        return float(p[0]), float(p[1])
+
     def set_reference(
         self,
         reference: Path,
@@ -210,11 +219,17 @@ class VehicleAgent:
 
     def _on_gamma(self, msg: GammaBroadcast, sender: str, ctx: TickContext) -> None:
         if self.coordinator is not None:
-            self.receive_gamma(sender, msg.gamma, msg.epoch, msg.send_time, ctx.t)
+            self.receive_gamma(sender, msg.gamma, msg.epoch, msg.send_time, ctx.t, msg.position)
         self.report_current(sender, msg.current)
 
     def receive_gamma(
-        self, sender: str, gamma: float, epoch: int, send_time: float, t: float
+        self,
+        sender: str,
+        gamma: float,
+        epoch: int,
+        send_time: float,
+        t: float,
+        position: tuple[float, float] | None = None,
     ) -> None:
         """A neighbour's broadcast, mapped onto this vehicle's current path if it was sent
         before a path switch this vehicle has already made (one sent after a switch this
@@ -227,7 +242,7 @@ class VehicleAgent:
         for old, new, scale in self.rebases[epoch:]:
             gamma = new + (gamma - old) * scale
         assert self.coordinator is not None
-        self.coordinator.on_message(sender, gamma, send_time, t)
+        self.coordinator.on_message(sender, gamma, send_time, t, position)
 
     def observe_drift(self, drift: tuple[float, float]) -> None:
         """The spill's drift as the drone estimates it (comes with its path updates)."""
@@ -257,10 +272,14 @@ class VehicleAgent:
         broadcast of gamma when the trigger fires."""
         assert self.coordinator is not None
         t = ctx.t
-        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot)
+        # a vessel's position for the others' separation rule (the drone flies above them)
+        position = self.estimated_xy() if self.kind == "asv" else (math.nan, math.nan)
+        out = self.coordinator.step(t, self.gamma_at(t), self.law.gamma_dot, position)
         self.v_coord, self.v_coord_dot = out.v_coord, out.v_coord_dot
         if out.broadcast:
-            msg = GammaBroadcast(self.agent_id, t, out.gamma, self.epoch, self.current_estimate())
+            msg = GammaBroadcast(
+                self.agent_id, t, out.gamma, self.epoch, self.current_estimate(), position
+            )
             ctx.network.broadcast(self.name, msg.encode(), t)
             self.broadcast_times.append(t)
 

@@ -126,6 +126,7 @@ class Simulation:
                 gamma0=agent.spec.initial.gamma,
                 continuous=coord.mode == "continuous",
                 reference_norm=agent.tangent_norm_within,
+                position_at=agent.position_within,
             )
         self.coord_period = period(scenario.simulation.physics_hz, coord.trigger_rate_hz)
 
