@@ -29,9 +29,10 @@ becomes ``e = sum_j a_ij wrap((gamma_i - delta_i) - (gamma_hat_j - delta_j))`` (
 ``(-n/2, n/2]``). The slots follow the vehicles' cyclic order (which the separation rule keeps:
 nobody overtakes): the first present vehicle of ``order`` has ``delta = 0``, the k-th behind
 it ``-k n / N`` for the ``N`` present (a neighbour silent for the timeout is left out, so the
-rest re-spread over ``N - 1``). Safety: a vehicle closer than twice ``min_separation_m`` of
-path behind the next one ahead slows down, to a stop at ``min_separation_m`` (the one behind
-yields); the coordination never drives a vehicle backwards.
+rest re-spread over ``N - 1``). Safety: with ``d = min_separation_m`` and ``m = margin_m``, a
+vehicle closer than ``m + 2 d`` behind the next one ahead slows down, to a stop at ``m + d``
+(the one behind yields), measured both along the path and by the position the one ahead
+reported; the coordination never drives a vehicle backwards.
 
 Pure algorithm: no clock, no network. The caller passes the time, delivers messages and sends
 what :meth:`EventTriggeredCoordinator.step` says to send.
@@ -99,6 +100,7 @@ class Perimeter:
     period: float  # [gamma]; math.inf: an open path
     min_separation_m: float = 3.0
     spacing_m: float = 15.0  # open path only: between consecutive vehicles [m]
+    margin_m: float = 0.0  # added to the separation for what the vehicles do not know [m]
 
     @property
     def closed(self) -> bool:
@@ -366,10 +368,10 @@ class EventTriggeredCoordinator:
             rank = line.index(self.name) if self.name in line else 0
             ahead = [gammas[line[rank - 1]] - gamma] if rank > 0 else []
         self.gap_ahead_m = gap = min(ahead) * s if ahead else math.inf
-        d = per.min_separation_m
+        d, stop = per.min_separation_m, per.min_separation_m + per.margin_m
         self.closest_m = near = self._nearest_ahead_m(gammas, gamma)
         gap = min(gap, near)  # by path, and by where the ones ahead say they are
-        cap = v_l * min(max((gap - d) / d, 0.0), 1.0) if gap < 2 * d else math.inf
+        cap = v_l * min(max((gap - stop) / d, 0.0), 1.0) if gap < stop + d else math.inf
         total = min(max(v_l + v_coord, 0.0), cap)  # never backwards
         if total != v_l + v_coord:
             v_coord, v_coord_dot = total - v_l, 0.0

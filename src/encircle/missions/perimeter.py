@@ -77,7 +77,19 @@ class TeamConfig(Settings):
         "paper's 5 m, convex corners were missed and waited for the next vessel",
     )
     min_separation_m: float = Field(
-        3.0, ge=0, le=100, description="vessels closer than twice this of path slow down [m]"
+        3.0,
+        ge=0,
+        le=100,
+        description="no two vessels closer than this [m]: the one behind slows from "
+        "separation_margin_m plus twice this, to a stop at the margin plus this",
+    )
+    separation_margin_m: float = Field(
+        2.0,
+        ge=0,
+        le=100,
+        description="allowance for what the vessels do not know [m]: their position errors "
+        "(GNSS biases of 0.5-1 m each in the realistic profile, so about 1.4 m between two) and "
+        "the distance a Medusa needs to stop (0.5 m/s x its 1.5 s surge response)",
     )
     close_m: float = Field(
         12.0,
@@ -149,6 +161,7 @@ class PerimeterTeam:
                 math.inf,
                 config.min_separation_m,
                 config.follow_spacing_m,
+                config.separation_margin_m,
             )
             for agent in agents:
                 if agent.coordinator is not None:
@@ -313,7 +326,13 @@ class PerimeterTeam:
             {j: w for j, w in self._graph_weights(agent).items() if j in vessels}
         )
         coordinator.set_perimeter(
-            agent.name, Perimeter(self.order, reference.period, self.config.min_separation_m)
+            agent.name,
+            Perimeter(
+                self.order,
+                reference.period,
+                self.config.min_separation_m,
+                margin_m=self.config.separation_margin_m,
+            ),
         )
         coordinator.broadcast_now()  # the others learn our new gamma at once
 
