@@ -516,3 +516,53 @@ def test_separation_by_reported_positions(own, expected_speed):
     blind = _line_pair()
     blind.on_message("a", 10.0, send_time=0.0, now=0.0)
     assert 0.5 + blind.step(0.0, 2.0, 0.5).v_coord == pytest.approx(0.5, abs=1e-6)
+
+
+def _uneven_circle(radius=30.0, n=40, squeeze=0.08):
+    """A circle fitted with gammas that run unevenly round it (|C'| varies about 2:1)."""
+    from encircle.planning.closed import fit_periodic_bspline
+
+    theta = np.linspace(0.0, 2 * math.pi, 800, endpoint=False)
+    pts = radius * np.column_stack((np.cos(theta), np.sin(theta)))
+    gamma = n * (theta / (2 * math.pi) + squeeze * np.sin(theta))
+    return PeriodicBSplinePath(fit_periodic_bspline(pts, n, 0.0, 1e-4, gamma=gamma).control_points)
+
+
+def test_arc_length_shift_makes_gamma_proportional_to_length():
+    """On the uneven circle (|C'| varies 3.0:1): gamma + shift(gamma) advances by n / P per
+    metre of arc (measured within 2e-6 of the period); the mean shift is zero; refitted at the
+    shifted gammas the curve's |C'| varies by 0.04 %."""
+    from encircle.planning.closed import arc_length_shift, fit_periodic_bspline, unevenness
+
+    path = _uneven_circle()
+    n = path.period
+    assert unevenness(path) == pytest.approx(3.02, abs=0.01)
+    shift = arc_length_shift(path)
+    g = np.linspace(0.0, n, 401)
+    xy = path.position(g)[:, :2]
+    arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    u = g + shift(g)
+    u[-1] = u[0] + n  # the seam: shift is periodic
+    np.testing.assert_allclose((u - u[0]) / n, arc / arc[-1], atol=1e-5)
+    assert abs(float(np.mean(shift(g[:-1])))) < 1e-6
+    dense = np.linspace(0.0, n, 2000, endpoint=False)
+    refit = fit_periodic_bspline(
+        path.position(dense)[:, :2], int(n), 0.0, 1e-4, gamma=np.mod(dense + shift(dense), n)
+    )
+    assert unevenness(PeriodicBSplinePath(refit.control_points)) < 1.002
+
+
+def test_gamma_shift_keeps_a_vehicle_where_it_was_on_the_curve():
+    """A vehicle with gamma g on the uneven circle that receives the same circle evenly
+    parameterised: mapped(g) is the new curve's gamma of the same point (measured within
+    8.4 mm on a 30 m circle), for unwrapped gammas laps on too."""
+    from encircle.planning.closed import gamma_shift
+
+    old = _uneven_circle()
+    even = _uneven_circle(squeeze=0.0)
+    mapped = gamma_shift(old, even)
+    n = old.period
+    for g in (0.3, 7.9, 21.4, 39.6, 3 * n + 12.2):
+        new = mapped(g)
+        assert np.hypot(*(even.position(new)[:2] - old.position(g)[:2])) < 0.01
+        assert abs(new - g) < n / 4  # unwrapped as it was

@@ -272,6 +272,14 @@ class EventTriggeredCoordinator:
         for j, (x, y, g) in self.positions.items():
             self.positions[j] = (x, y, new_gamma + (g - old_gamma) * scale)
 
+    def remap(self, mapped: Callable[[float], float]) -> None:
+        """Every estimate (and every reported position's gamma) through ``mapped``: the closed
+        path was re-parameterised; its curve is the same, its gammas moved."""
+        for est in (self.own, *self.others.values()):
+            est.value = mapped(est.value)
+        for j, (x, y, g) in self.positions.items():
+            self.positions[j] = (x, y, mapped(g))
+
     def estimate(self, name: str) -> float:
         return self.others[name].value
 

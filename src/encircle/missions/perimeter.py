@@ -34,7 +34,12 @@ from encircle.coordination.messages import ClosedPathUpdate
 from encircle.coordination.network import Network
 from encircle.geometry.paths import Circle
 from encircle.geometry.periodic import PeriodicBSplinePath
-from encircle.planning.closed import ClosedBoundary, ClosedBoundaryConfig, periodic_offset
+from encircle.planning.closed import (
+    ClosedBoundary,
+    ClosedBoundaryConfig,
+    gamma_shift,
+    periodic_offset,
+)
 from encircle.schema import Settings
 
 if TYPE_CHECKING:
@@ -306,7 +311,15 @@ class PerimeterTeam:
                     agent.coordinator.set_perimeter(agent.name, None)
             return
         if not first:
+            old = agent.reference
             agent.set_reference(reference)
+            if isinstance(old, PeriodicBSplinePath) and old.period == reference.period:
+                # the drone may have re-parameterised the curve by arc length: keep the
+                # vehicle (and its estimates of the others) where they were on it
+                mapped = gamma_shift(old, reference)
+                agent.law.gamma = mapped(float(agent.law.gamma))
+                if agent.coordinator is not None:
+                    agent.coordinator.remap(mapped)
             return
         own = agent.path_maker(reference) if agent.path_maker is not None else reference
         planar = own if isinstance(own, PeriodicBSplinePath) else reference

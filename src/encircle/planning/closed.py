@@ -100,6 +100,49 @@ def fit_periodic_bspline(
     return ClosedFit(control, np.mod(gamma, n_control), rms)
 
 
+def unevenness(path: PeriodicBSplinePath, per_segment: int = 8) -> float:
+    """The ratio of the largest to the smallest ``|C'|`` round ``path``."""
+    g = np.arange(0.0, path.period, 1.0 / per_segment)
+    d1 = path.first_derivative(g)[:, :2]
+    speed = np.hypot(*d1.T)
+    return float(speed.max() / max(float(speed.min()), 1e-9))
+
+
+def arc_length_shift(path: PeriodicBSplinePath, per_segment: int = 16):
+    """``delta(gamma)``: moved by it, a gamma of ``path`` becomes proportional to the arc
+    length (``n s(gamma) / P``), plus the constant that keeps the mean shift zero (the
+    curve's gammas stay on average where they were)."""
+    n = path.period
+    g = np.arange(0.0, n + 0.5 / per_segment, 1.0 / per_segment)
+    xy = path.position(g)[:, :2]
+    s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))))
+    delta = n * s / s[-1] - g
+    delta = delta - float(np.mean(delta[:-1]))
+
+    def shift(gamma):
+        return np.interp(np.mod(gamma, n), g, delta)
+
+    return shift
+
+
+def gamma_shift(old: PeriodicBSplinePath, new: PeriodicBSplinePath, per_segment: int = 4):
+    """For a vehicle that had ``old`` and receives ``new`` (the same period): the map of a
+    gamma of ``old`` to the gamma of ``new`` nearest its point (by projection), as a
+    function of unwrapped gamma; the identity where the projection jumps by more than a
+    quarter of the period (the curve's other side)."""
+    n = old.period
+    g = np.arange(0.0, n + 0.5 / per_segment, 1.0 / per_segment)
+    g_new, _ = new.nearest_gamma(old.position(g)[:, :2])
+    delta = np.remainder(g_new - g + n / 2, n) - n / 2
+    delta = np.where(np.abs(delta) <= n / 4, delta, 0.0)
+    delta[-1] = delta[0]
+
+    def mapped(gamma: float) -> float:
+        return float(gamma + np.interp(gamma % n, g, delta))
+
+    return mapped
+
+
 def _turning(chain: np.ndarray) -> float:
     """The total turn of a polyline's direction [rad] (steps under 1 cm skipped)."""
     steps = np.diff(chain, axis=0)
@@ -173,6 +216,9 @@ class ClosedBoundaryConfig:
     #: standard deviation [m/s]; the spreading's prior (none) [m/s]; a frame's error over
     #: samples at least ``min_revisit_age_s`` old [m]; forgetting per frame (about 200
     #: frames, half a lap of a 400-500 m spill at 1 m/s)
+    #: the fit is re-parameterised by arc length when its |C'| varies by more than this
+    #: ratio round the curve (0: never); see :func:`arc_length_shift`
+    reparameterise_ratio: float = 1.5
     prior_tau_s: float = 300.0
     drift_sigma_mps: float = 0.02
     spreading_sigma_mps: float = 0.005
@@ -327,7 +373,19 @@ class ClosedBoundary:
         fit = fit_periodic_bspline(now, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
         if not np.all(np.isfinite(fit.control_points)):
             return False
-        self.path = PeriodicBSplinePath(fit.control_points)
+        path = PeriodicBSplinePath(fit.control_points)
+        if cfg.reparameterise_ratio > 0 and unevenness(path) > cfg.reparameterise_ratio:
+            # each sample keeps the gamma it was projected at, so over laps the gammas bunch
+            # where the curve moved and |C'| ran from 0.5 to 23 m per unit after 900 s (the
+            # one-vessel team): curls of 5-10 m formed where it was small. The samples are
+            # moved to arc-length gammas (on average where they were; every vehicle maps its
+            # own gamma by projection when it receives the curve) and the curve refitted
+            self._gamma = np.mod(self._gamma + arc_length_shift(path)(self._gamma), n)
+            fit = fit_periodic_bspline(now, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
+            if not np.all(np.isfinite(fit.control_points)):
+                return False
+            path = PeriodicBSplinePath(fit.control_points)
+        self.path = path
         self.rms_m = fit.rms_m
         self.epoch += 1
         return True
