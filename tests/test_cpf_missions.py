@@ -29,7 +29,8 @@ def test_missions_converge_within_the_papers_times(name, bound, model):
     assert c["convergence_time_s"] is not None and c["convergence_time_s"] < bound
     assert c["final_error_m"] < 0.5
     assert all(v["kind"] in ("asv", "quadrotor") for v in m["vehicles"].values())
-    assert c["bytes_sent"] == 28 * c["messages_sent"]  # compact messages, counted per link
+    # compact messages (gamma, epoch, current, position: 36 bytes), counted per link
+    assert c["bytes_sent"] == 36 * c["messages_sent"]
 
 
 @pytest.mark.parametrize("name", ["paper-lawnmower-2asv", "paper-lawnmower-quad-2asv"])
