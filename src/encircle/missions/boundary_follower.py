@@ -228,12 +228,11 @@ class BoundaryFollower:
             return refused
         d = np.hypot(*(ahead - p).T)
         target = ahead[int(np.argmin(d))]
-        distance = float(d.min())
-        if distance < self.planner.acquisition_limit_m():
+        distance, limit = float(d.min()), self.planner.acquisition_limit_m()
+        if distance < limit:
             return refused  # close enough: first sight is the planner's to decide
         direction = _edge_direction(edge, target, refused.inside, self.planner.spill_side)
-        far = distance > 2.0 * self.planner.acquisition_limit_m()
-        if far and self._holds_approach(path, gamma_d, target, direction):
+        if distance > 2.0 * limit and self._holds_approach(path, gamma_d, target, direction):
             return refused  # the plan flown already leads onto this edge
         if direction is None:
             guide = turn_towards(p, heading, target, cfg.reacquire_radius_m, distance)

@@ -165,23 +165,24 @@ class VehicleAgent:
         d1 = self.reference.first_derivative(gamma)
         return float(math.hypot(d1[0], d1[1]))
 
-    def tangent_norm_within(self, gamma: float) -> float:
-        """``|C'|`` of the reference, beyond a non-periodic curve's ends (a part already
-        dropped from this copy, or not yet planned) the end's value rather than the end
-        polynomial's growth (265 m per unit two units before a trimmed copy's start)."""
+    def _within(self, gamma: float) -> float:
+        """``gamma`` clamped to a non-periodic reference's ends (a part already dropped from
+        this copy, or not yet planned)."""
         ref = self.reference
         lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
         if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
             gamma = min(max(gamma, lo), hi)
-        return self.tangent_norm(gamma)
+        return gamma
+
+    def tangent_norm_within(self, gamma: float) -> float:
+        """``|C'|`` of the reference, beyond a non-periodic curve's ends the end's value rather
+        than the end polynomial's growth (265 m per unit two units before a trimmed copy's
+        start)."""
+        return self.tangent_norm(self._within(gamma))
 
     def position_within(self, gamma: float) -> tuple[float, float]:
         """The reference's point at ``gamma`` (clamped to a non-periodic curve's ends)."""
-        ref = self.reference
-        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
-        if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
-            gamma = min(max(gamma, lo), hi)
-        p = ref.position(gamma)
+        p = self.reference.position(self._within(gamma))
         return float(p[0]), float(p[1])
 
     def set_reference(
