@@ -109,25 +109,44 @@ def test_a_lap_closes_where_it_comes_back_and_frames_refine_it():
     assert abs(moved[0] - 32.0) < 0.2 and abs(moved[1] - 30.0) < 0.05
 
 
-def _circling(seed: int, drift, bias, spreading: float = 0.0, laps: float = 2.5):
+def _circling(
+    seed: int,
+    drift,
+    bias,
+    spreading: float = 0.0,
+    laps: float = 2.5,
+    view=(-0.3, 0.3),
+    heading_bias_deg: float = 0.0,
+    map_range_m: float | None = None,
+    n_points: int = 40,
+):
     """A drone circling a 40 m circle at 1 m/s that drifts at ``drift`` and grows at
     ``spreading`` [m/s]; the drone's own drift estimate is off by ``bias`` and wanders
-    (0.005 m/s per frame); each frame sees +-12 m of edge round it with a 0.5 m pose error
-    and 0.3 m of noise per point. Returns the boundary and the end time."""
+    (0.005 m/s per frame); each frame sees the edge from ``view`` [rad] round it (+-12 m by
+    default, ``n_points`` of it), turned about the drone by ``heading_bias_deg``, with a
+    0.5 m pose error and 0.3 m of noise per point. Returns the boundary and the end time."""
     rng = np.random.default_rng(seed)
-    boundary = ClosedBoundary()
+    config = ClosedBoundaryConfig()
+    if map_range_m is not None:
+        config = ClosedBoundaryConfig(map_range_m=map_range_m)
+    boundary = ClosedBoundary(config)
     v = np.asarray(drift, dtype=float)
+    c, s = math.cos(math.radians(heading_bias_deg)), math.sin(math.radians(heading_bias_deg))
+    turn = np.array([[c, -s], [s, c]])
     t = 0.0
     while t < laps * 2 * math.pi * 40.0:
         t += 1.0
         centre, radius, th = v * t, 40.0 + spreading * t, t / 40.0
+        drone = centre + radius * np.array([math.cos(th), math.sin(th)])
         boundary.carry(v + np.asarray(bias) + rng.normal(0.0, 0.005, 2), 1.0)
         if not boundary.closed:
-            boundary.trace(centre + radius * np.array([math.cos(th), math.sin(th)]), t)
+            boundary.trace(drone, t)
             continue
-        a = th + np.linspace(-0.3, 0.3, 40)
+        a = th + np.linspace(view[0], view[1], n_points)
         edge = centre + radius * np.column_stack((np.cos(a), np.sin(a)))
-        boundary.update(edge + rng.normal(0.0, 0.5, 2) + rng.normal(0.0, 0.3, (40, 2)), t)
+        edge = drone + (edge - drone) @ turn.T
+        pose_error = rng.normal(0.0, 0.5, 2)
+        boundary.update(edge + pose_error + rng.normal(0.0, 0.3, (n_points, 2)), t, drone + pose_error)
     return boundary, t
 
 
@@ -153,6 +172,21 @@ def test_revisits_tell_spreading_from_drift():
         boundary, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), spreading=0.01)
         assert abs(boundary.spreading_mps + 0.01) < 0.0015
         assert np.hypot(*(boundary.velocity - (0.02, 0.0))) < 0.0015
+
+
+def test_a_heading_bias_is_not_read_as_spreading():
+    """A forward camera (the edge from 10 m behind to 60 m ahead) whose points are turned
+    about the drone by a 1.5 deg heading bias: a stretch first seen far ahead sits off where
+    it was last seen, near the drone, and the two differ by the bias times the ranges. With
+    every point used that reads as spreading of 0.0060-0.0065 m/s (seeds 0-2, truth 0); with
+    the points within ``map_range_m`` (15 m) of the camera, 0.0018-0.0022."""
+    for seed in range(3):
+        kw = {"view": (-0.25, 1.5), "heading_bias_deg": 1.5, "n_points": 400}
+        near, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), **kw)
+        assert abs(near.spreading_mps) < 0.003
+        assert np.hypot(*(near.velocity - (0.02, 0.0))) < 0.0015
+        every, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), map_range_m=0.0, **kw)
+        assert every.spreading_mps > 0.005
 
 
 def test_two_sides_of_a_narrow_neck_do_not_close_the_lap():

@@ -264,7 +264,7 @@ class EncirclingMission:
                 if team.closed:
                     self.path_version += 1
                     self.perimeter_at_switch_m = float(self.ring.length)
-        elif outcome.kind == "boundary" and team.refine(outcome.result.points, t, ctx.network):
+        elif outcome.kind == "boundary" and team.refine(outcome.result.points, t, ctx.network, outcome.result.viewpoint):
             self.path_version += 1
 
     def _note(

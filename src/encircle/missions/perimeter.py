@@ -251,9 +251,12 @@ class PerimeterTeam:
     def closed(self) -> bool:
         return self.boundary.closed
 
-    def refine(self, points: np.ndarray, t: float, network: Network) -> bool:
-        """A frame's boundary points after closing: refit, share."""
-        if not self.boundary.update(points, t):
+    def refine(
+        self, points: np.ndarray, t: float, network: Network, viewpoint: Any = None
+    ) -> bool:
+        """A frame's boundary points after closing (and where the camera saw them from):
+        refit, share."""
+        if not self.boundary.update(points, t, viewpoint):
             return False
         self.refits += 1
         self._publish(t, network)

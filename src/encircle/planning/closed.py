@@ -206,6 +206,12 @@ class ClosedBoundaryConfig:
     #: sits off it (its median distance, up to three times this): a stretch the map has wrong
     #: must still be corrected by what the camera sees there
     max_jump_m: float = 8.0
+    #: only a frame's points within this distance of the camera's ground point are used [m]
+    #: (0: all). A heading bias turns the projected points about the drone (1.5 deg is 2 m at
+    #: 80 m) and a frame first sees a stretch far ahead, so lap-old samples re-seen at the far
+    #: edge of the view read as the edge having moved out by the bias: 0.004-0.009 m/s of
+    #: spreading where there was none, the map 2-4 m out after 1500 s
+    map_range_m: float = 15.0
     min_points: int = 10
     #: a frame's points further apart than this in gamma (segments) leave what is stored
     #: between them: a frame that sees two stretches of the edge (a crease's two sides, a
@@ -335,8 +341,9 @@ class ClosedBoundary:
         tangent = d1 / np.maximum(np.hypot(*d1.T), 1e-9)[:, None]
         return np.column_stack((-tangent[:, 1], tangent[:, 0]))
 
-    def update(self, points, t: float = 0.0) -> bool:
-        """After closing: a frame's boundary points (world, on the sea, drift-predicted to now)
+    def update(self, points, t: float = 0.0, viewpoint=None) -> bool:
+        """After closing: a frame's boundary points (world, on the sea, at time ``t``; those
+        within ``map_range_m`` of ``viewpoint``, the camera's ground point, when given)
         replace the stored ones over the stretches of gamma they cover (a gap of more than
         ``max_gap`` between them keeps what is stored there: a frame that saw both sides of
         a corner once erased the corner, and the refit cut across it); the spline is refitted
@@ -346,6 +353,10 @@ class ClosedBoundary:
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         cfg = self.config
+        if viewpoint is not None and cfg.map_range_m > 0:
+            centre = np.asarray(viewpoint, dtype=float).reshape(-1)[:2]
+            if np.all(np.isfinite(centre)):
+                pts = pts[np.hypot(*(pts - centre).T) <= cfg.map_range_m]
         if len(pts) < cfg.min_points:
             return False
         gamma, dist = self.path.nearest_gamma(pts)

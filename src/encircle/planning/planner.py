@@ -157,6 +157,9 @@ class PlanResult:
     seen_span: tuple[float, float] = (math.nan, math.nan)
     #: a point inside the spill (the detected region's centroid on the sea), when known
     inside: np.ndarray | None = None
+    #: where the camera was (its estimated ground point, east-north) when the frame's points
+    #: were projected; None for points given directly
+    viewpoint: np.ndarray | None = None
 
     @property
     def updated(self) -> bool:
@@ -235,6 +238,7 @@ class BoundaryPlanner:
             check_consistency=detection.regions > 1,
         )
         result.inside = inside
+        result.viewpoint = np.array(pose.position[:2], dtype=float)
         return result
 
     def _jump_from_last_plan(self, chain: np.ndarray, gamma_s: int) -> float:
