@@ -264,8 +264,10 @@ class EncirclingMission:
                 if team.closed:
                     self.path_version += 1
                     self.perimeter_at_switch_m = float(self.ring.length)
-        elif outcome.kind == "boundary" and team.refine(outcome.result.points, t, ctx.network, outcome.result.viewpoint):
-            self.path_version += 1
+        elif outcome.kind == "boundary":
+            result = outcome.result
+            if team.refine(result.points, t, ctx.network, result.viewpoint):
+                self.path_version += 1
 
     def _note(
         self, outcome: PlanOutcome, image: np.ndarray | None, render_ms: float, t: float

@@ -251,9 +251,7 @@ class PerimeterTeam:
     def closed(self) -> bool:
         return self.boundary.closed
 
-    def refine(
-        self, points: np.ndarray, t: float, network: Network, viewpoint: Any = None
-    ) -> bool:
+    def refine(self, points: np.ndarray, t: float, network: Network, viewpoint: Any = None) -> bool:
         """A frame's boundary points after closing (and where the camera saw them from):
         refit, share."""
         if not self.boundary.update(points, t, viewpoint):

@@ -25,6 +25,7 @@ spline becomes a periodic cubic B-spline, kept up to date from new frames.
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -258,6 +259,8 @@ class ClosedBoundary:
     spreading_mps: float = 0.0
     revisits: int = 0  # frames that measured the drift (over samples seen long before)
     _prior: np.ndarray = field(default_factory=lambda: np.full(2, np.nan))
+    _prior_samples: deque = field(default_factory=deque)  # (time, drift) over prior_tau_s
+    _clock: float = 0.0  # time carried so far [s]
     _info: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
     _vec: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
@@ -267,17 +270,21 @@ class ClosedBoundary:
 
     def carry(self, drift, dt: float) -> None:
         """The drone's estimate of the spill's drift over one step of ``dt`` seconds: the
-        lap being traced moves with it, and its time average is the prior of the closed
-        boundary's drift."""
+        lap being traced moves with it, and its median over the last ``prior_tau_s`` is the
+        prior of the closed boundary's drift. A median, not a mean: the drone's first
+        estimates, with a frame or two behind them, can be absurd (encircle-team seed 9:
+        (-216, -429) m/s at 6 s), and a mean carried that for minutes (the prior still
+        (-0.04, -0.17) at 578 s, against 0.05 east)."""
         v = np.asarray(drift, dtype=float)[:2]
         if not np.all(np.isfinite(v)) or dt <= 0:
             return
         self._trace = [p + v * dt for p in self._trace]
-        if not np.all(np.isfinite(self._prior)):
-            self._prior = v.copy()
-        else:
-            k = min(dt / self.config.prior_tau_s, 1.0)
-            self._prior = self._prior + k * (v - self._prior)
+        self._clock += dt
+        samples = self._prior_samples
+        samples.append((self._clock, v.copy()))
+        while samples and samples[0][0] < self._clock - self.config.prior_tau_s:
+            samples.popleft()
+        self._prior = np.median(np.array([x for _, x in samples]), axis=0)
         if self.revisits == 0:
             self.velocity = self._prior.copy()
             self._solve()
@@ -354,9 +361,9 @@ class ClosedBoundary:
         pts = pts[np.all(np.isfinite(pts), axis=1)]
         cfg = self.config
         if viewpoint is not None and cfg.map_range_m > 0:
-            centre = np.asarray(viewpoint, dtype=float).reshape(-1)[:2]
-            if np.all(np.isfinite(centre)):
-                pts = pts[np.hypot(*(pts - centre).T) <= cfg.map_range_m]
+            camera = np.asarray(viewpoint, dtype=float).reshape(-1)[:2]
+            if np.all(np.isfinite(camera)):
+                pts = pts[np.hypot(*(pts - camera).T) <= cfg.map_range_m]
         if len(pts) < cfg.min_points:
             return False
         gamma, dist = self.path.nearest_gamma(pts)
@@ -431,18 +438,33 @@ class ClosedBoundary:
         normal = self._normals(gamma)
         rate = np.einsum("ij,ij->i", pts - xy, normal) / age  # [m/s] along the normal
         rows = np.column_stack((normal, np.ones(len(pts))))
-        weight = (float(np.mean(age)) / cfg.frame_error_m) ** 2 / len(pts)
+        # an innovation gate: a point whose displacement the estimate so far cannot explain
+        # (three sigmas of the frame's error and of the estimate's own uncertainty over the
+        # age) compares unrelated things, e.g. a stretch of the lap traced off the edge: one
+        # such frame, with more weight than the prior, once set the drift to 0.18 m/s
+        # (encircle-team seed 9) and the map walked 25 m off
+        theta = np.append(self.velocity, self.spreading_mps)
+        cov = np.linalg.inv(self._info + self._prior_information())
+        spread = cfg.frame_error_m**2 + age**2 * np.einsum("ij,jk,ik->i", rows, cov, rows)
+        fits = np.abs((rate - rows @ theta) * age) <= 3.0 * np.sqrt(spread)
+        if fits.sum() < 3:
+            return
+        rate, rows, age = rate[fits], rows[fits], age[fits]
+        weight = (float(np.mean(age)) / cfg.frame_error_m) ** 2 / len(rate)
         self._info = cfg.forget * self._info + weight * rows.T @ rows
         self._vec = cfg.forget * self._vec + weight * rows.T @ rate
         self.revisits += 1
         self._solve()
 
-    def _solve(self) -> None:
+    def _prior_information(self) -> np.ndarray:
         cfg = self.config
+        return np.diag([cfg.drift_sigma_mps**-2] * 2 + [cfg.spreading_sigma_mps**-2])
+
+    def _solve(self) -> None:
         prior = np.zeros(3)
         if np.all(np.isfinite(self._prior)):
             prior[:2] = self._prior
-        p = np.diag([cfg.drift_sigma_mps**-2] * 2 + [cfg.spreading_sigma_mps**-2])
+        p = self._prior_information()
         solution = np.linalg.solve(self._info + p, self._vec + p @ prior)
         self.velocity, self.spreading_mps = solution[:2], float(solution[2])
 
