@@ -154,7 +154,7 @@ def _circling(
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_revisits_measure_the_drift_the_drone_has_wrong(seed):
     """The drone's drift estimate is off by (0.015, -0.012) m/s (8 m over a lap of 250 s):
-    the revisits find the true (0.03, -0.02) to 0.0013 m/s (measured 0.0003-0.0010 off over
+    the revisits find the true (0.03, -0.02) to 0.0013 m/s (measured 0.0002-0.0009 off over
     seeds 0-2) and the map stays within 1.5 m of the circle (measured 0.84-1.44 m). Carried
     with the drone's estimate instead (no revisit counted), it was 11.3-12.1 m off."""
     boundary, t = _circling(seed, (0.03, -0.02), (0.015, -0.012))
@@ -202,26 +202,33 @@ def test_a_revisit_against_unrelated_samples_is_not_used():
 
 def test_revisits_tell_spreading_from_drift():
     """A circle drifting east at 0.02 m/s and growing at 0.01 m/s (the left normal of an
-    anticlockwise lap points in: -0.01): measured -0.0093 to -0.0096 over seeds 0-2."""
+    anticlockwise lap points in: -0.01). The spreading is measured frame against frame only
+    (the traced lap's revisits measure the drift alone), so from the second lap after closing:
+    after three laps -0.0083 to -0.0092 over seeds 0-2, the drift within 0.0017-0.0024 m/s,
+    the map within 0.7-1.1 m of the circle."""
     for seed in range(3):
-        boundary, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), spreading=0.01)
-        assert abs(boundary.spreading_mps + 0.01) < 0.0015
-        assert np.hypot(*(boundary.velocity - (0.02, 0.0))) < 0.0015
+        boundary, t = _circling(seed, (0.02, 0.0), (0.0, 0.0), spreading=0.01, laps=3.0)
+        assert abs(boundary.spreading_mps + 0.01) < 0.0022
+        assert np.hypot(*(boundary.velocity - (0.02, 0.0))) < 0.003
+        path = boundary.path
+        assert path is not None
+        r = np.hypot(*(path.position(np.linspace(0, path.period, 400)) - (0.02 * t, 0.0)).T)
+        assert np.max(np.abs(r - 40.0 - 0.01 * t)) < 1.4
 
 
 def test_a_heading_bias_is_not_read_as_spreading():
     """A forward camera (the edge from 10 m behind to 60 m ahead) whose points are turned
     about the drone by a 1.5 deg heading bias: a stretch first seen far ahead sits off where
     it was last seen, near the drone, and the two differ by the bias times the ranges. With
-    every point used that reads as spreading of 0.0060-0.0065 m/s (seeds 0-2, truth 0); with
-    the points within ``map_range_m`` (15 m) of the camera, 0.0018-0.0022."""
+    every point used that reads as spreading of 0.0064-0.0071 m/s (seeds 0-2, truth 0); with
+    the points within ``map_range_m`` (15 m) of the camera, 0.0021-0.0024."""
     for seed in range(3):
         kw = {"view": (-0.25, 1.5), "heading_bias_deg": 1.5, "n_points": 400}
         near, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), **kw)
         assert abs(near.spreading_mps) < 0.003
         assert np.hypot(*(near.velocity - (0.02, 0.0))) < 0.0015
         every, _ = _circling(seed, (0.02, 0.0), (0.0, 0.0), map_range_m=0.0, **kw)
-        assert every.spreading_mps > 0.005
+        assert every.spreading_mps > 0.0055
 
 
 def test_two_sides_of_a_narrow_neck_do_not_close_the_lap():

@@ -252,6 +252,9 @@ class ClosedBoundary:
     #: refit with the drift estimate, so that a better estimate moves the whole map)
     _xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     _seen: np.ndarray = field(default_factory=lambda: np.zeros(0))  # when each was seen [s]
+    #: 1 where a sample is of the lap traced before closing (the drone's planned path), not
+    #: a frame's point
+    _traced: np.ndarray = field(default_factory=lambda: np.zeros(0))
     #: the boundary's drift [m/s] and uniform outward speed (spreading, along the curve's
     #: left normal) [m/s], estimated from the revisits; before any, the drift follows the
     #: drone's own estimate (its time average, the prior)
@@ -328,6 +331,7 @@ class ClosedBoundary:
         self.path = PeriodicBSplinePath(fit.control_points)
         self._gamma, self._xy = fit.gamma, np.array(self._raw[start:])
         self._seen = np.array(self._trace_t[start:])
+        self._traced = np.ones(len(self._seen))
         self._bin()
         self.rms_m = fit.rms_m
         self.epoch = 1
@@ -386,6 +390,7 @@ class ClosedBoundary:
         self._gamma = np.concatenate((self._gamma[keep], gamma))
         self._xy = np.vstack((self._xy[keep], pts))
         self._seen = np.concatenate((self._seen[keep], np.full(len(pts), float(t))))
+        self._traced = np.concatenate((self._traced[keep], np.zeros(len(pts))))
         self._bin()
         now = self.stored_at(t)
         fit = fit_periodic_bspline(now, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
@@ -408,17 +413,17 @@ class ClosedBoundary:
         self.epoch += 1
         return True
 
-    def _stored_bins(self, gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _stored_bins(self, gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The stored sample in the bin of each gamma: where and when it was seen (NaN where
-        none is stored)."""
+        none is stored), and whether it is of the traced lap."""
         assert self.path is not None
         n = int(self.path.period)
         nb = n * self.config.bins_per_segment
-        seen, xy = np.full(nb, np.nan), np.full((nb, 2), np.nan)
+        seen, xy, traced = np.full(nb, np.nan), np.full((nb, 2), np.nan), np.zeros(nb)
         b = np.minimum((self._gamma / n * nb).astype(int), nb - 1)
-        seen[b], xy[b] = self._seen, self._xy
+        seen[b], xy[b], traced[b] = self._seen, self._xy, self._traced
         k = np.minimum((np.mod(gamma, n) / n * nb).astype(int), nb - 1)
-        return xy[k], seen[k]
+        return xy[k], seen[k], traced[k] > 0.5
 
     def _observe_drift(self, pts: np.ndarray, gamma: np.ndarray, t: float) -> None:
         """What a frame finds where the edge was seen long ago: each point's displacement
@@ -429,15 +434,19 @@ class ClosedBoundary:
         the drift to the drone's own estimate and the spreading to none. Over a lap the
         normals turn round, so both components and the spreading are told apart."""
         cfg = self.config
-        xy, seen = self._stored_bins(gamma)
+        xy, seen, traced = self._stored_bins(gamma)
         age = t - seen
         old = np.isfinite(age) & (age >= cfg.min_revisit_age_s)
         if old.sum() < 3:  # a frame sees about 1 m of edge it has not seen for a lap
             return
-        pts, gamma, age, xy = pts[old], gamma[old], age[old], xy[old]
+        pts, gamma, age, xy, traced = pts[old], gamma[old], age[old], xy[old], traced[old]
         normal = self._normals(gamma)
         rate = np.einsum("ij,ij->i", pts - xy, normal) / age  # [m/s] along the normal
-        rows = np.column_stack((normal, np.ones(len(pts))))
+        # against the traced lap (the drone's planned path, fitted from points far ahead: a
+        # heading bias puts it off the edge seen near) only the drift is measured: its offset
+        # is the same at every age and would read as spreading (+0.004 m/s on encircle-team
+        # seed 0 over the first lap after closing); over a lap its normals cancel in the drift
+        rows = np.column_stack((normal, (~traced).astype(float)))
         # an innovation gate: a point whose displacement the estimate so far cannot explain
         # (three sigmas of the frame's error and of the estimate's own uncertainty over the
         # age) compares unrelated things, e.g. a stretch of the lap traced off the edge: one
@@ -480,6 +489,7 @@ class ClosedBoundary:
         # average gamma on the circle within a bin is the plain mean (a bin is tiny)
         g = np.bincount(b, weights=self._gamma, minlength=nb)[used] / c
         seen = np.bincount(b, weights=self._seen, minlength=nb)[used] / c
+        self._traced = np.bincount(b, weights=self._traced, minlength=nb)[used] / c
         x = np.bincount(b, weights=self._xy[:, 0], minlength=nb)[used] / c
         y = np.bincount(b, weights=self._xy[:, 1], minlength=nb)[used] / c
         self._gamma, self._xy, self._seen = g, np.column_stack((x, y)), seen
