@@ -231,6 +231,25 @@ def test_a_heading_bias_is_not_read_as_spreading():
         assert every.spreading_mps > 0.0055
 
 
+def test_a_curve_that_crosses_itself_is_found():
+    """The refit guard (a closed map with a curl traps a vessel on the loop): an ellipse's
+    control polygon is simple; a figure of eight's, and a circle with a loop added, cross."""
+    from encircle.planning.closed import _simple
+
+    th = np.linspace(0.0, 2 * math.pi, 40, endpoint=False)
+    ellipse = np.column_stack((70 * np.cos(th), 60 * np.sin(th)))
+    eight = np.column_stack((40 * np.sin(th), 40 * np.sin(th) * np.cos(th)))
+    # a loop of 15 m radius outside the ellipse at its 10th point, turning against the lap
+    p = ellipse[10]
+    out = p / np.hypot(*p)
+    a0 = math.atan2(-out[1], -out[0])
+    loop = [p + 15 * out + 15 * np.array([math.cos(a0 - a), math.sin(a0 - a)]) for a in th[4::4]]
+    looped = np.vstack((ellipse[:11], loop, ellipse[11:]))
+    assert _simple(PeriodicBSplinePath(ellipse))
+    assert not _simple(PeriodicBSplinePath(eight))
+    assert not _simple(PeriodicBSplinePath(looped))
+
+
 def test_two_sides_of_a_narrow_neck_do_not_close_the_lap():
     """A hairpin: 100 m east, a half turn of 5 m radius, back west 10 m from the first leg
     (within close_m, 60 m on): it has turned by pi, not a loop; it closes only when the

@@ -29,6 +29,7 @@ from collections import deque
 from dataclasses import dataclass, field
 
 import numpy as np
+import shapely
 from scipy.linalg import LinAlgError, cho_factor, cho_solve
 from scipy.spatial import cKDTree
 
@@ -142,6 +143,12 @@ def gamma_shift(old: PeriodicBSplinePath, new: PeriodicBSplinePath, per_segment:
         return float(gamma + np.interp(gamma % n, g, delta))
 
     return mapped
+
+
+def _simple(path: PeriodicBSplinePath, per_segment: int = 8) -> bool:
+    """Whether the closed curve does not cross itself."""
+    g = np.linspace(0.0, path.period, int(path.period) * per_segment, endpoint=False)
+    return bool(shapely.LinearRing(path.position(g)[:, :2]).is_simple)
 
 
 def _turning(chain: np.ndarray) -> float:
@@ -387,6 +394,7 @@ class ClosedBoundary:
         old = np.remainder(self._gamma - centre + n / 2, n) - n / 2
         keep = ~_covered(old, np.sort(rel), cfg.max_gap)
         self._observe_drift(pts, gamma, t)
+        stored = (self._gamma, self._xy, self._seen, self._traced)
         self._gamma = np.concatenate((self._gamma[keep], gamma))
         self._xy = np.vstack((self._xy[keep], pts))
         self._seen = np.concatenate((self._seen[keep], np.full(len(pts), float(t))))
@@ -408,6 +416,13 @@ class ClosedBoundary:
             if not np.all(np.isfinite(fit.control_points)):
                 return False
             path = PeriodicBSplinePath(fit.control_points)
+        if not _simple(path):
+            # a refit that crosses itself (a curl where the frame's gammas fold back on the
+            # stored ones) traps a vessel: its target runs round the loop while it stays,
+            # and the one behind, which carries its reported position with its gamma, ran
+            # into it (deploy follow, seed 0: 0.04 m). The frame is not taken
+            self._gamma, self._xy, self._seen, self._traced = stored
+            return False
         self.path = path
         self.rms_m = fit.rms_m
         self.epoch += 1
