@@ -10,7 +10,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	@echo "== creating $(VENV) and installing encircle (pip install -e '.[dev]'): numpy, scipy,"
 	@echo "   OpenCV, shapely, pydantic, typer, rich, matplotlib, foxglove-sdk, mcap, and the dev"
-	@echo "   tools pytest, hypothesis, ruff, mypy, dask, ray; two minutes on a fresh machine"
+	@echo "   tools pytest, pytest-xdist, hypothesis, ruff, mypy, dask, ray; two minutes on a fresh machine"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[dev]"
@@ -30,8 +30,9 @@ format: $(STAMP)
 	$(BIN)/ruff format src tests examples scripts
 	$(BIN)/ruff check --fix src tests examples scripts
 
+# the tests on every core (pytest-xdist): 11 min against 15 on two cores (session 9)
 test: lint
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto --dist worksteal
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .hypothesis

@@ -213,3 +213,27 @@ def test_a_footprint_bowed_past_the_border_by_the_lens_does_not_crash_the_geomet
     far = detection.pixels[gap > 2.0]
     h = camera.intrinsics.height_px
     assert len(far) < 0.15 * len(gap) and np.all(far[:, 1] >= h - 3)
+
+
+def test_the_lens_tables_are_shared_by_equal_lenses_only():
+    """The remap tables are computed once per lens (they took 0.25 s of every mission's
+    build): equal cameras share them, another lens gets its own, and they are read only.
+    Each image pixel's entry is the pinhole pixel that OpenCV's forward model
+    (cv2.projectPoints through the lens) takes back to that image pixel."""
+    from encircle.perception.rendering import LensMap
+
+    first, again = LensMap(Camera(distortion=LENS)), LensMap(Camera(distortion=LENS))
+    assert again.map_x is first.map_x and again.map_y is first.map_y
+    other = LensMap(Camera(distortion=LENS.model_copy(update={"k1": LENS.k1 * 0.5})))
+    assert other.map_x is not first.map_x and not np.allclose(other.map_x, first.map_x)
+    assert not first.map_x.flags.writeable
+    k = Camera(distortion=LENS).intrinsics.matrix()
+    u, v = np.array([0, 320, 639, 100, 600]), np.array([0, 240, 479, 400, 20])
+    pinhole = np.column_stack(
+        (first.map_x[v, u] - first.shift[0, 2], first.map_y[v, u] - first.shift[1, 2])
+    )
+    rays = np.column_stack(
+        ((pinhole[:, 0] - k[0, 2]) / k[0, 0], (pinhole[:, 1] - k[1, 2]) / k[1, 1], np.ones(5))
+    )
+    back, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), k, LENS.coefficients())
+    assert back.reshape(-1, 2) == pytest.approx(np.column_stack((u, v)), abs=5e-5)  # 1.5e-5

@@ -91,22 +91,43 @@ class RenderConfig(Settings):
     )
 
 
+_LENS_TABLES: dict[tuple[str, str], tuple] = {}
+
+
+def _lens_tables(camera: Camera, key: tuple[str, str]):
+    """A lens's canvas size, shift and remap tables, computed once per lens (``key``: its
+    intrinsics and distortion): undistorting every pixel takes about 0.25 s, and a sweep or
+    the wiring test builds hundreds of missions with the same camera. The arrays are read
+    only, as they are shared."""
+    if key in _LENS_TABLES:
+        return _LENS_TABLES[key]
+    if len(_LENS_TABLES) >= 8:  # a sweep over lenses: keep memory bounded
+        _LENS_TABLES.pop(next(iter(_LENS_TABLES)))
+    w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
+    u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+    pinhole = camera.undistort(np.column_stack((u.ravel(), v.ravel())))
+    lo = np.floor(pinhole.min(axis=0)) - 1.0
+    hi = np.ceil(pinhole.max(axis=0)) + 1.0
+    size = (int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1)  # canvas (width, height)
+    #: canvas pixel = pinhole pixel + offset, as a homography applied after H
+    shift = np.array([[1.0, 0.0, -lo[0]], [0.0, 1.0, -lo[1]], [0.0, 0.0, 1.0]])
+    map_x = (pinhole[:, 0] - lo[0]).reshape(h, w).astype(np.float32)
+    map_y = (pinhole[:, 1] - lo[1]).reshape(h, w).astype(np.float32)
+    for array in (shift, map_x, map_y):
+        array.flags.writeable = False
+    _LENS_TABLES[key] = size, shift, map_x, map_y
+    return _LENS_TABLES[key]
+
+
 class LensMap:
     """Rendering through a distorted lens: the scene is drawn as a pinhole image on a canvas
     large enough for every image pixel's ray (a barrel lens sees wider than its pinhole), then
     each image pixel takes the canvas pixel its ray goes through (computed once per camera)."""
 
     def __init__(self, camera: Camera) -> None:
-        w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
-        u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
-        pinhole = camera.undistort(np.column_stack((u.ravel(), v.ravel())))
-        lo = np.floor(pinhole.min(axis=0)) - 1.0
-        hi = np.ceil(pinhole.max(axis=0)) + 1.0
-        self.size = (int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1)  # canvas (width, height)
-        #: canvas pixel = pinhole pixel + offset, as a homography applied after H
-        self.shift = np.array([[1.0, 0.0, -lo[0]], [0.0, 1.0, -lo[1]], [0.0, 0.0, 1.0]])
-        self.map_x = (pinhole[:, 0] - lo[0]).reshape(h, w).astype(np.float32)
-        self.map_y = (pinhole[:, 1] - lo[1]).reshape(h, w).astype(np.float32)
+        assert camera.distortion is not None
+        key = (camera.intrinsics.model_dump_json(), camera.distortion.model_dump_json())
+        self.size, self.shift, self.map_x, self.map_y = _lens_tables(camera, key)
 
     def image(self, canvas: np.ndarray) -> np.ndarray:
         """The image the lens makes of a pinhole canvas, resampled bilinearly (a lens blurs;
