@@ -250,6 +250,46 @@ def test_a_curve_that_crosses_itself_is_found():
     assert not _simple(PeriodicBSplinePath(looped))
 
 
+def test_a_loop_of_stale_samples_is_untangled_from_the_fresher_ones():
+    """encircle-team seed 7: two samples of the lap's first plans, 6 m outside the edge and
+    behind where their gamma says, sat between fresh samples 3 units of gamma apart; the
+    refit looped out to them, no frame's points projected onto the loop to replace them, and
+    every frame was refused for 300 s. Here, on a 30 m circle: the plain refit of such a
+    map crosses itself; a frame on the far side is taken, the stale pair let go of and the
+    curve is back on the circle (measured 0.59 m at most, where the gap was)."""
+    from encircle.planning.closed import _simple, fit_periodic_bspline
+
+    boundary = ClosedBoundary()
+    th = np.arange(0.0, 2.1 * math.pi, 0.5 / 30.0)
+    for i, p in enumerate(zip(30 * np.cos(th), 30 * np.sin(th), strict=True)):
+        if boundary.trace(p, float(i)):
+            break
+    assert boundary.path is not None
+    n = boundary.path.period
+    g = np.arange(0.0, n, 1.0 / 6) + 1.0 / 12
+    g = g[(g <= 10.0) | (g >= 13.0)]  # fresh samples either side of a gap
+    stale = 2 * math.pi / n * np.array([5.9, 6.1])  # where gamma 6 is, 6 m outside
+    boundary._gamma = np.concatenate((g, [11.4, 11.6]))
+    boundary._xy = np.vstack(
+        (
+            30 * np.column_stack((np.cos(2 * math.pi * g / n), np.sin(2 * math.pi * g / n))),
+            36 * np.column_stack((np.cos(stale), np.sin(stale))),
+        )
+    )
+    boundary._seen = np.concatenate((np.full(len(g), 600.0), [100.0, 100.0]))
+    boundary._traced = np.zeros(len(boundary._gamma))
+    cfg = boundary.config
+    plain = fit_periodic_bspline(
+        boundary.stored_at(601.0), int(n), cfg.lam, cfg.beta, gamma=boundary._gamma
+    )
+    assert not _simple(PeriodicBSplinePath(plain.control_points))
+    far = 2 * math.pi * 30 / n + np.linspace(-0.2, 0.2, 40)
+    assert boundary.update(30 * np.column_stack((np.cos(far), np.sin(far))), 601.0)
+    assert _simple(boundary.path) and boundary._seen.min() >= 600.0
+    r = np.hypot(*boundary.path.position(np.linspace(0.0, n, 2000)).T)
+    assert np.abs(r - 30.0).max() < 0.75
+
+
 def test_two_sides_of_a_narrow_neck_do_not_close_the_lap():
     """A hairpin: 100 m east, a half turn of 5 m radius, back west 10 m from the first leg
     (within close_m, 60 m on): it has turned by pi, not a loop; it closes only when the

@@ -151,6 +151,25 @@ def _simple(path: PeriodicBSplinePath, per_segment: int = 8) -> bool:
     return bool(shapely.LinearRing(path.position(g)[:, :2]).is_simple)
 
 
+def _loops(path: PeriodicBSplinePath, per_segment: int = 8) -> list[tuple[float, float]]:
+    """The stretches of gamma that a closed curve's crossings cut off: for each pair of
+    polyline segments that cross, the shorter way round between them, as ``(start, length)``
+    in gamma (``start`` in ``[0, n)``). Empty when the curve is simple."""
+    n = path.period
+    g = np.linspace(0.0, n, int(n) * per_segment, endpoint=False)
+    xy = path.position(g)[:, :2]
+    segments = shapely.linestrings(np.stack((xy, np.roll(xy, -1, axis=0)), axis=1))
+    tree = shapely.STRtree(segments)
+    i, j = tree.query(segments, predicate="intersects")
+    m = len(g)
+    apart = (j > i + 1) & ~((i == 0) & (j == m - 1))  # neighbours share an end point
+    out = []
+    for a, b in zip(i[apart], j[apart], strict=True):
+        inner = g[b] - g[a]  # the loop is the shorter way round from one to the other
+        out.append((float(g[a]), float(inner)) if inner <= n / 2 else (float(g[b]), n - inner))
+    return out
+
+
 def _turning(chain: np.ndarray) -> float:
     """The total turn of a polyline's direction [rad] (steps under 1 cm skipped)."""
     steps = np.diff(chain, axis=0)
@@ -225,6 +244,9 @@ class ClosedBoundaryConfig:
     #: between them: a frame that sees two stretches of the edge (a crease's two sides, a
     #: corner) says nothing of the part it does not see
     max_gap: float = 1.0
+    #: gamma either side of a loop in a refit within which older samples are let go of
+    #: (see ClosedBoundary._untangled): two segments, so that fresh samples are in it
+    untangle_margin: float = 2.0
     bins_per_segment: int = 6  # stored samples per segment (the newest average per bin)
     #: the drift: the drone's own estimate averaged over this time is the prior [s]; its
     #: standard deviation [m/s]; the spreading's prior (none) [m/s]; a frame's error over
@@ -416,17 +438,79 @@ class ClosedBoundary:
             if not np.all(np.isfinite(fit.control_points)):
                 return False
             path = PeriodicBSplinePath(fit.control_points)
-        if not _simple(path):
-            # a refit that crosses itself (a curl where the frame's gammas fold back on the
-            # stored ones) traps a vessel: its target runs round the loop while it stays,
-            # and the one behind, which carries its reported position with its gamma, ran
-            # into it (deploy follow, seed 0: 0.04 m). The frame is not taken
+        untangled = self._untangled(path, t, fit.rms_m)
+        if untangled is None:
+            # a refit that crosses itself traps a vessel: its target runs round the loop
+            # while it stays, and the one behind, which carries its reported position with
+            # its gamma, ran into it (deploy follow, seed 0: 0.04 m). When no older samples
+            # can be let go of, the frame is not taken
             self._gamma, self._xy, self._seen, self._traced = stored
             return False
-        self.path = path
-        self.rms_m = fit.rms_m
+        self.path, self.rms_m = untangled
         self.epoch += 1
         return True
+
+    def _untangled(self, path: PeriodicBSplinePath, t: float, rms: float):
+        """``(path, rms)``, or when it crosses itself, a refit that does not. Within each
+        loop (and ``untangle_margin`` of gamma either side) the samples seen more than
+        ``min_revisit_age_s`` before the freshest there are let go of, and the gammas of
+        those left are spaced by the chord lengths between them (from the samples either
+        side of the stretch, which keep theirs).
+
+        Found on encircle-team seed 7: two samples of the lap's first plans (seen at 156 s,
+        off the edge) lay 6 m outside the edge that frames at 630 s saw either side of them;
+        the curve went out to them and back in a loop, and as a frame's points never project
+        onto a loop's far side, no frame replaced them: every frame for 300 s was refused and
+        the map froze. Without them the fresh samples either side were 3.1 units of gamma
+        apart for 1.3 m, and the fit still looped: hence the re-spacing. None when three
+        rounds leave it crossing."""
+        cfg = self.config
+        n = path.period
+        for _ in range(3):
+            if _simple(path):
+                return path, rms
+            windows = []
+            drop = np.zeros(len(self._gamma), dtype=bool)
+            for start, length in _loops(path):
+                lo = start - cfg.untangle_margin
+                inside = np.remainder(self._gamma - lo, n) <= length + 2 * cfg.untangle_margin
+                if inside.any():
+                    freshest = float(self._seen[inside].max())
+                    drop |= inside & (self._seen < freshest - cfg.min_revisit_age_s)
+                windows.append((lo, length + 2 * cfg.untangle_margin))
+            if not windows:  # GEOS found no two segments that cross: a touch
+                return None
+            keep = ~drop
+            self._gamma, self._xy = self._gamma[keep], self._xy[keep]
+            self._seen, self._traced = self._seen[keep], self._traced[keep]
+            now = self.stored_at(t)
+            for lo, length in windows:
+                self._respace(now, lo, length, n)
+            fit = fit_periodic_bspline(now, int(n), cfg.lam, cfg.beta, gamma=self._gamma)
+            if not np.all(np.isfinite(fit.control_points)):
+                return None
+            path, rms = PeriodicBSplinePath(fit.control_points), fit.rms_m
+        return (path, rms) if _simple(path) else None
+
+    def _respace(self, now: np.ndarray, lo: float, length: float, n: float) -> None:
+        """The gammas of the samples within ``[lo, lo + length]`` (round the seam if need
+        be) spaced by the chord lengths between them, from the nearest sample before the
+        stretch to the nearest after it, which keep their gammas."""
+        rel = np.remainder(self._gamma - lo, n)  # [0, n): the stretch is [0, length]
+        inside = np.flatnonzero(rel <= length)
+        outside = np.flatnonzero(rel > length)
+        if len(inside) == 0 or len(outside) < 2:
+            return
+        before = outside[np.argmax(rel[outside])]  # just before the stretch (rel near n)
+        after = outside[np.argmin(rel[outside])]
+        order = inside[np.argsort(rel[inside])]
+        chain = np.vstack((now[before], now[order], now[after]))
+        s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(chain, axis=0).T))))
+        if s[-1] <= 0.0:
+            return
+        g0 = rel[before] - n  # unwrapped: before < stretch < after
+        g1 = rel[after]
+        self._gamma[order] = np.remainder(lo + g0 + (g1 - g0) * s[1:-1] / s[-1], n)
 
     def _stored_bins(self, gamma: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The stored sample in the bin of each gamma: where and when it was seen (NaN where
