@@ -106,7 +106,11 @@ SPECIAL: dict[tuple, list] = {
     ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
     ("vehicles", 0, "camera", "distortion"): [{"k1": -0.1, "k2": 0.01}],
     ("mission", "formation", "kind"): ["paper"],
+    ("mission", "formation", "curvature_limit"): ["smooth"],
+    ("planner", "curvature_limit"): ["refuse"],
     ("mission", "team", "deploy"): ["stations"],
+    # wider than the formation's 4 m, so that it binds
+    ("vehicles", 1, "limits", "turning_radius_m"): [9.0],
 }
 
 
@@ -274,6 +278,10 @@ DIRECT = {
         for c in (sim.mission.camera, sim.mission.camera_sensor.camera)
     ],
     ("world", "current_gradient"): lambda sim: sim.environment.gradient.tolist(),
+    # the turning limit binds the vessel's offset path (the wider of it and the formation's)
+    ("vehicles", 1, "limits", "turning_radius_m"): lambda sim: (
+        _asv(sim).offset_builder.min_radius_m
+    ),
     ("world", "origin"): lambda sim: sim.mission.origin,
     ("mission", "kind"): lambda sim: type(sim.mission).__name__,
     ("mission", "path"): lambda sim: sim.reference.position(0.0).tolist(),

@@ -110,6 +110,17 @@ class FitResult:
     cost: float  # f(P), eq. 59
 
 
+def normal_equations(points: np.ndarray, n_control: int, lam: float, beta: float, gamma):
+    """``B^T B + lambda R1 + beta R2`` in upper banded storage and ``B^T X`` (N_C x 2): the
+    normal equations of eq. 59 (also used by the curvature-limited fit)."""
+    ab, first, vt = _banded_normal_matrix(gamma, n_control, float(lam), float(beta))
+    idx = (first[None, :] + np.arange(4)[:, None]).ravel()
+    both = np.concatenate((idx, idx + n_control))
+    weights = np.concatenate(((vt * points[:, 0]).ravel(), (vt * points[:, 1]).ravel()))
+    rhs = np.bincount(both, weights=weights, minlength=2 * n_control).astype(float)
+    return ab, rhs.reshape(2, n_control).T
+
+
 def fit_bspline(
     points: np.ndarray,
     n_control: int,
@@ -124,12 +135,7 @@ def fit_bspline(
         raise ValueError(f"n_control must be >= 4, got {n_control}")
     if gamma is None:
         gamma = chord_parameters(pts, n_control)
-    ab, first, vt = _banded_normal_matrix(gamma, n_control, float(lam), float(beta))
-    idx = (first[None, :] + np.arange(4)[:, None]).ravel()
-    both = np.concatenate((idx, idx + n_control))
-    weights = np.concatenate(((vt * pts[:, 0]).ravel(), (vt * pts[:, 1]).ravel()))
-    rhs = np.bincount(both, weights=weights, minlength=2 * n_control).astype(float)
-    rhs = rhs.reshape(2, n_control).T
+    ab, rhs = normal_equations(pts, n_control, lam, beta, gamma)
     if fixed is None:
         control = _solve(ab, rhs)
     else:

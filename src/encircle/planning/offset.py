@@ -12,8 +12,10 @@ unchanged):
   arc length ``s`` and the left normal ``n`` of the reference;
 * points that come closer than ``mu_y`` to another part of the curve (a bay narrower than the
   formation) are left out: the fit bridges the bay's mouth instead of looping into it;
-* a regularised least-squares fit (eqs. 57-59's cost), smoothed more where the result bends
-  tighter than ``min_radius_m`` (a ragged edge must not make the vessel weave);
+* a regularised least-squares fit (eqs. 57-59's cost) whose curvature is bounded by the
+  vessel's turning limit, ``min_radius_m`` or the vessel's own (a ragged edge must not make
+  the vessel weave): a QP (:mod:`encircle.planning.curvature`), or smoothed more until it is
+  within where that fails or ``curvature_limit: smooth``;
 * like Algorithm 4 for the drone's path, a grown reference refits only from a few segments
   before where it changed, holding three control points there: the part of the path a vessel
   is on never jumps.
@@ -21,6 +23,7 @@ unchanged):
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -28,6 +31,7 @@ from pydantic import Field
 from scipy.spatial import cKDTree
 
 from encircle.geometry.paths import BSplinePath
+from encircle.planning.curvature import REFINE, check_gammas, fit_bspline_limited
 from encircle.planning.fitting import fit_bspline
 from encircle.schema import Settings
 
@@ -42,7 +46,16 @@ class FormationConfig(Settings):
         "normal, mu_x of arc behind, smoothed (beyond the paper); paper: eq. 67",
     )
     min_radius_m: float = Field(
-        4.0, gt=0, description="offset paths bending tighter than this are smoothed [m]"
+        4.0,
+        gt=0,
+        description="the tightest bend of a vessel's path [m] (or the vessel's own turning "
+        "radius, limits.turning_radius_m, where that is wider)",
+    )
+    curvature_limit: Literal["constrain", "smooth"] = Field(
+        "constrain",
+        description="an offset path bending tighter than its limit: constrain (fitted with "
+        "its curvature bounded, a QP, issue 16; smoothed when that fails) or smooth (beta "
+        "raised until it is within)",
     )
     smoothing: float = Field(
         0.05, ge=0, description="weight of int |p''|^2 in the offset path's fit (eq. 58's beta)"
@@ -79,10 +92,19 @@ def offset_points(
 class OffsetPathBuilder:
     """Builds (and grows) one vessel's offset path from the planned reference path."""
 
-    def __init__(self, distance_m: float, lag_m: float, config: FormationConfig) -> None:
+    def __init__(
+        self,
+        distance_m: float,
+        lag_m: float,
+        config: FormationConfig,
+        turning_radius_m: float = 0.0,
+    ) -> None:
         self.distance_m = float(distance_m)
         self.lag_m = float(lag_m)
         self.config = config
+        #: the tightest bend of this vessel's path [m]: the formation's, or the vessel's own
+        #: turning radius where that is wider
+        self.min_radius_m = max(config.min_radius_m, float(turning_radius_m))
         self._reference: np.ndarray | None = None  # the last reference's control points
         self._reference_offset = 0
         self._points: np.ndarray | None = None  # our control points, aligned with them
@@ -127,14 +149,34 @@ class OffsetPathBuilder:
     ) -> np.ndarray:
         cfg = self.config
         beta = cfg.smoothing
-        control = None
+        limited = None
+        if cfg.curvature_limit == "constrain":
+            # the fit with its curvature bounded by the vessel's turning limit (a QP, issue
+            # 16); when it cannot meet it (the held points bend tighter), the smoothed fit
+            # below is tried and the one that bends less is kept
+            limited = fit_bspline_limited(
+                target,
+                n_control,
+                0.0,
+                beta,
+                1.0 / self.min_radius_m,
+                fixed=held,
+                gamma=gamma,
+                per_segment=12,
+            )
+            if limited.met:
+                return limited.fit.control_points
+        control, worst = None, math.inf
+        g = check_gammas(n_control, 12 * REFINE)
         for _ in range(4):  # smooth more until no bend is tighter than min_radius_m
             fit = fit_bspline(target, n_control, 0.0, beta, fixed=held, gamma=gamma)
             control = fit.control_points
-            g = np.linspace(0.0, n_control - 3, 12 * (n_control - 3) + 1)
             curvature = np.abs(BSplinePath(control).curvature(g))
-            if not np.all(np.isfinite(curvature)) or curvature.max() <= 1.0 / cfg.min_radius_m:
+            worst = float(curvature.max()) if np.all(np.isfinite(curvature)) else math.inf
+            if worst <= 1.0 / self.min_radius_m:
                 break
             beta = max(4.0 * beta, 0.05)
         assert control is not None
+        if limited is not None and limited.max_curvature < worst:
+            return limited.fit.control_points
         return control

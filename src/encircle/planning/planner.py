@@ -4,8 +4,10 @@ One call of :meth:`BoundaryPlanner.update` does what the paper's quadrotor does 
 pixels to sea-surface points (eq. 52), Algorithm 2, Algorithm 3, the fit of eqs. 54-62 and the
 concatenation of Algorithm 4. It takes numbers and returns numbers (no simulator, clock or file),
 so a real drone can feed it its images and navigation poses. It never returns a path with a NaN
-or a kink: a fit that is not finite, or that bends tighter than ``max_curvature_per_m``, is
-refused and the old path kept, with the reason.
+or a kink: a fit that bends tighter than ``max_curvature_per_m`` is fitted again with its
+curvature bounded (``curvature_limit: constrain``, a QP; :mod:`encircle.planning.curvature`);
+one that is not finite, or that still cannot meet the bound, is refused and the old path kept,
+with the reason.
 """
 
 from __future__ import annotations
@@ -21,6 +23,7 @@ from encircle.geometry.frames import unit
 from encircle.geometry.paths import BSplinePath, Path
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.detection import Detection
+from encircle.planning.curvature import fit_bspline_limited
 from encircle.planning.fitting import (
     chord_length,
     chord_parameters,
@@ -46,7 +49,15 @@ class PlannerConfig(Settings):
     max_range_m: float = Field(
         80.0, gt=0, description="farther boundary points are dropped (grazing pixels) [m]"
     )
-    max_curvature_per_m: float = Field(1.0, gt=0, description="a tighter bend is refused [1/m]")
+    max_curvature_per_m: float = Field(
+        1.0, gt=0, description="the tightest bend a plan may have [1/m] (see curvature_limit)"
+    )
+    curvature_limit: Literal["constrain", "refuse"] = Field(
+        "constrain",
+        description="a fit that bends tighter than max_curvature_per_m: constrain (fitted "
+        "again with the curvature bounded, a QP: issue 16, the paper's future work; refused "
+        "only when that fails) or refuse (the paper's planner, with kink_smoothing first)",
+    )
     kink_smoothing: float = Field(
         10.0,
         ge=1.0,
@@ -194,6 +205,7 @@ class BoundaryPlanner:
         #: enough red, the spill on its side), not only continue the old path
         self.reacquiring = False
         self._near_view_m = 0.0  # where the last frame's view of the sea began [m]
+        self.constrained_fits = 0  # fits that bent too tight and were refitted under the bound
 
     @property
     def path(self) -> BSplinePath | None:
@@ -319,6 +331,10 @@ class BoundaryPlanner:
             try:
                 self._check_curvature(fit.control_points, ordered)
             except _Refused:
+                if cfg.curvature_limit == "constrain":
+                    limited = self._fit_limited(ordered, start)
+                    if limited is not None:
+                        return self._grow(limited, start, pts, ordered, t)
                 if cfg.kink_smoothing <= 1.0:
                     raise
                 # a crease a little sharper than the limit is smoothed, not refused frame
@@ -445,6 +461,30 @@ class BoundaryPlanner:
         if not np.all(np.isfinite(fit.control_points)):
             raise _Refused("fit is not finite", ordered)
         return fit
+
+    def _fit_limited(self, ordered: np.ndarray, start: _Start):
+        """The fit of :meth:`_fit` with its curvature bounded by ``max_curvature_per_m`` at the
+        points :meth:`_check_curvature` checks (a QP, :mod:`encircle.planning.curvature`);
+        None when the bound cannot be met (e.g. the held points already bend tighter)."""
+        cfg = self.config
+        n_control = min(
+            number_of_control_points(chord_length(ordered), cfg.rho_m)
+            + cfg.held_control_points_extra,
+            cfg.max_control_points,
+        )
+        limited = fit_bspline_limited(
+            ordered,
+            n_control,
+            cfg.lam,
+            cfg.beta,
+            cfg.max_curvature_per_m,
+            fixed=start.fixed,
+            gamma=chord_parameters(ordered, n_control),
+        )
+        self.constrained_fits += 1
+        if not limited.met or not np.all(np.isfinite(limited.fit.control_points)):
+            return None
+        return limited.fit
 
     def _check_curvature(self, control: np.ndarray, ordered: np.ndarray) -> None:
         """A fit that bends tighter than ``max_curvature_per_m`` is a kink: refused."""

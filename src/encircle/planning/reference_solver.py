@@ -49,3 +49,56 @@ def fit_bspline_slsqp(points, gamma, n_control, lam=0.05, beta=0.01, fixed=None,
         options={"maxiter": 2000, "ftol": 1e-14},
     )
     return res.x.reshape(2, n_control).T, float(res.fun), res
+
+
+def fit_bspline_slsqp_limited(
+    points, gamma, n_control, lam, beta, max_curvature, fixed=None, per_segment=20, x0=None
+):
+    """Eq. 59 under eq. 62 and ``|kappa| <= max_curvature`` at ``per_segment`` samples per
+    segment, the curvature as the path computes it (``BSplinePath.curvature``) and its
+    Jacobian by SLSQP's finite differences: an independent check of
+    :func:`encircle.planning.curvature.fit_bspline_limited` on small problems."""
+    from encircle.geometry.paths import BSplinePath
+
+    pts = np.asarray(points, dtype=float)
+    b = basis_matrix(gamma, n_control)
+    q = (
+        b.T @ b
+        + lam * regularisation_matrix(n_control, 1)
+        + beta * regularisation_matrix(n_control, 2)
+    ).toarray()
+    bx = b.T @ pts
+    const = float(np.sum(pts**2))
+    g = np.linspace(0.0, n_control - 3.0, per_segment * (n_control - 3) + 1)
+
+    def fun(x):
+        p = x.reshape(2, n_control).T
+        return float(np.sum(p * (q @ p)) - 2 * np.sum(p * bx) + const)
+
+    def jac(x):
+        p = x.reshape(2, n_control).T
+        return (2 * (q @ p) - 2 * bx).T.reshape(-1)
+
+    def room(x):  # >= 0 where the bound holds
+        kappa = BSplinePath(x.reshape(2, n_control).T).curvature(g)
+        return np.concatenate((max_curvature - kappa, max_curvature + kappa))
+
+    constraints = [{"type": "ineq", "fun": room}]
+    if fixed is not None:
+        fixed = np.asarray(fixed, dtype=float).reshape(3, 2)
+        sel = np.zeros((6, 2 * n_control))
+        target = np.zeros(6)
+        for k in range(2):
+            for i in range(3):
+                sel[3 * k + i, k * n_control + i] = 1.0
+                target[3 * k + i] = fixed[i, k]
+        constraints.append({"type": "eq", "fun": lambda x: sel @ x - target, "jac": lambda x: sel})
+    res = minimize(
+        fun,
+        np.zeros(2 * n_control) if x0 is None else x0,
+        jac=jac,
+        constraints=constraints,
+        method="SLSQP",
+        options={"maxiter": 500, "ftol": 1e-12},
+    )
+    return res.x.reshape(2, n_control).T, float(res.fun), res

@@ -104,7 +104,9 @@ class VehicleAgent:
     ) -> None:
         self.spec, self.name, self.agent_id = spec, spec.name, agent_id
         self.formation = formation or FormationConfig()
-        self.offset_builder = OffsetPathBuilder(spec.mu[1], spec.mu[0], self.formation)
+        limits = getattr(spec, "limits", None)  # a vessel's (a drone has no offset limit)
+        turning = limits.turning_radius() if limits is not None else 0.0
+        self.offset_builder = OffsetPathBuilder(spec.mu[1], spec.mu[0], self.formation, turning)
         self.reference, self.profile = reference, profile
         self.spill_drift = (0.0, 0.0)  # the drift the drone told us the spill has [m/s]
         #: builds the vehicle's own path from a reference when set (the perimeter formation's

@@ -36,6 +36,19 @@ class ASVLimits(Settings):
     yaw_rate_max_rps: float = Field(
         1.03, gt=0, description="yaw-rate reference cap [rad/s] (Medusa top yaw rate)"
     )
+    turning_radius_m: float | None = Field(
+        None,
+        gt=0,
+        description="the tightest bend the vessel's path may have [m]; null: its top surge "
+        "over its top yaw rate, surge_max_mps / yaw_rate_max_rps (Medusa: 0.68 m, so the "
+        "formation's min_radius_m binds)",
+    )
+
+    def turning_radius(self) -> float:
+        """The turning limit [m]: as set, or the top surge over the top yaw rate."""
+        if self.turning_radius_m is not None:
+            return self.turning_radius_m
+        return self.surge_max_mps / self.yaw_rate_max_rps
 
 
 class MedusaParams(Settings):

@@ -1,0 +1,161 @@
+"""The curvature-limited fit (issue 16): eq. 59 under eq. 62 with |kappa| bounded, against
+SciPy's SLSQP on the nonlinear problem, a circle widened to the limit, and the planner and the
+vessels' offset paths that use it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from encircle.geometry.paths import BSplinePath
+from encircle.planning.curvature import check_gammas, fit_bspline_limited
+from encircle.planning.fitting import (
+    chord_length,
+    chord_parameters,
+    fit_bspline,
+    number_of_control_points,
+)
+from encircle.planning.reference_solver import fit_bspline_slsqp_limited
+
+
+def _vee(angle_deg: float, leg_m: float, n_leg: int, noise: float, seed: int) -> np.ndarray:
+    """Two straight legs meeting at a corner that turns by ``angle_deg``."""
+    rng = np.random.default_rng(seed)
+    a = math.radians(angle_deg)
+    s = np.linspace(0.0, leg_m, n_leg)
+    first = np.column_stack((s - leg_m, np.zeros_like(s)))
+    second = np.column_stack((s * math.cos(a), s * math.sin(a)))[1:]
+    return np.vstack((first, second)) + rng.normal(0.0, noise, (2 * n_leg - 1, 2))
+
+
+def _max_curvature(control, n_control: int, per_segment: int = 20) -> float:
+    return float(np.abs(BSplinePath(control).curvature(check_gammas(n_control, per_segment))).max())
+
+
+@pytest.mark.parametrize(
+    "angle_deg, limit, held", [(120.0, 0.5, False), (90.0, 0.3, False), (150.0, 1.0, True)]
+)
+def test_the_limited_fit_is_slsqps_optimum(angle_deg, limit, held):
+    """Measured: costs 0.10-0.20 % above SLSQP's (the QP keeps 0.1 % inside the bound),
+    control points within 3.1 mm, the curvature at most the bound at every sample."""
+    pts = _vee(angle_deg, 12.0, 30, 0.05, seed=1)
+    n = number_of_control_points(chord_length(pts), 2.0)
+    gamma = chord_parameters(pts, n)
+    closed = fit_bspline(pts, n, 0.05, 0.01, gamma=gamma)
+    fixed = closed.control_points[:3] if held else None
+    if held:
+        closed = fit_bspline(pts, n, 0.05, 0.01, fixed=fixed, gamma=gamma)
+    assert _max_curvature(closed.control_points, n) > 1.5 * limit  # the bound is active
+    ours = fit_bspline_limited(pts, n, 0.05, 0.01, limit, fixed=fixed, gamma=gamma)
+    start = np.concatenate((closed.control_points[:, 0], closed.control_points[:, 1]))
+    ref, ref_cost, _ = fit_bspline_slsqp_limited(
+        pts, gamma, n, 0.05, 0.01, limit, fixed=fixed, x0=start
+    )
+    assert ours.met and ours.steps > 0
+    assert _max_curvature(ours.fit.control_points, n) <= limit * 1.001
+    assert _max_curvature(ref, n) <= limit * 1.001
+    assert ref_cost <= ours.fit.cost <= ref_cost * 1.004
+    assert np.abs(ours.fit.control_points - ref).max() < 0.01
+    if held:
+        assert np.array_equal(ours.fit.control_points[:3], fixed)
+
+
+def test_a_fit_within_the_bound_is_the_closed_form():
+    pts = _vee(30.0, 20.0, 40, 0.05, seed=2)
+    n = number_of_control_points(chord_length(pts), 4.0)
+    gamma = chord_parameters(pts, n)
+    closed = fit_bspline(pts, n, 0.05, 0.01, gamma=gamma)
+    ours = fit_bspline_limited(pts, n, 0.05, 0.01, 1.0, gamma=gamma)
+    assert ours.steps == 0 and ours.met
+    assert np.array_equal(ours.fit.control_points, closed.control_points)
+
+
+@pytest.mark.parametrize("radius_m, limit_m", [(3.0, 5.0), (3.0, 8.0), (6.0, 10.0)])
+def test_a_circle_tighter_than_the_limit_is_widened_to_it(radius_m, limit_m):
+    """Three quarters of a circle of radius 3 or 6 m, a control point per 2 m, limits 5 to
+    10 m: the fit's tightest bend is the limit, and over the middle third of the arc it sits
+    on it (measured: within 0.13-0.3 % of 1 / limit), a wider arc than the points'."""
+    a = np.linspace(0.0, 1.5 * math.pi, 120)
+    pts = radius_m * np.column_stack((np.cos(a), np.sin(a)))
+    n = number_of_control_points(chord_length(pts), 2.0)
+    gamma = chord_parameters(pts, n)
+    ours = fit_bspline_limited(pts, n, 0.05, 0.01, 1.0 / limit_m, gamma=gamma)
+    assert ours.met
+    path = BSplinePath(ours.fit.control_points)
+    g = check_gammas(n, 20)
+    kappa = np.abs(path.curvature(g))
+    assert kappa.max() <= 1.001 / limit_m
+    middle = (g > (n - 3) / 3) & (g < 2 * (n - 3) / 3)
+    assert np.all(np.abs(kappa[middle] * limit_m - 1.0) < 0.006)
+
+
+def _corner_chain(angle_deg: float, seed: int) -> np.ndarray:
+    a = math.radians(angle_deg)
+    s = np.arange(0.0, 30.0, 0.3)
+    second = np.column_stack((s * math.cos(a), s * math.sin(a)))[1:]
+    chain = np.vstack((np.column_stack((s - 30.0, np.zeros_like(s))), second))
+    return chain + np.random.default_rng(seed).normal(0.0, 0.05, chain.shape)
+
+
+@pytest.mark.parametrize("angle_deg", [120.0, 150.0, 160.0])
+def test_the_planner_bounds_a_creased_plan_instead_of_refusing_it(angle_deg):
+    """A corner turning by 120-160 deg, the spill inside it: the paper's rule refuses the
+    plan (measured 1.37-8.24 1/m > 1); constrained, the plan is taken and bends at most 1/m
+    at the checked points (1.001 on a 2000-point grid between them)."""
+    from encircle.geometry.paths import Line
+    from encircle.planning.planner import BoundaryPlanner, PlannerConfig
+
+    chain = _corner_chain(angle_deg, seed=0)
+    current = Line((-32.0, 0.0), (-22.0, 0.0))
+    refused = BoundaryPlanner(PlannerConfig(curvature_limit="refuse"))
+    res = refused.update_from_points(chain, current, 0.0, inside_point=(-10.0, -5.0))
+    assert not res.updated and res.reason.startswith("kink")
+    planner = BoundaryPlanner(PlannerConfig(curvature_limit="constrain"))
+    res = planner.update_from_points(chain, current, 0.0, inside_point=(-10.0, -5.0))
+    assert res.updated and planner.constrained_fits == 1
+    g = np.linspace(res.path.gamma_min, res.path.gamma_max, 2000)
+    assert np.abs(res.path.curvature(g)).max() <= 1.005
+    # the plan still follows the points away from the corner (within 0.25 m)
+    line = shapely.LineString(res.path.position(g))
+    far = chain[np.hypot(*chain.T) > 8.0]
+    assert np.median(shapely.distance(shapely.points(far), line)) < 0.25
+
+
+@pytest.mark.parametrize("turning_radius_m, limit_m", [(None, 4.0), (9.0, 9.0)])
+def test_an_offset_path_bends_no_tighter_than_the_vessels_limit(turning_radius_m, limit_m):
+    """A vessel 5 m outside a reference that turns round a 2 m radius: its offset path is
+    bounded by the formation's 4 m, or by the vessel's own 9 m turning radius, and keeps
+    closer to the exact offset than raising the smoothing does (measured: farthest 1.04 /
+    3.09 m against 1.77 / 4.50 m; smoothed, the 9 m limit is missed: 1.89 x 1/9)."""
+    from encircle.planning.offset import FormationConfig, OffsetPathBuilder, offset_points
+    from encircle.vehicles.asv import ASVLimits
+
+    a = np.linspace(-0.5 * math.pi, 0.5 * math.pi, 40)
+    pts = np.vstack(
+        (
+            np.column_stack((np.linspace(-30.0, 0.0, 60, endpoint=False), np.full(60, -2.0))),
+            2.0 * np.column_stack((np.cos(a), np.sin(a))),
+            np.column_stack((np.linspace(0.0, -30.0, 60)[1:], np.full(59, 2.0))),
+        )
+    )
+    n = number_of_control_points(chord_length(pts), 4.0)
+    reference = BSplinePath(fit_bspline(pts, n, 0.05, 0.01).control_points)
+    limits = ASVLimits(turning_radius_m=turning_radius_m)
+    builder = OffsetPathBuilder(-5.0, 0.0, FormationConfig(), limits.turning_radius())
+    path = builder.build(reference)
+    g = np.linspace(path.gamma_min, path.gamma_max, 3000)
+    assert np.abs(path.curvature(g)).max() <= 1.005 / limit_m
+    smoothing = FormationConfig(curvature_limit="smooth")
+    smoothed = OffsetPathBuilder(-5.0, 0.0, smoothing, limits.turning_radius()).build(reference)
+    if limit_m > 5.0:
+        assert np.abs(smoothed.curvature(g)).max() > 1.5 / limit_m
+    ideal = offset_points(reference, np.linspace(0.0, reference.gamma_max, 400), -5.0, 0.0, 0.0)
+    ideal = shapely.points(ideal[np.isfinite(ideal).all(axis=1)])
+
+    def farthest(p):
+        return float(shapely.distance(ideal, shapely.LineString(p.position(g))).max())
+
+    assert farthest(path) < 0.7 * farthest(smoothed)
