@@ -144,7 +144,8 @@ def test_an_offset_path_bends_no_tighter_than_the_vessels_limit(turning_radius_m
     n = number_of_control_points(chord_length(pts), 4.0)
     reference = BSplinePath(fit_bspline(pts, n, 0.05, 0.01).control_points)
     limits = ASVLimits(turning_radius_m=turning_radius_m)
-    builder = OffsetPathBuilder(-5.0, 0.0, FormationConfig(), limits.turning_radius())
+    constrained = FormationConfig(curvature_limit="constrain")
+    builder = OffsetPathBuilder(-5.0, 0.0, constrained, limits.turning_radius())
     path = builder.build(reference)
     g = np.linspace(path.gamma_min, path.gamma_max, 3000)
     assert np.abs(path.curvature(g)).max() <= 1.005 / limit_m

@@ -106,8 +106,8 @@ SPECIAL: dict[tuple, list] = {
     ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
     ("vehicles", 0, "camera", "distortion"): [{"k1": -0.1, "k2": 0.01}],
     ("mission", "formation", "kind"): ["paper"],
-    ("mission", "formation", "curvature_limit"): ["smooth"],
-    ("planner", "curvature_limit"): ["refuse"],
+    ("mission", "formation", "curvature_limit"): ["constrain"],
+    ("planner", "curvature_limit"): ["constrain"],
     ("mission", "team", "deploy"): ["stations"],
     # wider than the formation's 4 m, so that it binds
     ("vehicles", 1, "limits", "turning_radius_m"): [9.0],

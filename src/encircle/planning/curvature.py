@@ -15,9 +15,15 @@ programming from there:
   ``|D| <= r`` on every coordinate (a trust region: the linearisation holds near ``P``).
 * The bounds are elastic (a slack per sample, priced ``penalty`` per 1/m in the objective),
   so every QP is feasible, also when the held points of eq. 62 leave no room.
-* A step is taken when it lowers the merit ``f + penalty sum max(|kappa| - kappa_max, 0)``
-  over every sample; then ``r`` grows, else it shrinks. It stops when every sample is within
-  the bound (to ``TOLERANCE``) and the step no longer lowers the merit by more than 0.1 %.
+* The speed ``|C'|`` is held above ``SPEED_FLOOR`` of the closed form's median (linearised
+  the same way, also elastic): without it the fit met the bound at every sample and turned in
+  a cusp between two, where ``|C'|`` -> 0 and the curvature is unbounded.
+* The samples: those within half the bound on the QP's grid, and every local peak over the
+  bound (or under the speed floor) on a grid ``REFINE`` times finer.
+* A step is taken when it lowers the merit ``f + penalty (sum max(|kappa| - kappa_max, 0) +
+  the speed shortfall)`` over the fine grid; then ``r`` grows, else it shrinks. It stops when
+  every sample is within the bound (to ``TOLERANCE``) and a step gains less than 1e-5 of the
+  closed form's cost.
 
 The QPs go to Clarabel (interior point, sparse, from PyPI): chosen by measurement against
 OSQP and SciPy's SLSQP on the whole nonlinear problem (BENCHMARKS.md); SLSQP stays the

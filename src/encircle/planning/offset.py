@@ -12,10 +12,10 @@ unchanged):
   arc length ``s`` and the left normal ``n`` of the reference;
 * points that come closer than ``mu_y`` to another part of the curve (a bay narrower than the
   formation) are left out: the fit bridges the bay's mouth instead of looping into it;
-* a regularised least-squares fit (eqs. 57-59's cost) whose curvature is bounded by the
-  vessel's turning limit, ``min_radius_m`` or the vessel's own (a ragged edge must not make
-  the vessel weave): a QP (:mod:`encircle.planning.curvature`), or smoothed more until it is
-  within where that fails or ``curvature_limit: smooth``;
+* a regularised least-squares fit (eqs. 57-59's cost), smoothed more where the result bends
+  tighter than the vessel's turning limit, ``min_radius_m`` or the vessel's own (a ragged edge
+  must not make the vessel weave); with ``curvature_limit: constrain``, fitted with its
+  curvature bounded instead (a QP, :mod:`encircle.planning.curvature`);
 * like Algorithm 4 for the drone's path, a grown reference refits only from a few segments
   before where it changed, holding three control points there: the part of the path a vessel
   is on never jumps.
@@ -31,7 +31,7 @@ from pydantic import Field
 from scipy.spatial import cKDTree
 
 from encircle.geometry.paths import BSplinePath
-from encircle.planning.curvature import REFINE, check_gammas, fit_bspline_limited
+from encircle.planning.curvature import check_gammas, fit_bspline_limited
 from encircle.planning.fitting import fit_bspline
 from encircle.schema import Settings
 
@@ -51,11 +51,12 @@ class FormationConfig(Settings):
         description="the tightest bend of a vessel's path [m] (or the vessel's own turning "
         "radius, limits.turning_radius_m, where that is wider)",
     )
-    curvature_limit: Literal["constrain", "smooth"] = Field(
-        "constrain",
-        description="an offset path bending tighter than its limit: constrain (fitted with "
-        "its curvature bounded, a QP, issue 16; smoothed when that fails) or smooth (beta "
-        "raised until it is within)",
+    curvature_limit: Literal["smooth", "constrain"] = Field(
+        "smooth",
+        description="an offset path bending tighter than its limit: smooth (beta raised, up "
+        "to four times, until it is within) or constrain (fitted with its curvature bounded, "
+        "a QP, issue 16, the better of the two kept when the QP cannot meet the limit; "
+        "experimental)",
     )
     smoothing: float = Field(
         0.05, ge=0, description="weight of int |p''|^2 in the offset path's fit (eq. 58's beta)"
@@ -167,12 +168,15 @@ class OffsetPathBuilder:
             if limited.met:
                 return limited.fit.control_points
         control, worst = None, math.inf
-        g = check_gammas(n_control, 12 * REFINE)
+        g = check_gammas(n_control, 12)
         for _ in range(4):  # smooth more until no bend is tighter than min_radius_m
             fit = fit_bspline(target, n_control, 0.0, beta, fixed=held, gamma=gamma)
             control = fit.control_points
             curvature = np.abs(BSplinePath(control).curvature(g))
-            worst = float(curvature.max()) if np.all(np.isfinite(curvature)) else math.inf
+            if not np.all(np.isfinite(curvature)):
+                worst = math.inf
+                break
+            worst = float(curvature.max())
             if worst <= 1.0 / self.min_radius_m:
                 break
             beta = max(4.0 * beta, 0.05)

@@ -4,10 +4,10 @@ One call of :meth:`BoundaryPlanner.update` does what the paper's quadrotor does 
 pixels to sea-surface points (eq. 52), Algorithm 2, Algorithm 3, the fit of eqs. 54-62 and the
 concatenation of Algorithm 4. It takes numbers and returns numbers (no simulator, clock or file),
 so a real drone can feed it its images and navigation poses. It never returns a path with a NaN
-or a kink: a fit that bends tighter than ``max_curvature_per_m`` is fitted again with its
-curvature bounded (``curvature_limit: constrain``, a QP; :mod:`encircle.planning.curvature`);
-one that is not finite, or that still cannot meet the bound, is refused and the old path kept,
-with the reason.
+or a kink: a fit that is not finite, or that bends tighter than ``max_curvature_per_m``, is
+refused and the old path kept, with the reason (or, with ``curvature_limit: constrain``,
+fitted again with its curvature bounded, a QP, :mod:`encircle.planning.curvature`, and refused
+only when that cannot meet the bound).
 """
 
 from __future__ import annotations
@@ -52,11 +52,12 @@ class PlannerConfig(Settings):
     max_curvature_per_m: float = Field(
         1.0, gt=0, description="the tightest bend a plan may have [1/m] (see curvature_limit)"
     )
-    curvature_limit: Literal["constrain", "refuse"] = Field(
-        "constrain",
-        description="a fit that bends tighter than max_curvature_per_m: constrain (fitted "
-        "again with the curvature bounded, a QP: issue 16, the paper's future work; refused "
-        "only when that fails) or refuse (the paper's planner, with kink_smoothing first)",
+    curvature_limit: Literal["refuse", "constrain"] = Field(
+        "refuse",
+        description="a fit that bends tighter than max_curvature_per_m: refuse (the paper's "
+        "planner, with kink_smoothing first) or constrain (fitted again with the curvature "
+        "bounded, a QP, issue 16; refused only when that fails; experimental: on a crescent "
+        "it cut the refusals from 20 to 1 but doubled the drone's boundary-distance p95)",
     )
     kink_smoothing: float = Field(
         10.0,
