@@ -138,7 +138,7 @@ class SpeedProfile:
     def __call__(self, gamma):
         """``(v_L, dv_L/dgamma)`` at gamma."""
         _, d1, d2 = self.reference.derivatives(gamma, 2)
-        if np.ndim(gamma) == 0:  # one gamma: plain floats
+        if isinstance(gamma, float) or np.ndim(gamma) == 0:  # one gamma: plain floats
             x1, y1, x2, y2 = float(d1[0]), float(d1[1]), float(d2[0]), float(d2[1])
             norm = max(math.hypot(x1, y1), _EPS)
             return self.speed_mps / norm, -self.speed_mps * (x1 * x2 + y1 * y2) / norm**3

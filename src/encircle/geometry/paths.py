@@ -173,7 +173,11 @@ class Arc(Path):
         out = []
         for k in range(order + 1):
             pc, ps = phases[k]
-            vec = np.stack((pc, ps), axis=-1) * (r * w**k)
+            # the same values as np.stack((pc, ps), axis=-1), which cost more than the rest
+            # of a one-gamma call (the loiter circles' speed profiles ask millions of times)
+            vec = np.empty((len(pc), 2))
+            vec[:, 0], vec[:, 1] = pc, ps
+            vec *= r * w**k
             out.append(vec + self.center if k == 0 else vec)
         return out
 
