@@ -442,15 +442,20 @@ class BoundaryPlanner:
         ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
         return ordered
 
-    def _fit(self, ordered: np.ndarray, start: _Start, smoothing: float = 1.0):
-        """Eqs. 54-59 and 62: chord-length parameters, N_C, the constrained regularised fit
-        (``smoothing``: beta multiplied by it)."""
+    def _n_control(self, ordered: np.ndarray) -> int:
+        """N_C of eq. 56 for the chain, plus the held points' extra, capped."""
         cfg = self.config
-        n_control = min(
+        return min(
             number_of_control_points(chord_length(ordered), cfg.rho_m)
             + cfg.held_control_points_extra,
             cfg.max_control_points,
         )
+
+    def _fit(self, ordered: np.ndarray, start: _Start, smoothing: float = 1.0):
+        """Eqs. 54-59 and 62: chord-length parameters, N_C, the constrained regularised fit
+        (``smoothing``: beta multiplied by it)."""
+        cfg = self.config
+        n_control = self._n_control(ordered)
         fit = fit_bspline(
             ordered,
             n_control,
@@ -468,11 +473,7 @@ class BoundaryPlanner:
         points :meth:`_check_curvature` checks (a QP, :mod:`encircle.planning.curvature`);
         None when the bound cannot be met (e.g. the held points already bend tighter)."""
         cfg = self.config
-        n_control = min(
-            number_of_control_points(chord_length(ordered), cfg.rho_m)
-            + cfg.held_control_points_extra,
-            cfg.max_control_points,
-        )
+        n_control = self._n_control(ordered)
         limited = fit_bspline_limited(
             ordered,
             n_control,
