@@ -10,6 +10,7 @@ from scipy.interpolate import BSpline
 from encircle.geometry.bspline import (
     UniformCubicBSpline,
     basis_matrix,
+    evaluate_few,
     regularisation_matrix,
     stacked_basis_matrix,
 )
@@ -35,6 +36,30 @@ def test_values_and_derivatives_equal_scipy(n, seed):
     for der in range(3):
         expected = ref(gamma, nu=der) if der else ref(gamma)
         np.testing.assert_allclose(ours.evaluate(gamma, der), expected, rtol=0, atol=1e-12)
+
+
+@given(
+    n=st.integers(min_value=4, max_value=40),
+    q=st.integers(min_value=2, max_value=40),
+    seed=st.integers(min_value=0, max_value=2**31 - 1),
+)
+@settings(max_examples=40, deadline=None)
+def test_the_small_batch_path_equals_scipy(n, q, seed):
+    """The path's few-gamma evaluation (every order at once, monomial form) against SciPy,
+    the domain's ends included; and a BSplinePath takes it for a few gammas."""
+    from encircle.geometry.paths import BSplinePath
+
+    rng = np.random.default_rng(seed)
+    points = rng.normal(scale=10.0, size=(n, 2))
+    ref = scipy_spline(points)
+    gamma = np.concatenate((rng.uniform(0, n - 3.0, q - 1), [n - 3.0]))
+    ours = evaluate_few(points, gamma, 3)
+    end = np.minimum(gamma, n - 3.0 - 1e-12)  # SciPy's interval is half-open
+    for der in range(4):
+        np.testing.assert_allclose(ours[der], ref(end, nu=der), rtol=0, atol=1e-9)
+    path = BSplinePath(points, gamma_offset=5)
+    for der, values in enumerate(path.derivatives(gamma + 5.0, 3)):
+        np.testing.assert_allclose(values, ours[der], rtol=0, atol=1e-12)  # (gamma + 5) - 5
 
 
 def test_domain_end_is_included():

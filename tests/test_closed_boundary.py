@@ -637,7 +637,7 @@ def test_separation_by_reported_positions(own, expected_speed):
     it slows to v_L (5 - 3) / 3; on its slot, 8 m away, the consensus alone acts (nothing
     to correct). a reported (6, 0) at gamma 6 and its estimate is now 10: carried along the
     path to (10, 0)."""
-    c = _line_pair(position_at=lambda g: (g, 0.0))
+    c = _line_pair(position_at=lambda g: np.stack((g, 0.0 * g), axis=-1))
     c.on_message("a", 6.0, send_time=0.0, now=0.0, position=(6.0, 0.0))
     c.on_message("a", 10.0, send_time=0.0, now=0.0)  # a newer gamma, no position
     out = c.step(0.0, 2.0, 0.5, position=own)

@@ -182,7 +182,34 @@ def test_threshold_and_saturation():
 def test_message_age_is_extrapolated_along_the_speed_profile():
     c = EventTriggeredCoordinator({"b": 1.0}, lambda g: (0.01, 0.0), lambda g: 50.0)
     c.on_message("b", 2.0, send_time=9.5, now=10.0)
-    assert c.estimate("b") == pytest.approx(2.005)
+    assert c.estimate("b") == 2.0  # as sent, until the next check advances it
     c.on_message("stranger", 7.0, 9.9, 10.0)  # not an in-neighbour: ignored
     c.on_message("b", math.nan, 9.9, 10.0)  # not finite: ignored
-    assert c.estimate("b") == pytest.approx(2.005)
+    c.step(10.0, 0.0)
+    assert c.estimate("b") == pytest.approx(2.005)  # 0.5 s old at 0.01 per second
+
+
+def test_estimators_advance_together_as_scipy_integrates_eq_44():
+    """Every estimate moves along ``gamma' = v_L(gamma)`` (eq. 44) from its own time, all in one
+    batch: on an ellipse's speed profile (``V / |C'|``, not constant) against SciPy's RK45 at
+    tight tolerance (midpoint steps of 0.1 s: 2.7e-7 off over 5.3 s), estimates reset at
+    different times and ages."""
+    from scipy.integrate import solve_ivp
+
+    from encircle.geometry.formation import SpeedProfile
+    from encircle.geometry.periodic import PeriodicBSplinePath
+
+    theta = np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False)
+    ellipse = PeriodicBSplinePath(np.stack((60.0 * np.cos(theta), 25.0 * np.sin(theta)), -1))
+    profile = SpeedProfile(ellipse, 0.5)
+    c = EventTriggeredCoordinator({"b": 1.0, "c": 1.0}, profile, lambda g: 1.0, t0=0.0)
+    c.on_message("b", 3.0, send_time=1.0, now=1.4)  # 0.4 s old on arrival
+    c.on_message("c", 11.0, send_time=2.0, now=2.0)
+    c.step(7.3, 0.2, 0.0)
+
+    def exact(g0, t0, t1):
+        sol = solve_ivp(lambda t, g: [profile(float(g[0]))[0]], (t0, t1), [g0], rtol=1e-11)
+        return float(sol.y[0, -1])
+
+    assert c.estimate("b") == pytest.approx(exact(3.0, 1.0, 7.3), abs=5e-7)
+    assert c.estimate("c") == pytest.approx(exact(11.0, 2.0, 7.3), abs=5e-7)

@@ -80,6 +80,7 @@ def test_saturating_noise_equals_clipped_integer_sum():
     renderer = FrameRenderer(cam, np.random.default_rng(0))
     img = np.random.default_rng(1).integers(0, 256, (cam.intrinsics.height_px, 640, 3))
     img = img.astype(np.uint8)
+    renderer._draw_bank()  # drawn at the first frame otherwise
     up, down = renderer._bank[0]
     signed = up.astype(np.int16) - down.astype(np.int16)
     assert not np.any((up > 0) & (down > 0))  # one of the two parts is zero at each pixel

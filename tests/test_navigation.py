@@ -75,7 +75,9 @@ def test_realistic_is_the_default_and_reaches_every_sensor():
     quad, asv = sim.agents
     assert quad.gnss.profile is REALISTIC and asv.dvl_sensor.profile is REALISTIC
     assert quad._use_baro and abs(asv.dvl_sensor.scale - 1.0) > 0
-    ideal = Simulation(load_scenario("paper-encircle", ["simulation.navigation=ideal"], 1.0))
+    ideal = Simulation(
+        load_scenario("paper-encircle", ["simulation.navigation=ideal"], duration_s=1.0)
+    )
     assert not ideal.agents[1].gnss.bias.any() and ideal.agents[1].dvl_sensor.scale == 1.0
 
 
@@ -124,21 +126,30 @@ def test_a_biased_drone_tracks_the_true_boundary_and_its_vessel_carries_the_bias
     follows it there: its signed distance to the boundary moves by 2 m x |n_east|, whose
     median round a circle is 2 m x 0.71 = 1.4 m (less on an elongated spill). If the planner
     used the true pose, the drone would fly 2 m off and the vessel would not move."""
-    base = ["outputs.animation=false", "simulation.navigation=ideal"]
+    # geometry camera: the detector's pixels from the true contour through the true pose,
+    # what a rendered frame gives (the planner still sees them through the biased pose)
+    base = [
+        "outputs.animation=false",
+        "simulation.navigation=ideal",
+        "vehicles[0].camera.render.mode=geometry",
+    ]
     jump = "faults=[{kind: gnss_jump, vehicle: iris, offset_m: [2.0, 0.0]}]"
     signed = {}
     for label, extra in (("plain", []), ("biased", [jump])):
-        result = Simulation(load_scenario("paper-encircle", [*base, *extra], 150.0)).run()
+        sc = load_scenario("paper-encircle", [*base, *extra], seed=0, duration_s=300.0)
+        result = Simulation(sc).run()
         rec = result.encircling
         assert rec is not None and rec.detected_at_s is not None
         late = result.series["iris"]["t"] > rec.detected_at_s + 60.0
         signed[label] = {n: np.asarray(rec.signed_distance[n])[late] for n in ("iris", "medusa")}
-    # measured: 0.06 m and 0.08 m
-    assert np.median(np.abs(signed["plain"]["iris"])) < 0.15
-    assert np.median(np.abs(signed["biased"]["iris"])) < 0.15  # on the boundary all the same
+    # measured (seed 0, first sight at 23 s, 217 s after the first minute on the edge): 0.084 m
+    # and 0.058 m; seed 2: 0.077 m and 0.063 m
+    assert np.median(np.abs(signed["plain"]["iris"])) < 0.12
+    assert np.median(np.abs(signed["biased"]["iris"])) < 0.12  # on the boundary all the same
     n = min(len(signed["plain"]["medusa"]), len(signed["biased"]["medusa"]))
     moved = np.abs(signed["biased"]["medusa"][:n] - signed["plain"]["medusa"][:n])
-    assert 0.75 < np.median(moved) < 1.3  # measured 0.94 m on this 60 x 40 m creased spill
+    # measured 0.864 m (seed 2: 0.811 m) over this part of the 60 x 40 m creased spill
+    assert 0.7 < np.median(moved) < 1.05
 
 
 # -- the camera model against pixels computed by hand --------------------------------------------

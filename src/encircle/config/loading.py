@@ -260,12 +260,15 @@ def apply_override(data: dict, assignment: str) -> None:
 def load_scenario(
     name_or_path: str,
     overrides: list[str] | None = None,
+    *,
     seed: int | None = None,
     duration_s: float | None = None,
     faults: list[str] | None = None,
 ) -> Scenario:
     """A validated scenario: built-in or file, then ``--set`` overrides, seed, duration and
-    ``--faults`` (preset names or YAML files) added to its ``faults``."""
+    ``--faults`` (preset names or YAML files) added to its ``faults``. Seed, duration and
+    faults by keyword only: a test once passed ``150.0`` meaning the duration, and ran the
+    whole mission with seed 150."""
     data, source = load_scenario_data(name_or_path)
     if overrides:
         # validate first so that override paths can rely on every default being present

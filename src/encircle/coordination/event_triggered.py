@@ -44,6 +44,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+import numpy as np
 from pydantic import Field
 
 from encircle.schema import Settings
@@ -157,11 +158,12 @@ class EventTriggeredCoordinator:
         t0: float = 0.0,
         continuous: bool = False,
         reference_norm: Callable[[float], float] | None = None,
-        position_at: Callable[[float], tuple[float, float]] | None = None,
+        position_at: Callable[[np.ndarray], np.ndarray] | None = None,
     ) -> None:
-        """``speed_profile(gamma) -> (v_L, dv_L/dgamma)`` and ``tangent_norm(gamma) = |C'|`` of
-        the common reference; ``neighbours`` maps in-neighbour names to weights ``a_ij``.
-        ``continuous`` broadcasts at every check (the comparison case of sec. 8)."""
+        """``speed_profile(gamma) -> (v_L, dv_L/dgamma)`` (gamma a float or a 1-D array) and
+        ``tangent_norm(gamma) = |C'|`` of the common reference; ``neighbours`` maps
+        in-neighbour names to weights ``a_ij``. ``continuous`` broadcasts at
+        every check (the comparison case of sec. 8)."""
         self.neighbours = dict(neighbours)
         self.graph_weights = dict(neighbours)  # the communication graph's, whatever is coupled
         self.speed_profile = speed_profile
@@ -169,8 +171,9 @@ class EventTriggeredCoordinator:
         #: ``|C'|`` anywhere along the reference, for the line formation's slots (beyond the
         #: ends of this vehicle's copy, the end's value); by default ``tangent_norm``
         self.reference_norm = reference_norm or tangent_norm
-        #: the common reference's point at a gamma: a neighbour's reported position is carried
-        #: along it by the gamma its estimator has advanced since (None: not carried)
+        #: the common reference's points ``(q, 2)`` at a 1-D array of gammas: a neighbour's
+        #: reported position is carried along it by the gamma its estimator has advanced since
+        #: (None: not carried)
         self.position_at = position_at
         #: neighbours' reported positions: (east, north, their gamma when they sent it)
         self.positions: dict[str, tuple[float, float, float]] = {}
@@ -224,16 +227,31 @@ class EventTriggeredCoordinator:
 
     def _advance(self, est: _Estimate, t: float, max_step: float = 0.1) -> None:
         """Integrate eq. 44 from the estimate's time to ``t`` (midpoint steps of <= max_step)."""
-        span = t - est.time
-        if span <= 0:
+        self._advance_all([est], t, max_step)
+
+    def _advance_all(self, ests: list[_Estimate], t: float, max_step: float = 0.1) -> None:
+        """:meth:`_advance` for several estimates at once: one speed-profile evaluation per
+        midpoint stage for all of them (a team of N has N estimators in each of N vehicles;
+        one call each made the coordination's cost grow as N^2 with a large constant)."""
+        live = [e for e in ests if t - e.time > 0]
+        if not live:
             return
-        n = max(1, math.ceil(span / max_step))
+        span = np.array([t - e.time for e in live])
+        n = np.maximum(1, np.ceil(span / max_step))
         h = span / n
-        value = est.value
-        for _ in range(n):
-            half = value + 0.5 * h * float(self.speed_profile(value)[0])
-            value += h * float(self.speed_profile(half)[0])
-        est.value, est.time = value, t
+        value = np.array([e.value for e in live])
+        for k in range(int(n.max())):
+            hk = np.where(n > k, h, 0.0)  # an estimate whose steps are done stays put
+            half = value + 0.5 * hk * self._speeds(value)
+            value = value + hk * self._speeds(half)
+        for e, v in zip(live, value.tolist(), strict=True):
+            e.value, e.time = v, t
+
+    def _speeds(self, gammas: np.ndarray) -> np.ndarray:
+        """``v_L`` at each gamma of a 1-D array (eq. 70), through the profile's array form (a
+        profile that gives one value for any gamma, e.g. a constant, is broadcast)."""
+        v = np.asarray(self.speed_profile(gammas)[0], dtype=float)
+        return v if v.shape == gammas.shape else np.broadcast_to(v, gammas.shape)
 
     def on_message(
         self,
@@ -249,9 +267,9 @@ class EventTriggeredCoordinator:
             return
         if position is not None and all(math.isfinite(c) for c in position):
             self.positions[sender] = (float(position[0]), float(position[1]), float(gamma))
-        est = _Estimate(float(gamma), min(send_time, now))
-        self._advance(est, now)  # the message is ``now - send_time`` old
-        self.others[sender] = est
+        # the message is ``now - send_time`` old: the estimate starts at its send time, and
+        # the next check advances it with the others (one batch, not one call per message)
+        self.others[sender] = _Estimate(float(gamma), min(send_time, now))
         self.last_heard[sender] = now
 
     def active_neighbours(self, t: float) -> dict[str, float]:
@@ -281,6 +299,8 @@ class EventTriggeredCoordinator:
             self.positions[j] = (x, y, mapped(g))
 
     def estimate(self, name: str) -> float:
+        """The estimate of ``name``'s gamma as of the last check or, when a message came since,
+        as of its send time (never ahead of the neighbour: what drops passed points wants)."""
         return self.others[name].value
 
     def step(
@@ -293,9 +313,7 @@ class EventTriggeredCoordinator:
         """Algorithm 1 at one trigger check: estimators, trigger, eq. 43. ``position``: this
         vehicle's own estimate (the spread formation's separation rule uses it)."""
         self.own_position = position
-        self._advance(self.own, t)
-        for est in self.others.values():
-            self._advance(est, t)
+        self._advance_all([self.own, *self.others.values()], t)
         heartbeat = self.gains.heartbeat_s
         broadcast = (
             self._force
@@ -312,10 +330,7 @@ class EventTriggeredCoordinator:
         if self.perimeter is not None:
             return self._perimeter_step(t, gamma, gamma_dot, active, broadcast)
         e = sum(w * (gamma - self.others[j].value) for j, w in active.items())
-        e_dot = sum(
-            w * (gamma_dot - float(self.speed_profile(self.others[j].value)[0]))
-            for j, w in active.items()
-        )
+        e_dot = self._e_dot(gamma_dot, active, [self.others[j].value for j in active])
         k, v_max = self.gains.k_eps, self.gains.max_correction_mps
         if v_max is None:
             v_coord, v_coord_dot = -k * e, -k * e_dot
@@ -326,6 +341,15 @@ class EventTriggeredCoordinator:
             v_coord_dot = -k * e_dot / math.cosh(min(abs(x), 350.0)) ** 2
         self.v_coord = v_coord
         return CoordinationOutput(broadcast, float(gamma), v_coord, v_coord_dot)
+
+    def _e_dot(self, gamma_dot: float, active: Mapping[str, float], values: list[float]) -> float:
+        """``sum_j a_ij (gamma_dot_i - v_L(gamma_j_hat))``: eq. 43's derivative, the
+        neighbours' estimates moving at the speed profile (eq. 44)."""
+        if not active:
+            return 0.0
+        speeds = self._speeds(np.array(values))
+        pairs = zip(active.values(), speeds.tolist(), strict=True)
+        return float(sum(w * (gamma_dot - v) for w, v in pairs))
 
     def gammas_behind(self, gamma: float, distances: list[float], step: float = 0.25) -> list:
         """The gammas ``distances`` metres of the common reference behind ``gamma``, in one
@@ -360,9 +384,7 @@ class EventTriggeredCoordinator:
         self.offsets = off = slot_offsets(self.name, gammas, per, self.gammas_behind)
         mine = gamma - off.get(self.name, 0.0)
         e = sum(w * wrapped(mine - (gammas[j] - off.get(j, 0.0)), n) for j, w in active.items())
-        e_dot = sum(
-            w * (gamma_dot - float(self.speed_profile(gammas[j])[0])) for j, w in active.items()
-        )
+        e_dot = self._e_dot(gamma_dot, active, [gammas[j] for j in active])
         k, v_max = self.gains.k_eps, self.gains.max_correction_mps or math.inf
         x = k * s * e / v_max
         v_coord = -(v_max / s) * math.tanh(x) if math.isfinite(v_max) else -k * e
@@ -403,13 +425,13 @@ class EventTriggeredCoordinator:
             line = [j for j in per.order if j in gammas]
             rank = line.index(self.name) if self.name in line else 0
             ahead = line[:rank]
-        nearest = math.inf
-        for j in ahead:
-            if j not in self.positions:
-                continue
-            x, y, sent = self.positions[j]
-            if self.position_at is not None:
-                a, b = self.position_at(sent), self.position_at(gammas[j])
-                x, y = x + b[0] - a[0], y + b[1] - a[1]
-            nearest = min(nearest, math.hypot(x - own[0], y - own[1]))
-        return nearest
+        known = [self.positions[j] + (gammas[j],) for j in ahead if j in self.positions]
+        if not known:
+            return math.inf
+        rows = np.array(known)  # east, north, gamma sent, gamma now
+        xy = rows[:, :2]
+        if self.position_at is not None:  # all the carried points in one path evaluation
+            k = len(known)
+            points = np.asarray(self.position_at(np.concatenate((rows[:, 2], rows[:, 3]))))
+            xy = xy + points[k:, :2] - points[:k, :2]
+        return float(np.min(np.hypot(xy[:, 0] - own[0], xy[:, 1] - own[1])))

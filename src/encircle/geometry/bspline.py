@@ -181,6 +181,27 @@ def combine(first: np.ndarray, vt: np.ndarray, control_points: np.ndarray) -> np
     return out
 
 
+#: ``d^k/dt^k [t^3, t^2, t, 1] = _FEW_COEF[k] * t ** _FEW_EXP[k]`` (k = 0..3)
+_FEW_EXP = np.array([[3, 2, 1, 0], [2, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0]], dtype=float)
+_FEW_COEF = np.array([[1, 1, 1, 1], [3, 2, 1, 0], [6, 2, 0, 0], [6, 0, 0, 0]], dtype=float)
+_FOUR = np.arange(4)
+
+
+def evaluate_few(control_points: np.ndarray, gamma: np.ndarray, order: int) -> np.ndarray:
+    """``[C, C', ..., C^(order)](gamma)``, shape ``(order + 1, q, d)``, for a few parameters: the
+    four control points of each in one gather and all orders in one product (eq. 6 in the
+    monomial form ``[t^3 t^2 t 1] M``). Below a few hundred rows this costs a quarter of
+    :func:`basis_columns` and :func:`combine` per order (a team's estimators ask for 2-17)."""
+    n = len(control_points)
+    if n < 4:
+        raise ValueError(f"a cubic B-spline needs >= 4 control points, got {n}")
+    first = np.clip(np.floor(gamma), 0, n - 4).astype(np.intp)
+    t = gamma - first
+    window = control_points[first[:, None] + _FOUR]  # (q, 4, d)
+    mono = _FEW_COEF[: order + 1, None, :] * t[None, :, None] ** _FEW_EXP[: order + 1, None, :]
+    return np.einsum("oqk,qkd->oqd", mono @ BASIS_MATRIX, window)
+
+
 def scalar_basis(t: float, order: int) -> np.ndarray:
     """Rows ``d^k/dt^k [B_i .. B_i+3]`` for ``k = 0..order`` at one local parameter (eq. 6)."""
     return np.array(scalar_basis_rows(t, order))

@@ -22,13 +22,16 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from encircle.geometry.bspline import UniformCubicBSpline, scalar_basis_rows
+from encircle.geometry.bspline import UniformCubicBSpline, evaluate_few, scalar_basis_rows
 
 MAX_ORDER = 3
 
 
 #: scalar evaluations a path remembers (see ``Path._memo``)
 _MEMO_SIZE = 4
+#: up to this many gammas, a spline's array evaluation takes the small-batch path (measured: 35-48
+#: against 150-190 us from 2 to 256 gammas, order 2)
+_FEW = 256
 
 
 class Path(ABC):
@@ -264,6 +267,8 @@ class BSplinePath(Path):
         local = gamma - self.gamma_offset
         if local.size == 1:  # one gamma: the controllers' per-step call, in plain floats
             return self._evaluate_one(float(local[0]), order)
+        if local.size <= _FEW:
+            return list(evaluate_few(self.spline.control_points, local, order))
         return [self.spline.evaluate(local, der=k) for k in range(order + 1)]
 
     def _evaluate_one(self, g: float, order: int) -> list[np.ndarray]:

@@ -153,27 +153,36 @@ class FrameRenderer:
         self.camera = camera
         self.rng = rng
         self.config = config = config or RenderConfig()
-        noise_std, texture_std, bank_size = config.noise_std, config.texture_std, config.bank_size
         w, h = camera.intrinsics.width_px, camera.intrinsics.height_px
         self.lens = LensMap(camera) if camera.distortion is not None else None
         canvas = self.lens.size if self.lens is not None else (w, h)
         self._sea = np.empty((canvas[1], canvas[0], 3), dtype=np.uint8)
         self._sea[:] = SEA_BGR
         self._bank: list[tuple[np.ndarray, np.ndarray]] = []
-        if rng is not None:
-            for _ in range(bank_size):
-                coarse = rng.normal(0.0, texture_std, (h // 16 + 1, w // 16 + 1)).astype(np.float32)
-                texture = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_CUBIC)[..., None]
-                noise = rng.normal(0.0, noise_std, (h, w, 3)).astype(np.float32)
-                signed = np.clip(np.rint(texture + noise), -127, 127).astype(np.int16)
-                # the positive and negative parts as uint8, for OpenCV's saturating add and
-                # subtract: clip(img + n, 0, 255) without an int16 copy of the frame
-                self._bank.append(
-                    (
-                        np.maximum(signed, 0).astype(np.uint8),
-                        np.maximum(-signed, 0).astype(np.uint8),
-                    )
+        self._bank_drawn = rng is None
+
+    def _draw_bank(self) -> None:
+        """The textures and noise, drawn at the first frame (nothing else draws from this
+        generator before, so the frames are those of drawing them at construction; a mission
+        that never renders, in geometry mode or only built, skips the 0.2 s)."""
+        self._bank_drawn = True
+        rng, config = self.rng, self.config
+        assert rng is not None
+        noise_std, texture_std = config.noise_std, config.texture_std
+        w, h = self.camera.intrinsics.width_px, self.camera.intrinsics.height_px
+        for _ in range(config.bank_size):
+            coarse = rng.normal(0.0, texture_std, (h // 16 + 1, w // 16 + 1)).astype(np.float32)
+            texture = cv2.resize(coarse, (w, h), interpolation=cv2.INTER_CUBIC)[..., None]
+            noise = rng.normal(0.0, noise_std, (h, w, 3)).astype(np.float32)
+            signed = np.clip(np.rint(texture + noise), -127, 127).astype(np.int16)
+            # the positive and negative parts as uint8, for OpenCV's saturating add and
+            # subtract: clip(img + n, 0, 255) without an int16 copy of the frame
+            self._bank.append(
+                (
+                    np.maximum(signed, 0).astype(np.uint8),
+                    np.maximum(-signed, 0).astype(np.uint8),
                 )
+            )
 
     def _base(self) -> np.ndarray:
         return self._sea.copy()
@@ -190,6 +199,8 @@ class FrameRenderer:
                 img[self.lens.sky(self.camera, pose)] = SKY_BGR
         elif not sees_only_sea(self.camera, pose):
             img[~horizon_mask(self.camera, pose)] = SKY_BGR
+        if not self._bank_drawn:
+            self._draw_bank()
         if self._bank and self.rng is not None:
             k = int(self.rng.integers(len(self._bank)))
             up, down = self._bank[k]

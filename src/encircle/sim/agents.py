@@ -182,10 +182,15 @@ class VehicleAgent:
         start)."""
         return self.tangent_norm(self._within(gamma))
 
-    def position_within(self, gamma: float) -> tuple[float, float]:
-        """The reference's point at ``gamma`` (clamped to a non-periodic curve's ends)."""
-        p = self.reference.position(self._within(gamma))
-        return float(p[0]), float(p[1])
+    def positions_within(self, gammas: np.ndarray) -> np.ndarray:
+        """The reference's points ``(q, 2)`` at a 1-D array of gammas (each clamped to a
+        non-periodic curve's ends, as :meth:`_within`)."""
+        ref = self.reference
+        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
+        g = np.asarray(gammas, dtype=float).reshape(-1)
+        if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
+            g = np.clip(g, lo, hi)
+        return ref.position(g)[:, :2]
 
     def set_reference(
         self,

@@ -126,17 +126,26 @@ class Simulation:
                 gamma0=agent.spec.initial.gamma,
                 continuous=coord.mode == "continuous",
                 reference_norm=agent.tangent_norm_within,
-                position_at=agent.position_within,
+                position_at=agent.positions_within,
             )
         self.coord_period = period(scenario.simulation.physics_hz, coord.trigger_rate_hz)
 
     def _separations(self, t: float) -> tuple[float, ...]:
-        out = []
-        for a, b in self.edges:
-            ga = self.by_name[a].gamma_at(t)
-            gb = self.by_name[b].gamma_at(t)
-            out.append((ga - gb) * self.by_name[a].tangent_norm(0.5 * (ga + gb)))
-        return tuple(out)
+        """``(gamma_a - gamma_b) |C_a'|`` at the pair's mid-gamma for every link: one array
+        evaluation of each vehicle's reference for all its links (a complete graph has N^2)."""
+        if not self.edges:
+            return ()
+        gamma = {name: agent.gamma_at(t) for name, agent in self.by_name.items()}
+        out = np.empty(len(self.edges))
+        by_first: dict[str, list[int]] = {}
+        for k, (a, _) in enumerate(self.edges):
+            by_first.setdefault(a, []).append(k)
+        for a, ks in by_first.items():
+            ga = gamma[a]
+            gb = np.array([gamma[self.edges[k][1]] for k in ks])
+            d1 = self.by_name[a].reference.first_derivative(0.5 * (ga + gb))
+            out[ks] = (ga - gb) * np.hypot(d1[:, 0], d1[:, 1])
+        return tuple(out.tolist())
 
     def _event(self, t: float, sent: dict[str, int]) -> RecordEvent:
         env = self.environment
