@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format clean
+.PHONY: demo test test-slow lint format clean
 
 $(STAMP): pyproject.toml
 	@echo "== creating $(VENV) and installing encircle (pip install -e '.[dev]'): numpy, scipy,"
@@ -30,9 +30,13 @@ format: $(STAMP)
 	$(BIN)/ruff format src tests examples scripts
 	$(BIN)/ruff check --fix src tests examples scripts
 
-# the tests on every core (pytest-xdist): 11 min against 15 on two cores (session 9)
+# the tests on every core (pytest-xdist), within CI's 15 min on two cores; the few marked slow
+# (a second seed of a long mission, a full-length mission) run with `make test-slow`
 test: lint
 	$(BIN)/python -m pytest -n auto --dist worksteal
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -n auto --dist worksteal -m slow
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache .hypothesis

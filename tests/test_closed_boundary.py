@@ -593,7 +593,7 @@ def _small_follow(seed: int, duration_s: float):
     return Scenario.model_validate(data)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_a_following_team_switches_to_the_closed_path_apart(seed):
     """deploy: follow, the transition from the paper's formation to the spread one. Measured
     (seeds 0 / 1): closed at 419 s / 641 s; closest two vessels 5.59 m / 5.75 m (the one

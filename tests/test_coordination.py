@@ -202,14 +202,17 @@ def test_estimators_advance_together_as_scipy_integrates_eq_44():
     theta = np.linspace(0.0, 2.0 * math.pi, 24, endpoint=False)
     ellipse = PeriodicBSplinePath(np.stack((60.0 * np.cos(theta), 25.0 * np.sin(theta)), -1))
     profile = SpeedProfile(ellipse, 0.5)
-    c = EventTriggeredCoordinator({"b": 1.0, "c": 1.0}, profile, lambda g: 1.0, t0=0.0)
+    resets = {"b": (3.0, 1.0), "c": (11.0, 2.0), "d": (17.5, 6.95), "e": (20.0, 7.3)}
+    c = EventTriggeredCoordinator(dict.fromkeys(resets, 1.0), profile, lambda g: 1.0, t0=0.0)
     c.on_message("b", 3.0, send_time=1.0, now=1.4)  # 0.4 s old on arrival
-    c.on_message("c", 11.0, send_time=2.0, now=2.0)
-    c.step(7.3, 0.2, 0.0)
+    for name in ("c", "d", "e"):
+        c.on_message(name, *resets[name], now=resets[name][1])
+    c.step(7.3, 0.2, 0.0)  # five estimates: one batch (four or more)
 
     def exact(g0, t0, t1):
         sol = solve_ivp(lambda t, g: [profile(float(g[0]))[0]], (t0, t1), [g0], rtol=1e-11)
         return float(sol.y[0, -1])
 
-    assert c.estimate("b") == pytest.approx(exact(3.0, 1.0, 7.3), abs=5e-7)
-    assert c.estimate("c") == pytest.approx(exact(11.0, 2.0, 7.3), abs=5e-7)
+    for name, (gamma, sent) in resets.items():
+        assert c.estimate(name) == pytest.approx(exact(gamma, sent, 7.3), abs=5e-7), name
+    assert c.estimate("e") == 20.0  # sent at the check's time: not moved

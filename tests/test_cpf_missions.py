@@ -33,7 +33,10 @@ def test_missions_converge_within_the_papers_times(name, bound, model):
     assert c["bytes_sent"] == 36 * c["messages_sent"]
 
 
-@pytest.mark.parametrize("name", ["paper-lawnmower-2asv", "paper-lawnmower-quad-2asv"])
+@pytest.mark.parametrize(
+    "name",
+    ["paper-lawnmower-2asv", pytest.param("paper-lawnmower-quad-2asv", marks=pytest.mark.slow)],
+)
 def test_broadcast_rate_falls_over_the_full_mission(name):
     c = _run(name, 730.0)["coordination"]
     rate = c["broadcast_rate_hz"]

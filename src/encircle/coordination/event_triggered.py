@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydantic import Field
@@ -141,6 +142,12 @@ def slot_offsets(
     return {j: -k * n / count for k, j in enumerate(behind)}
 
 
+#: up to this many estimates, :meth:`EventTriggeredCoordinator._advance_all` takes them one by
+#: one: a path's scalar evaluation costs about a third of a small array one (measured on the
+#: paper's pair: 30 against 100 us per speed-profile call), so batches pay from four on
+_ONE_BY_ONE = 3
+
+
 @dataclass
 class _Estimate:
     value: float
@@ -151,7 +158,7 @@ class EventTriggeredCoordinator:
     def __init__(
         self,
         neighbours: Mapping[str, float],
-        speed_profile: Callable[[float], tuple[float, float]],
+        speed_profile: Callable[[Any], tuple[Any, Any]],
         tangent_norm: Callable[[float], float],
         gains: ETCGains | None = None,
         gamma0: float = 0.0,
@@ -227,14 +234,25 @@ class EventTriggeredCoordinator:
 
     def _advance(self, est: _Estimate, t: float, max_step: float = 0.1) -> None:
         """Integrate eq. 44 from the estimate's time to ``t`` (midpoint steps of <= max_step)."""
-        self._advance_all([est], t, max_step)
+        span = t - est.time
+        if span <= 0:
+            return
+        n = max(1, math.ceil(span / max_step))
+        h = span / n
+        value = est.value
+        for _ in range(n):
+            half = value + 0.5 * h * float(self.speed_profile(value)[0])
+            value += h * float(self.speed_profile(half)[0])
+        est.value, est.time = value, t
 
     def _advance_all(self, ests: list[_Estimate], t: float, max_step: float = 0.1) -> None:
         """:meth:`_advance` for several estimates at once: one speed-profile evaluation per
         midpoint stage for all of them (a team of N has N estimators in each of N vehicles;
         one call each made the coordination's cost grow as N^2 with a large constant)."""
         live = [e for e in ests if t - e.time > 0]
-        if not live:
+        if len(live) <= _ONE_BY_ONE:
+            for e in live:
+                self._advance(e, t, max_step)
             return
         span = np.array([t - e.time for e in live])
         n = np.maximum(1, np.ceil(span / max_step))
@@ -249,7 +267,10 @@ class EventTriggeredCoordinator:
 
     def _speeds(self, gammas: np.ndarray) -> np.ndarray:
         """``v_L`` at each gamma of a 1-D array (eq. 70), through the profile's array form (a
-        profile that gives one value for any gamma, e.g. a constant, is broadcast)."""
+        profile that gives one value for any gamma, e.g. a constant, is broadcast); a few
+        gammas one by one (see ``_ONE_BY_ONE``)."""
+        if gammas.size <= _ONE_BY_ONE:
+            return np.array([float(self.speed_profile(g)[0]) for g in gammas.tolist()])
         v = np.asarray(self.speed_profile(gammas)[0], dtype=float)
         return v if v.shape == gammas.shape else np.broadcast_to(v, gammas.shape)
 

@@ -181,25 +181,27 @@ def combine(first: np.ndarray, vt: np.ndarray, control_points: np.ndarray) -> np
     return out
 
 
-#: ``d^k/dt^k [t^3, t^2, t, 1] = _FEW_COEF[k] * t ** _FEW_EXP[k]`` (k = 0..3)
-_FEW_EXP = np.array([[3, 2, 1, 0], [2, 1, 0, 0], [1, 0, 0, 0], [0, 0, 0, 0]], dtype=float)
-_FEW_COEF = np.array([[1, 1, 1, 1], [3, 2, 1, 0], [6, 2, 0, 0], [6, 0, 0, 0]], dtype=float)
 _FOUR = np.arange(4)
 
 
 def evaluate_few(control_points: np.ndarray, gamma: np.ndarray, order: int) -> np.ndarray:
     """``[C, C', ..., C^(order)](gamma)``, shape ``(order + 1, q, d)``, for a few parameters: the
-    four control points of each in one gather and all orders in one product (eq. 6 in the
-    monomial form ``[t^3 t^2 t 1] M``). Below a few hundred rows this costs a quarter of
-    :func:`basis_columns` and :func:`combine` per order (a team's estimators ask for 2-17)."""
+    four control points of each in one gather, then the basis rows of
+    :func:`scalar_basis_rows` on arrays. Below a few hundred rows this costs a quarter of
+    :func:`basis_columns` and :func:`combine` per order (a team's estimators ask for 2-17).
+    Element-wise products only: a matmul or einsum here gave results that differed in the
+    last bit between runs (their kernels depend on the arrays' alignment)."""
     n = len(control_points)
     if n < 4:
         raise ValueError(f"a cubic B-spline needs >= 4 control points, got {n}")
     first = np.clip(np.floor(gamma), 0, n - 4).astype(np.intp)
-    t = gamma - first
+    t = (gamma - first)[:, None]
     window = control_points[first[:, None] + _FOUR]  # (q, 4, d)
-    mono = _FEW_COEF[: order + 1, None, :] * t[None, :, None] ** _FEW_EXP[: order + 1, None, :]
-    return np.einsum("oqk,qkd->oqd", mono @ BASIS_MATRIX, window)
+    p0, p1, p2, p3 = window[:, 0], window[:, 1], window[:, 2], window[:, 3]
+    out = np.empty((order + 1, len(first), control_points.shape[1]))
+    for k, (b0, b1, b2, b3) in enumerate(scalar_basis_rows(t, order)):
+        out[k] = b0 * p0 + b1 * p1 + b2 * p2 + b3 * p3
+    return out
 
 
 def scalar_basis(t: float, order: int) -> np.ndarray:
@@ -207,9 +209,10 @@ def scalar_basis(t: float, order: int) -> np.ndarray:
     return np.array(scalar_basis_rows(t, order))
 
 
-def scalar_basis_rows(t: float, order: int) -> list[list[float]]:
+def scalar_basis_rows(t, order: int) -> list[list]:
     """:func:`scalar_basis` in plain floats: the per-call fast path of the controllers, which
-    evaluate one gamma at a time (numpy's per-call cost exceeds the arithmetic here)."""
+    evaluate one gamma at a time (numpy's per-call cost exceeds the arithmetic here); ``t``
+    may also be an array (:func:`evaluate_few`)."""
     u = 1.0 - t
     t2 = t * t
     rows = [
