@@ -137,7 +137,16 @@ def test_signals_at_random_times_leave_a_readable_log_and_no_half_metrics(
     if code == -first:  # it came before the interpreter had started: nothing can be written
         assert not out.exists()
         return
-    assert code in (0, 128 + first), (code, err)
+    # signals that land within one bytecode interval are handled in signal-number order, not
+    # in the order sent (CPython runs its pending handlers from signal 1 up): any of a burst
+    # sent within a millisecond may be the one reported
+    burst = {first}
+    for sig, gap in more:
+        if gap >= 1e-3:
+            break
+        burst.add(sig)
+    codes = {128 + s for s in burst}
+    assert code == 0 or code in codes, (code, err)
     log = out / "run.mcap"
     if log.exists():
         with log.open("rb") as fh:
@@ -148,7 +157,7 @@ def test_signals_at_random_times_leave_a_readable_log_and_no_half_metrics(
     if (out / "metrics.json").exists():  # only a finished run has metrics, and whole ones
         assert_one_complete_run(out)
     else:
-        assert code == 128 + first
+        assert code in codes
     assert not list(out.glob("*.tmp"))
 
 
