@@ -167,14 +167,19 @@ class VehicleAgent:
         d1 = self.reference.first_derivative(gamma)
         return float(math.hypot(d1[0], d1[1]))
 
+    def _ends(self) -> tuple[float, float] | None:
+        """A non-periodic reference's gamma range (None for a closed one, or none known)."""
+        ref = self.reference
+        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
+        if getattr(ref, "periodic", False) or lo is None or hi is None:
+            return None
+        return lo, hi
+
     def _within(self, gamma: float) -> float:
         """``gamma`` clamped to a non-periodic reference's ends (a part already dropped from
         this copy, or not yet planned)."""
-        ref = self.reference
-        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
-        if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
-            gamma = min(max(gamma, lo), hi)
-        return gamma
+        ends = self._ends()
+        return gamma if ends is None else min(max(gamma, ends[0]), ends[1])
 
     def tangent_norm_within(self, gamma: float) -> float:
         """``|C'|`` of the reference, beyond a non-periodic curve's ends the end's value rather
@@ -185,12 +190,11 @@ class VehicleAgent:
     def positions_within(self, gammas: np.ndarray) -> np.ndarray:
         """The reference's points ``(q, 2)`` at a 1-D array of gammas (each clamped to a
         non-periodic curve's ends, as :meth:`_within`)."""
-        ref = self.reference
-        lo, hi = getattr(ref, "gamma_min", None), getattr(ref, "gamma_max", None)
+        ends = self._ends()
         g = np.asarray(gammas, dtype=float).reshape(-1)
-        if not getattr(ref, "periodic", False) and lo is not None and hi is not None:
-            g = np.clip(g, lo, hi)
-        return ref.position(g)[:, :2]
+        if ends is not None:
+            g = np.clip(g, *ends)
+        return self.reference.position(g)[:, :2]
 
     def set_reference(
         self,

@@ -99,6 +99,7 @@ class Simulation:
         self.record_period = period(sim.physics_hz, sim.record_hz)
         self.network: Network = NullNetwork()
         self.edges: list[tuple[str, str]] = []
+        self._links_from: dict[str, list[int]] = {}  # first vehicle -> indices into edges
         self.coord_period = 0
         if scenario.coordination is not None:
             self._connect(scenario, np.random.default_rng(seeds[-1]))
@@ -117,6 +118,9 @@ class Simulation:
         for a, b, _ in graph.edges:
             self.network.connect(a, b, scenario.link_config(a, b))
             self.edges.append((a, b))
+        # the links grouped by their first vehicle, for _separations at every record tick
+        for k, (a, _) in enumerate(self.edges):
+            self._links_from.setdefault(a, []).append(k)
         for agent in self.agents:
             agent.coordinator = EventTriggeredCoordinator(
                 graph.neighbours(agent.name),
@@ -137,10 +141,7 @@ class Simulation:
             return ()
         gamma = {name: agent.gamma_at(t) for name, agent in self.by_name.items()}
         out = np.empty(len(self.edges))
-        by_first: dict[str, list[int]] = {}
-        for k, (a, _) in enumerate(self.edges):
-            by_first.setdefault(a, []).append(k)
-        for a, ks in by_first.items():
+        for a, ks in self._links_from.items():
             ga = gamma[a]
             gb = np.array([gamma[self.edges[k][1]] for k in ks])
             d1 = self.by_name[a].reference.first_derivative(0.5 * (ga + gb))
