@@ -187,8 +187,8 @@ _FOUR = np.arange(4)
 def evaluate_few(control_points: np.ndarray, gamma: np.ndarray, order: int) -> np.ndarray:
     """``[C, C', ..., C^(order)](gamma)``, shape ``(order + 1, q, d)``, for a few parameters: the
     four control points of each in one gather, then the basis rows of
-    :func:`scalar_basis_rows` on arrays. Below a few hundred rows this costs a quarter of
-    :func:`basis_columns` and :func:`combine` per order (a team's estimators ask for 2-17).
+    :func:`scalar_basis_rows` on arrays. Order 2 at 2-16 gammas: 70-120 us against 150-190 us
+    for :func:`basis_columns` and :func:`combine` per order (a team's estimators ask for 2-17).
     Element-wise products only: a matmul or einsum here gave results that differed in the
     last bit between runs (their kernels depend on the arrays' alignment)."""
     n = len(control_points)

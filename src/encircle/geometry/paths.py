@@ -29,8 +29,8 @@ MAX_ORDER = 3
 
 #: scalar evaluations a path remembers (see ``Path._memo``)
 _MEMO_SIZE = 4
-#: up to this many gammas, a spline's array evaluation takes the small-batch path (measured: 35-48
-#: against 150-190 us from 2 to 256 gammas, order 2)
+#: up to this many gammas, a spline's array evaluation takes the small-batch path (order 2:
+#: 70-210 us against 150-190 us from 2 to 256 gammas; bit-identical to the scalar path)
 _FEW = 256
 
 
