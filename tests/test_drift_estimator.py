@@ -1,6 +1,7 @@
 """The drone's estimate of the spill's drift (planning/drift.py) on synthetic edges with a
-known drift: a straight edge (one component observed), a circle (both), and the first
-frames before any prior is known."""
+known drift: a straight edge (one component observed), a circle (both), a circle seen
+through a heading bias (the bias estimated with the drift), and the first frames before any
+prior is known."""
 
 from __future__ import annotations
 
@@ -39,31 +40,57 @@ def _circle(seed: int) -> np.ndarray:
     return estimate
 
 
-KNOWN_BIAS = pytest.mark.xfail(
-    strict=True,
-    reason="known bias (NOTES.md, session 6): residuals off the nearest old point shrink; "
-    "off the old edge's local line they read true, but that change is not yet re-measured "
-    "on the missions",
-)
-
-
-@KNOWN_BIAS
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_normal_component_of_a_straight_edge(seed):
-    """Off the old edge's local line: 0.0496-0.0531 m/s (seeds 0-2). Off the nearest old
-    point (the code now) the residuals shrink: 0.0315-0.0362. Along the edge nothing is
-    observed but the normals' noise leaks some in: 0.054-0.062 m/s (kept under 0.1)."""
+    """Off the old edge's local line: 0.0496-0.0531 m/s (seeds 0-2; off the nearest old
+    point, as before session 11, the residuals shrank: 0.0315-0.0362). Along the edge nothing
+    is observed but the normals' noise leaks some in: 0.054-0.062 m/s (kept under 0.1)."""
     estimate = _straight(seed)
     assert abs(estimate[1] - 0.05) < 0.005
     assert abs(estimate[0]) < 0.1
 
 
-@KNOWN_BIAS
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_both_components_round_a_circle(seed):
-    """Off the local line: 0.0007-0.0016 m/s off (seeds 0-2); off the nearest point (now)
-    (0.019-0.020, -0.014 to -0.015): a third short."""
+    """Off the local line: 0.0007-0.0016 m/s off (seeds 0-2; off the nearest point, before
+    session 11: (0.019-0.020, -0.014 to -0.015), a third short)."""
     assert np.hypot(*(_circle(seed) - (0.03, -0.02))) < 0.0025
+
+
+def _biased_circle(seed: int, bias_std_deg: float) -> tuple[np.ndarray, float]:
+    """A 60 m circle drifting at (0.03, -0.02) m/s, seen +-12 m round a drone flying along it
+    at 1 m/s for 300 s, through a heading bias of 3.4 deg: each true point P lands at
+    D + R(3.4 deg) (P - D) about the drone D; 0.3 m of noise. The prior is wrong, (0.05, 0)."""
+    rng = np.random.default_rng(seed)
+    b = math.radians(3.4)
+    rotation = np.array([[math.cos(b), -math.sin(b)], [math.sin(b), math.cos(b)]])
+    estimator = DriftEstimator(heading_bias_std_deg=bias_std_deg)
+    drift = np.array([0.03, -0.02])
+    for k in range(300):
+        t = float(k)
+        phi = t / 60.0
+        centre = drift * t
+        drone = centre + 60.0 * np.array([math.cos(phi), math.sin(phi)])
+        a = phi + np.linspace(-0.2, 0.2, 40)
+        true = centre + 60.0 * np.column_stack((np.cos(a), np.sin(a)))
+        seen = drone + (true - drone) @ rotation.T + rng.normal(0.0, 0.3, true.shape)
+        estimate = estimator.update(t, seen, (0.05, 0.0), drone)
+    return estimate, math.degrees(estimator.heading_bias)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_heading_bias_is_estimated_with_the_drift(seed):
+    """Points rotated about the drone by its heading bias b appear to move by -b J dD
+    between frames (the drone's displacement dD turned a quarter left): b |v| across the
+    track, 0.059 m/s here, read as drift when not modelled. With the bias as a state
+    (prior 2 deg): the drift 0.0006-0.0013 m/s off, the bias 3.30-3.36 deg (seeds 0-2).
+    Without it (the estimator before session 11): 0.0545-0.0554 m/s off."""
+    estimate, bias = _biased_circle(seed, 2.0)
+    assert np.hypot(*(estimate - (0.03, -0.02))) < 0.003
+    assert abs(bias - 3.4) < 0.2
+    unmodelled, held = _biased_circle(seed, 0.0)
+    assert held == 0.0
+    assert np.hypot(*(unmodelled - (0.03, -0.02))) > 0.045
 
 
 def test_an_absurd_first_estimate_does_not_move_the_operating_area():

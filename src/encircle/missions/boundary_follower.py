@@ -177,7 +177,9 @@ class BoundaryFollower:
 
     def _observe_drift(self, t: float, result: PlanResult, drift: tuple[float, float]) -> None:
         if self.planner.config.drift_estimation and len(result.points) >= 10:
-            self.drift = self.drift_estimator.update(t, result.points, self._prior())
+            self.drift = self.drift_estimator.update(
+                t, result.points, self._prior(), result.viewpoint
+            )
 
     # -- lost boundary: search on, inside the operating area ---------------------------------
     def _found(self, t: float, result: PlanResult) -> None:

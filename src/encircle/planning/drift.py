@@ -13,6 +13,17 @@ filter:
   boundary runs, both components once it has turned (a straight edge says nothing of a slide
   along itself, so the prior holds that direction).
 
+The drone's heading bias ``b`` is a third state. The camera's points are placed about the
+drone by its estimated heading, so a point ``P`` seen from ``D`` lands at
+``D + R(b) (P - D)``, off by about ``b J (P - D)`` (``J``: a quarter turn left). Between two
+frames the drone moves by ``dD``: a point that did not move appears to move by
+``-b J dD``, across the drone's track, i.e. along the edge's normal when the drone flies
+along the edge: ``b |v|`` of apparent drift, 0.06 m/s at 3.4 deg and 1 m/s, as large as the
+drift itself (encircle-team seed 3: the estimate (0.005, 0.050) against (0.05, 0) for
+200 s; the lap traced with it was 12 m off when it closed). The residual is therefore
+``n . v dt - b n . J dD``; ``b`` has a prior of none (``heading_bias_std_deg``), and is told
+from the drift as the edge turns (a straight edge confounds the two; the prior splits them).
+
 Old observations fade with ``memory_s`` (the drift changes as the wind does). Pure numbers in
 and out: no clock, no simulator.
 """
@@ -59,55 +70,75 @@ class DriftEstimator:
         prior_std_mps: float = 0.1,
         memory_s: float = 120.0,
         match_m: float = 3.0,
+        heading_bias_std_deg: float = 2.0,
     ) -> None:
         self.lag_s = lag_s
         self.point_std_m = point_std_m
         self.prior_std_mps = prior_std_mps
         self.memory_s = memory_s
         self.match_m = match_m
-        self.history: deque[tuple[float, np.ndarray]] = deque()
+        #: the prior std of the drone's heading bias [rad] (0: the bias is not estimated)
+        self.heading_bias_std = math.radians(heading_bias_std_deg)
+        #: (time, points, where the camera was: None when not given)
+        self.history: deque[tuple[float, np.ndarray, np.ndarray | None]] = deque()
         self.estimate = np.zeros(2)
-        self.info = np.zeros((2, 2))  # information of the boundary observations
-        self.info_vector = np.zeros(2)
+        self.heading_bias = 0.0  # [rad], the third state
+        self.info = np.zeros((3, 3))  # information of the boundary observations
+        self.info_vector = np.zeros(3)
         self._t: float | None = None
         self.observations = 0
 
-    def update(self, t: float, boundary: np.ndarray, prior_mps) -> np.ndarray:
-        """Fold in the boundary seen at ``t`` (points in the world, ordered along it) and the
-        prior; returns the estimate."""
+    def update(self, t: float, boundary: np.ndarray, prior_mps, viewpoint=None) -> np.ndarray:
+        """Fold in the boundary seen at ``t`` (points in the world, ordered along it; from
+        ``viewpoint``, the drone's estimated horizontal position, when given) and the prior;
+        returns the estimate of the drift."""
         prior = np.asarray(prior_mps, dtype=float)
         if self._t is not None and t > self._t:  # the drift wanders: forget a little
             self._forget(t - self._t)
         self._t = t
         pts = np.asarray(boundary, dtype=float).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(axis=1)]
+        camera = None if viewpoint is None else np.asarray(viewpoint, dtype=float)[:2]
+        if camera is not None and not np.all(np.isfinite(camera)):
+            camera = None
         old = self._reference(t)
         if old is not None and len(pts) >= 10:
-            self._observe(old[1], pts, t - old[0])
-        self.history.append((t, pts))
+            moved = None if old[2] is None or camera is None else camera - old[2]
+            self._observe(old[1], pts, t - old[0], moved)
+        self.history.append((t, pts, camera))
         while self.history and t - self.history[0][0] > 3.0 * self.lag_s:
             self.history.popleft()
-        prior_info = np.eye(2) / self.prior_std_mps**2
+        drift_info = 1.0 / self.prior_std_mps**2
         if not np.all(np.isfinite(prior)):
             # no prior yet (the team has no current estimate): next to nothing, so a
             # direction the edge does not observe can come out absurd (once (-216, -429)
             # m/s); its users bound what they take (BoundaryFollower.MAX_DRIFT_MPS). A real
             # prior here (0.5 m/s) moved the fragile first sight of two paper-encircle seeds
-            prior, prior_info = np.zeros(2), np.eye(2) * 1e-6
+            prior, drift_info = np.zeros(2), 1e-6
+        # a bias not estimated has no observations (its regressor is 0): its prior holds it
+        bias_info = self.heading_bias_std**-2 if self.heading_bias_std > 0 else 1.0
+        prior_info = np.diag([drift_info, drift_info, bias_info])
         total = prior_info + self.info
-        self.estimate = np.linalg.solve(total, prior_info @ prior + self.info_vector)
+        mean = np.array([prior[0], prior[1], 0.0])
+        solution = np.linalg.solve(total, prior_info @ mean + self.info_vector)
+        self.estimate, self.heading_bias = solution[:2], float(solution[2])
         return self.estimate
 
     def _reference(self, t: float) -> tuple[float, np.ndarray] | None:
         """The boundary seen about ``lag_s`` ago (at least half of it ago)."""
         best = None
-        for tk, pts in self.history:
+        for entry in self.history:
+            tk, pts = entry[0], entry[1]
             if t - tk >= 0.5 * self.lag_s and len(pts) >= 10:
                 if best is None or abs(t - tk - self.lag_s) < abs(t - best[0] - self.lag_s):
-                    best = (tk, pts)
+                    best = entry
         return best
 
-    def _observe(self, old: np.ndarray, new: np.ndarray, dt: float) -> None:
+    def _observe(
+        self, old: np.ndarray, new: np.ndarray, dt: float, moved: np.ndarray | None = None
+    ) -> None:
+        """One pair of frames ``dt`` apart; ``moved``: the drone's displacement between them
+        (None: unknown, the heading bias is then not observed)."""
         tree = cKDTree(old)
         dist, idx = tree.query(new)
         ok = dist < self.match_m
@@ -119,11 +150,12 @@ class DriftEstimator:
         cov = np.einsum("nki,nkj->nij", local, local)
         _, vectors = np.linalg.eigh(cov)
         normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
-        # off the nearest old point. Known bias (NOTES.md): with noisy points the nearest is
-        # picked for being near, which shrinks the residuals (0.05 m/s reads as 0.03 on a
-        # synthetic edge with 0.3 m of noise); off the local line through the 8 points' mean
-        # it reads 0.05, but that moved paper-encircle's figures and is not yet re-measured
-        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
+        # off the old edge's local line (through its 8 nearest points' mean), not off the
+        # nearest old point: with noisy points the nearest is picked for being near, which
+        # shrank the residuals by a third (0.05 m/s read as 0.03 on a synthetic edge with
+        # 0.3 m of noise)
+        centre = old[near].mean(axis=1)
+        residual = np.einsum("ij,ij->i", normal, new[ok] - centre)
         keep = np.abs(residual) < 2.0
         normal, residual = normal[keep], residual[keep]
         if len(residual) < 10:
@@ -133,9 +165,15 @@ class DriftEstimator:
         matched = new[ok][keep]
         span = float(np.hypot(*np.ptp(matched, axis=0)))
         weight = max(1.0, span / 2.0) / len(residual)
-        scale = weight * dt * dt / self.point_std_m**2
-        self.info += scale * normal.T @ normal
-        self.info_vector += scale * (normal.T @ residual) / dt
+        # the residual's regressors: n dt for the drift, -n . J dD for the heading bias
+        across = np.zeros(len(residual))
+        if moved is not None and self.heading_bias_std > 0:
+            left = np.array([-moved[1], moved[0]])  # J dD
+            across = -normal @ left
+        rows = np.column_stack((normal * dt, across))
+        scale = weight / self.point_std_m**2
+        self.info += scale * rows.T @ rows
+        self.info_vector += scale * rows.T @ residual
         self.observations += 1
 
     def _forget(self, dt: float) -> None:
