@@ -377,10 +377,10 @@ class Scenario(Section):
 
         self.faults = resolve_faults(self.faults, self)
         for k, fault in enumerate(self.faults):
-            for name in (getattr(fault, "vehicle", None), *(getattr(fault, "between", None) or ())):
-                if name is not None and name not in names:
+            for who in (getattr(fault, "vehicle", None), *(getattr(fault, "between", None) or ())):
+                if who is not None and who not in names:
                     raise ValueError(
-                        f"faults[{k}]: unknown vehicle {name!r} (vehicles: {', '.join(names)})"
+                        f"faults[{k}]: unknown vehicle {who!r} (vehicles: {', '.join(names)})"
                     )
         if self.mission.kind == "encircle":
             if self.spill is None:

@@ -60,7 +60,8 @@ def _edges_of_mask(mask: np.ndarray, min_area_px: int, largest_only: bool = True
             keep = np.zeros(len(areas), dtype=bool)
             keep[int(np.argmax(areas))] = areas.max() >= max(min_area_px, 1)
         if not keep[1:].all():
-            mask = keep.astype(np.uint8)[labels]  # a look-up per label: 1 kept, 0 dropped
+            # a look-up per label: 1 kept, 0 dropped
+            mask = keep.astype(np.uint8)[np.asarray(labels)]
     area = int(mask.sum())
     if area == 0:
         return Detection.empty()

@@ -124,7 +124,7 @@ class DriftEstimator:
         self.estimate, self.heading_bias = solution[:2], float(solution[2])
         return self.estimate
 
-    def _reference(self, t: float) -> tuple[float, np.ndarray] | None:
+    def _reference(self, t: float) -> tuple[float, np.ndarray, np.ndarray | None] | None:
         """The boundary seen about ``lag_s`` ago (at least half of it ago)."""
         best = None
         for entry in self.history:
