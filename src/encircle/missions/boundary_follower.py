@@ -92,7 +92,11 @@ class BoundaryFollower:
         self.last_inside: np.ndarray | None = None  # where the spill was last seen
         self._last_frame_t: float | None = None
         cfg = planner.config
-        self.drift_estimator = DriftEstimator(cfg.drift_lag_s, memory_s=cfg.drift_memory_s)
+        self.drift_estimator = DriftEstimator(
+            cfg.drift_lag_s,
+            memory_s=cfg.drift_memory_s,
+            heading_bias_std_deg=cfg.drift_heading_bias_std_deg,
+        )
         self.drift = np.full(2, np.nan)  # the spill's drift [m/s] as the drone estimates it
 
     def on_frame(

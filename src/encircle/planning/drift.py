@@ -21,8 +21,9 @@ frames the drone moves by ``dD``: a point that did not move appears to move by
 along the edge: ``b |v|`` of apparent drift, 0.06 m/s at 3.4 deg and 1 m/s, as large as the
 drift itself (encircle-team seed 3: the estimate (0.005, 0.050) against (0.05, 0) for
 200 s; the lap traced with it was 12 m off when it closed). The residual is therefore
-``n . v dt - b n . J dD``; ``b`` has a prior of none (``heading_bias_std_deg``), and is told
-from the drift as the edge turns (a straight edge confounds the two; the prior splits them).
+``n . v dt - b n . J dD``; ``b`` has a prior of none (``heading_bias_std_deg``; 0, the
+default, leaves it out), and is told from the drift as the edge turns (a straight edge
+confounds the two; the prior splits them, so a small true bias lends the drift an error).
 
 Old observations fade with ``memory_s`` (the drift changes as the wind does). Pure numbers in
 and out: no clock, no simulator.
@@ -70,7 +71,7 @@ class DriftEstimator:
         prior_std_mps: float = 0.1,
         memory_s: float = 120.0,
         match_m: float = 3.0,
-        heading_bias_std_deg: float = 2.0,
+        heading_bias_std_deg: float = 0.0,
     ) -> None:
         self.lag_s = lag_s
         self.point_std_m = point_std_m

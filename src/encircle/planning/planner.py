@@ -147,6 +147,15 @@ class PlannerConfig(Settings):
     drift_memory_s: float = Field(
         120.0, gt=0, description="old drift observations fade with this time constant [s]"
     )
+    drift_heading_bias_std_deg: float = Field(
+        0.0,
+        ge=0,
+        le=20,
+        description="prior std of the drone's heading bias, estimated with the drift [deg] "
+        "(a bias b makes a still edge appear to move by b times the drone's speed across its "
+        "track); 0: not estimated. Off by default: on encircle-team it helped where the bias "
+        "was large and hurt where it was small (docs/results.md, session 11)",
+    )
     drift_compensation: bool = Field(
         True,
         description="move each boundary point by the given drift times the time until the "
