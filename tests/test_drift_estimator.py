@@ -24,8 +24,8 @@ def _straight(seed: int) -> np.ndarray:
         t = float(k)
         x = np.linspace(-10.0, 10.0, 60) + t
         pts = np.column_stack((x, np.full(60, 0.05 * t))) + rng.normal(0.0, 0.3, (60, 2))
-        estimate = estimator.update(t, pts, UNKNOWN)
-    return estimate
+        estimator.update(t, pts, UNKNOWN)
+    return estimator
 
 
 def _circle(seed: int) -> np.ndarray:
@@ -36,25 +36,29 @@ def _circle(seed: int) -> np.ndarray:
         t = float(k)
         a = t / 40.0 + np.linspace(-0.3, 0.3, 40)
         pts = np.array([0.03, -0.02]) * t + 40.0 * np.column_stack((np.cos(a), np.sin(a)))
-        estimate = estimator.update(t, pts + rng.normal(0.0, 0.3, (40, 2)), UNKNOWN)
-    return estimate
+        estimator.update(t, pts + rng.normal(0.0, 0.3, (40, 2)), UNKNOWN)
+    return estimator
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_normal_component_of_a_straight_edge(seed):
-    """Off the old edge's local line: 0.0496-0.0531 m/s (seeds 0-2; off the nearest old
-    point, as before session 11, the residuals shrank: 0.0315-0.0362). Along the edge nothing
-    is observed but the normals' noise leaks some in: 0.054-0.062 m/s (kept under 0.1)."""
-    estimate = _straight(seed)
-    assert abs(estimate[1] - 0.05) < 0.005
-    assert abs(estimate[0]) < 0.1
+    """Off the old edge's local line (``unbiased``): 0.0496-0.0531 m/s (seeds 0-2). Off the
+    nearest old point (``estimate``, the planner's) the residuals shrink: 0.0315-0.0362.
+    Along the edge nothing is observed but the normals' noise leaks some in: 0.054-0.062 m/s
+    (kept under 0.1)."""
+    estimator = _straight(seed)
+    assert abs(estimator.unbiased[1] - 0.05) < 0.005
+    assert abs(estimator.unbiased[0]) < 0.1
+    assert 0.029 < estimator.estimate[1] < 0.039
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_both_components_round_a_circle(seed):
-    """Off the local line: 0.0007-0.0016 m/s off (seeds 0-2; off the nearest point, before
-    session 11: (0.019-0.020, -0.014 to -0.015), a third short)."""
-    assert np.hypot(*(_circle(seed) - (0.03, -0.02))) < 0.0025
+    """Off the local line: 0.0007-0.0016 m/s off (seeds 0-2); off the nearest point
+    (0.019-0.020, -0.014 to -0.015): a third short."""
+    estimator = _circle(seed)
+    assert np.hypot(*(estimator.unbiased - (0.03, -0.02))) < 0.0025
+    assert np.hypot(*(estimator.estimate - np.array([0.03, -0.02]) * (2 / 3))) < 0.003
 
 
 def _biased_circle(seed: int, bias_std_deg: float) -> tuple[np.ndarray, float]:
@@ -74,8 +78,8 @@ def _biased_circle(seed: int, bias_std_deg: float) -> tuple[np.ndarray, float]:
         a = phi + np.linspace(-0.2, 0.2, 40)
         true = centre + 60.0 * np.column_stack((np.cos(a), np.sin(a)))
         seen = drone + (true - drone) @ rotation.T + rng.normal(0.0, 0.3, true.shape)
-        estimate = estimator.update(t, seen, (0.05, 0.0), drone)
-    return estimate, math.degrees(estimator.heading_bias)
+        estimator.update(t, seen, (0.05, 0.0), drone)
+    return estimator.unbiased, math.degrees(estimator.heading_bias)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

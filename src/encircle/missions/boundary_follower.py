@@ -98,6 +98,8 @@ class BoundaryFollower:
             heading_bias_std_deg=cfg.drift_heading_bias_std_deg,
         )
         self.drift = np.full(2, np.nan)  # the spill's drift [m/s] as the drone estimates it
+        #: the same, unbiased and noisier (DriftEstimator.unbiased): for long averages
+        self.drift_unbiased = np.full(2, np.nan)
 
     def on_frame(
         self, image: np.ndarray, t: float, network: Network, stamp: float | None = None
@@ -184,6 +186,15 @@ class BoundaryFollower:
             self.drift = self.drift_estimator.update(
                 t, result.points, self._prior(), result.viewpoint
             )
+            self.drift_unbiased = self.drift_estimator.unbiased.copy()
+
+    @property
+    def map_drift(self) -> np.ndarray:
+        """The drift the closed map is carried by and takes its prior from: the unbiased
+        estimate (averaged over minutes there, so its noise matters less than its bias),
+        else the planner's."""
+        u = self.drift_unbiased
+        return u if np.all(np.isfinite(u)) else self.drift
 
     # -- lost boundary: search on, inside the operating area ---------------------------------
     def _found(self, t: float, result: PlanResult) -> None:

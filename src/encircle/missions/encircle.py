@@ -255,8 +255,9 @@ class EncirclingMission:
         joins the lap; after, the frame's boundary points refit the closed spline."""
         team, t = self.team, ctx.t
         assert team is not None
-        team.drift = (float(self.follower.drift[0]), float(self.follower.drift[1]))
-        team.advect(self.follower.drift, t)
+        drift = self.follower.map_drift
+        team.drift = (float(drift[0]), float(drift[1]))
+        team.advect(drift, t)
         team.keep_stations(t)
         if not team.closed:
             if outcome.result.updated and outcome.kind == "boundary":

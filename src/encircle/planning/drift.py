@@ -82,10 +82,17 @@ class DriftEstimator:
         self.heading_bias_std = math.radians(heading_bias_std_deg)
         #: (time, points, where the camera was: None when not given)
         self.history: deque[tuple[float, np.ndarray, np.ndarray | None]] = deque()
+        #: the drift from residuals off the nearest old point: shrunk (0.05 m/s reads as about
+        #: 0.033 with 0.3 m of point noise), and with less variance; what the planner moves
+        #: points ahead by (extrapolating 10-40 s, its error matters more than its bias)
         self.estimate = np.zeros(2)
-        self.heading_bias = 0.0  # [rad], the third state
+        #: the drift from residuals off the old edge's local line: unbiased; what a long
+        #: average wants (the closed map's prior, the lap carried before closing)
+        self.unbiased = np.zeros(2)
+        self.heading_bias = 0.0  # [rad], the third state (with the unbiased residuals)
         self.info = np.zeros((3, 3))  # information of the boundary observations
         self.info_vector = np.zeros(3)
+        self.info_vector_line = np.zeros(3)  # the same regressors, the local line's residuals
         self._t: float | None = None
         self.observations = 0
 
@@ -116,13 +123,19 @@ class DriftEstimator:
             # m/s); its users bound what they take (BoundaryFollower.MAX_DRIFT_MPS). A real
             # prior here (0.5 m/s) moved the fragile first sight of two paper-encircle seeds
             prior, drift_info = np.zeros(2), 1e-6
-        # a bias not estimated has no observations (its regressor is 0): its prior holds it
-        bias_info = self.heading_bias_std**-2 if self.heading_bias_std > 0 else 1.0
-        prior_info = np.diag([drift_info, drift_info, bias_info])
+        d = slice(0, 2)
+        if self.heading_bias_std <= 0:  # the drift alone (its observations' bias part is 0)
+            total = np.eye(2) * drift_info + self.info[d, d]
+            self.estimate = np.linalg.solve(total, drift_info * prior + self.info_vector[d])
+            self.unbiased = np.linalg.solve(total, drift_info * prior + self.info_vector_line[d])
+            return self.estimate
+        prior_info = np.diag([drift_info, drift_info, self.heading_bias_std**-2])
         total = prior_info + self.info
         mean = np.array([prior[0], prior[1], 0.0])
-        solution = np.linalg.solve(total, prior_info @ mean + self.info_vector)
-        self.estimate, self.heading_bias = solution[:2], float(solution[2])
+        rhs = np.column_stack((self.info_vector, self.info_vector_line))
+        solution = np.linalg.solve(total, (prior_info @ mean)[:, None] + rhs)
+        self.estimate = solution[:2, 0]
+        self.unbiased, self.heading_bias = solution[:2, 1], float(solution[2, 1])
         return self.estimate
 
     def _reference(self, t: float) -> tuple[float, np.ndarray, np.ndarray | None] | None:
@@ -151,14 +164,16 @@ class DriftEstimator:
         cov = np.einsum("nki,nkj->nij", local, local)
         _, vectors = np.linalg.eigh(cov)
         normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
-        # off the old edge's local line (through its 8 nearest points' mean), not off the
-        # nearest old point: with noisy points the nearest is picked for being near, which
-        # shrank the residuals by a third (0.05 m/s read as 0.03 on a synthetic edge with
-        # 0.3 m of noise)
-        centre = old[near].mean(axis=1)
-        residual = np.einsum("ij,ij->i", normal, new[ok] - centre)
+        # off the nearest old point (``residual``; the nearest is picked for being near, so
+        # the residuals shrink by about a third with 0.3 m of point noise) and off the old
+        # edge's local line through its 8 nearest points' mean (``line``: unbiased). The
+        # planner takes the first: with the second, the drone's boundary distance p95 on the
+        # CI's small evaluation went from 0.55 to 1.03 m (session 11; session 6 found the
+        # same on paper-encircle)
+        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
+        line = np.einsum("ij,ij->i", normal, new[ok] - old[near].mean(axis=1))
         keep = np.abs(residual) < 2.0
-        normal, residual = normal[keep], residual[keep]
+        normal, residual, line = normal[keep], residual[keep], line[keep]
         if len(residual) < 10:
             return
         # points along one frame's edge are not independent: weigh a frame by the length of
@@ -166,15 +181,21 @@ class DriftEstimator:
         matched = new[ok][keep]
         span = float(np.hypot(*np.ptp(matched, axis=0)))
         weight = max(1.0, span / 2.0) / len(residual)
-        # the residual's regressors: n dt for the drift, -n . J dD for the heading bias
-        across = np.zeros(len(residual))
+        # the drift's block as it always was (the figures of the missions stay to the bit)
+        scale = weight * dt * dt / self.point_std_m**2
+        d = slice(0, 2)
+        self.info[d, d] += scale * normal.T @ normal
+        self.info_vector[d] += scale * (normal.T @ residual) / dt
+        self.info_vector_line[d] += scale * (normal.T @ line) / dt
         if moved is not None and self.heading_bias_std > 0:
-            left = np.array([-moved[1], moved[0]])  # J dD
-            across = -normal @ left
-        rows = np.column_stack((normal * dt, across))
-        scale = weight / self.point_std_m**2
-        self.info += scale * rows.T @ rows
-        self.info_vector += scale * rows.T @ residual
+            # the heading bias's regressor, -n . J dD (the drift's is n dt)
+            across = -normal @ np.array([-moved[1], moved[0]])
+            w = weight / self.point_std_m**2
+            self.info[d, 2] += w * dt * (normal.T @ across)
+            self.info[2, d] = self.info[d, 2]
+            self.info[2, 2] += w * float(across @ across)
+            self.info_vector[2] += w * float(across @ residual)
+            self.info_vector_line[2] += w * float(across @ line)
         self.observations += 1
 
     def _forget(self, dt: float) -> None:
@@ -182,6 +203,7 @@ class DriftEstimator:
         fade = math.exp(-dt / self.memory_s)
         self.info *= fade
         self.info_vector *= fade
+        self.info_vector_line *= fade
 
 
 def drift_prior(current_mps, wind_10m_mps, wind_drift_factor: float) -> np.ndarray:
