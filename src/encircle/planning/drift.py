@@ -21,9 +21,11 @@ frames the drone moves by ``dD``: a point that did not move appears to move by
 along the edge: ``b |v|`` of apparent drift, 0.06 m/s at 3.4 deg and 1 m/s, as large as the
 drift itself (encircle-team seed 3: the estimate (0.005, 0.050) against (0.05, 0) for
 200 s; the lap traced with it was 12 m off when it closed). The residual is therefore
-``n . v dt - b n . J dD``; ``b`` has a prior of none (``heading_bias_std_deg``; 0, the
-default, leaves it out), and is told from the drift as the edge turns (a straight edge
-confounds the two; the prior splits them, so a small true bias lends the drift an error).
+``n . v dt - b n . J dD``; ``b`` has a prior of none (``heading_bias_std_deg``; 0 leaves
+it out), and is told from the drift as the edge turns (a straight edge confounds the two;
+the prior splits them, so a small true bias lends the drift an error). Only the unbiased
+estimate (:attr:`DriftEstimator.unbiased`, for the closed map) carries it; the planner's
+(:attr:`DriftEstimator.estimate`) is the drift alone.
 
 Old observations fade with ``memory_s`` (the drift changes as the wind does). Pure numbers in
 and out: no clock, no simulator.
@@ -71,7 +73,7 @@ class DriftEstimator:
         prior_std_mps: float = 0.1,
         memory_s: float = 120.0,
         match_m: float = 3.0,
-        heading_bias_std_deg: float = 0.0,
+        heading_bias_std_deg: float = 2.0,
     ) -> None:
         self.lag_s = lag_s
         self.point_std_m = point_std_m
@@ -123,19 +125,20 @@ class DriftEstimator:
             # m/s); its users bound what they take (BoundaryFollower.MAX_DRIFT_MPS). A real
             # prior here (0.5 m/s) moved the fragile first sight of two paper-encircle seeds
             prior, drift_info = np.zeros(2), 1e-6
+        # the planner's: the drift alone, as it always was (its figures stay to the bit)
         d = slice(0, 2)
-        if self.heading_bias_std <= 0:  # the drift alone (its observations' bias part is 0)
-            total = np.eye(2) * drift_info + self.info[d, d]
-            self.estimate = np.linalg.solve(total, drift_info * prior + self.info_vector[d])
+        total = np.eye(2) * drift_info + self.info[d, d]
+        self.estimate = np.linalg.solve(total, drift_info * prior + self.info_vector[d])
+        if self.heading_bias_std <= 0:  # the bias not estimated (its regressor is 0)
             self.unbiased = np.linalg.solve(total, drift_info * prior + self.info_vector_line[d])
             return self.estimate
+        # the long average's: unbiased residuals, with the heading bias as a third state
         prior_info = np.diag([drift_info, drift_info, self.heading_bias_std**-2])
-        total = prior_info + self.info
         mean = np.array([prior[0], prior[1], 0.0])
-        rhs = np.column_stack((self.info_vector, self.info_vector_line))
-        solution = np.linalg.solve(total, (prior_info @ mean)[:, None] + rhs)
-        self.estimate = solution[:2, 0]
-        self.unbiased, self.heading_bias = solution[:2, 1], float(solution[2, 1])
+        solution = np.linalg.solve(
+            prior_info + self.info, prior_info @ mean + self.info_vector_line
+        )
+        self.unbiased, self.heading_bias = solution[:2], float(solution[2])
         return self.estimate
 
     def _reference(self, t: float) -> tuple[float, np.ndarray, np.ndarray | None] | None:

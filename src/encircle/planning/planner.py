@@ -148,13 +148,13 @@ class PlannerConfig(Settings):
         120.0, gt=0, description="old drift observations fade with this time constant [s]"
     )
     drift_heading_bias_std_deg: float = Field(
-        0.0,
+        2.0,
         ge=0,
         le=20,
-        description="prior std of the drone's heading bias, estimated with the drift [deg] "
-        "(a bias b makes a still edge appear to move by b times the drone's speed across its "
-        "track); 0: not estimated. Off by default: on encircle-team it helped where the bias "
-        "was large and hurt where it was small (docs/results.md, session 11)",
+        description="prior std of the drone's heading bias [deg], estimated with the unbiased "
+        "drift that the closed map is carried by (a bias b makes a still edge appear to move "
+        "by b times the drone's speed across its track); 0: not estimated. The planner's own "
+        "drift estimate never carries it",
     )
     drift_compensation: bool = Field(
         True,
