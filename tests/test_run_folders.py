@@ -21,7 +21,22 @@ from encircle.analysis.report import run_ids
 ENCIRCLE = [sys.executable, "-m", "encircle.entry"]
 
 
-def start(*args: str, cwd: Path | None = None) -> subprocess.Popen:
+def _default_signals() -> None:
+    """In the child: the handled signals at their default action, whatever this process
+    inherited (a test suite started in the background ignores SIGINT, and so would the run)."""
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
+def start(*args: str, cwd: Path | None = None, ignoring=()) -> subprocess.Popen:
+    """``encircle`` as a user starts it from a terminal; ``ignoring``: signals it is started
+    ignoring (as ``nohup`` or a shell's ``&`` start it)."""
+
+    def setup() -> None:
+        _default_signals()
+        for sig in ignoring:
+            signal.signal(sig, signal.SIG_IGN)
+
     return subprocess.Popen(
         [*ENCIRCLE, *args],
         stdout=subprocess.PIPE,
@@ -29,6 +44,7 @@ def start(*args: str, cwd: Path | None = None) -> subprocess.Popen:
         stdin=subprocess.DEVNULL,
         text=True,
         cwd=cwd,
+        preexec_fn=setup,
     )
 
 
@@ -176,6 +192,30 @@ def test_a_signal_mid_run_says_where_the_log_is(tmp_path, sig):
     assert not (out / "metrics.json").exists()
     with (out / "run.mcap").open("rb") as fh:
         assert sum(1 for _ in SeekingReader(fh).iter_messages()) > 0
+
+
+def test_a_run_started_under_nohup_is_not_stopped_by_a_hang_up(tmp_path):
+    """Started ignoring SIGHUP (as ``nohup`` starts it), a hang-up mid-run leaves it running
+    to its end; the signals it was not told to ignore still stop it (until session 11 every
+    handled signal was routed, and the hang-up stopped the run)."""
+    out = tmp_path / "r"
+    proc = start(
+        "run",
+        "paper-encircle",
+        "--duration",
+        "30",
+        "--out",
+        str(out),
+        "-q",
+        "--no-figures",
+        ignoring=(signal.SIGHUP,),
+    )
+    deadline = time.monotonic() + 120
+    while not (out / "run.mcap.partial").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGHUP)
+    assert proc.wait(timeout=300) == 0, proc.stderr.read()
+    assert_one_complete_run(out)
 
 
 def test_a_run_folder_replays_from_another_working_directory(tmp_path):

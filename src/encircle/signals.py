@@ -45,10 +45,17 @@ def _handler(signum: int, frame: FrameType | None) -> None:
 
 
 def install() -> None:
-    """Route SIGINT, SIGTERM and SIGHUP here (call from the main thread)."""
+    """Route SIGINT, SIGTERM and SIGHUP here (call from the main thread), except a signal the
+    process was started ignoring: ``nohup`` ignores SIGHUP, and a shell starts a background
+    job (``encircle run ... &``) ignoring SIGINT, so that the terminal's Ctrl-C and hang-up
+    leave it running; Python keeps an inherited SIGINT ignore for the same reason. Routing
+    them anyway stopped a ``nohup`` run at hang-up, and a background run at a Ctrl-C meant for
+    the shell."""
     _received.clear()
     _state.update(raised=False, immediate=False, installed=True)
     for sig in HANDLED:
+        if signal.getsignal(sig) is signal.SIG_IGN:
+            continue
         signal.signal(sig, _handler)
 
 
