@@ -107,3 +107,37 @@ def test_an_absurd_first_estimate_does_not_move_the_operating_area():
     sim = Simulation(encircle_team().model_copy(update={"seed": 9, "duration_s": 12.0}))
     sim.run()
     assert float(np.hypot(*sim.mission.area.offset)) < 2.0
+
+
+def test_the_closed_maps_drift_carries_the_drones_heading_bias_in_a_mission():
+    """encircle-team seed 3, whose drone's heading bias is -2.3 to -3.5 deg from first sight
+    (169 s) to 400 s: sampled every 20 s from 240 s, the planner's drift estimate (no bias
+    state) is off the true (0.05, 0) m/s by 0.057 on average, the closed map's (unbiased, with
+    the bias) by 0.016, and its bias estimate is off the drone's true bias by 0.68 deg. The
+    truth is read only here, to judge."""
+    from encircle.config.builtins import encircle_team
+    from encircle.sim.engine import Simulation
+
+    sim = Simulation(encircle_team().model_copy(update={"seed": 3, "duration_s": 400.0}))
+    drone, follower = sim.agents[0], sim.mission.follower
+    rows = []
+
+    class Sample:
+        def on_record(self, event):
+            if event.t >= 240.0 and round(event.t * 10) % 200 == 0:
+                truth = np.asarray(sim.mission.spill.drift, dtype=float)
+                rows.append(
+                    (
+                        float(np.hypot(*(follower.drift - truth))),
+                        float(np.hypot(*(follower.map_drift - truth))),
+                        math.degrees(follower.drift_estimator.heading_bias)
+                        - math.degrees(drone.ahrs.heading_bias),
+                    )
+                )
+
+    sim.run(recorders=[Sample()])
+    planner, mapped, bias = (float(np.mean(np.abs(c))) for c in zip(*rows, strict=True))
+    assert len(rows) == 9
+    assert planner > 0.045  # the bias read as drift
+    assert mapped < 0.022
+    assert bias < 1.0
