@@ -163,7 +163,8 @@ class DriftEstimator:
             return
         # the old boundary's normal at each match: the minor axis of its 8 nearest points
         _, near = tree.query(old[idx[ok]], k=min(8, len(old)))
-        local = old[near] - old[near].mean(axis=1, keepdims=True)
+        centre = old[near].mean(axis=1)  # the local line's point (its direction: below)
+        local = old[near] - centre[:, None, :]
         cov = np.einsum("nki,nkj->nij", local, local)
         _, vectors = np.linalg.eigh(cov)
         normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
@@ -174,7 +175,7 @@ class DriftEstimator:
         # CI's small evaluation went from 0.55 to 1.03 m (session 11; session 6 found the
         # same on paper-encircle)
         residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
-        line = np.einsum("ij,ij->i", normal, new[ok] - old[near].mean(axis=1))
+        line = np.einsum("ij,ij->i", normal, new[ok] - centre)
         keep = np.abs(residual) < 2.0
         normal, residual, line = normal[keep], residual[keep], line[keep]
         if len(residual) < 10:
