@@ -564,6 +564,7 @@ def _evaluation_table(summary: dict) -> Table:
         ("vessel_offset_error_p95_m", "vessel offset error p95 [m]"),
         ("time_to_first_sight_s", "time to first sight [s]"),
         ("lost_boundary_s", "time without the boundary [s]"),
+        ("boundary_out_of_view_s", "time with the boundary out of view [s]"),
         ("refused_plans", "refused plans"),
         ("real_time_factor", "real-time factor"),
     ):

@@ -208,6 +208,7 @@ def summarise(rows: list[dict], laps: float) -> dict:
         "vessel_offset_error_p95_m": _stats(column(VESSEL_P95.format(vessel=vessel), ok)),
         "time_to_first_sight_s": _stats(column("encircling.boundary_detected_at_s", ok)),
         "lost_boundary_s": _stats(column("encircling.lost_boundary_s", ok)),
+        "boundary_out_of_view_s": _stats(column("encircling.boundary_out_of_view_s", ok)),
         "refused_plans": _stats(column("planner.refused", ok)),
         "real_time_factor": _stats(column("real_time_factor", ok)),
         "vehicles": {"drone": drone, "vessel": vessel},

@@ -144,6 +144,11 @@ class EncirclingRecord:
     final_path: np.ndarray | None = None
     lost_episodes: list[tuple[float, float]] = field(default_factory=list)  # (start, end) [s]
     continuations: int = 0  # search turns planned while the boundary was out of view
+    #: frames after first sight in which the detector found no boundary pixel, times the
+    #: frame period [s] (what the drone saw, not the truth: issue 16's dynamic altitude)
+    out_of_view_s: float = 0.0
+    #: (t, true altitude [m]) of the drone at each frame (truth-side, for the metrics)
+    altitudes: list[tuple[float, float]] = field(default_factory=list)
     operating_area_excursions: int = 0  # record ticks with a vehicle outside the area
     #: the drone's planned path as it grew: (t, points), at most one every PATH_HISTORY_S
     path_history: list[tuple[float, np.ndarray]] = field(default_factory=list)
@@ -153,6 +158,11 @@ class EncirclingRecord:
     #: with the time each was last sprayed (-inf: never)
     dispersant: dict | None = None
     min_vessel_separation_m: float | None = None
+    #: the charted obstacles' outlines (for the figures), each vessel's least clearance from
+    #: them [m] and the record ticks with a vessel inside its keep_out_m (issue 16)
+    obstacles: list[np.ndarray] = field(default_factory=list)
+    obstacle_clearance_m: dict[str, float] = field(default_factory=dict)
+    keep_out_violations: int = 0
 
 
 #: spacing of the planned-path snapshots kept for the animation [s]

@@ -71,6 +71,9 @@ def _figures(result: SimulationResult, out: FsPath) -> list[FsPath]:
         written.append(ep.plot_encircling_xy(result, out / "encircling_xy.png"))
         written.append(ep.plot_boundary_distances(result, out / "boundary_distances.png"))
         written.append(ep.plot_point_clouds(result, out / "point_clouds.png"))
+        altitude = ep.plot_altitude(result, out / "altitude.png")
+        if altitude is not None:
+            written.append(altitude)
         from encircle.analysis.coverage_plots import plot_coverage
 
         coverage = plot_coverage(result, out / "coverage.png")

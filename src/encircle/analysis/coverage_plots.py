@@ -25,6 +25,9 @@ def plot_coverage(result: SimulationResult, path: FsPath) -> FsPath | None:
     t_end = float(result.sim_time_s)
     pts, last = np.asarray(d["points"]), np.asarray(d["last_sprayed_s"])
     sprayed = np.isfinite(last)
+    from encircle.analysis.encircling_plots import draw_obstacles
+
+    draw_obstacles(ax, rec)
     for i, (name, s) in enumerate(result.series.items()):
         if s["z"].max() < 1.0:  # the vessels
             ax.plot(s["x"], s["y"], color=COLOURS[i % len(COLOURS)], lw=0.6, alpha=0.6, label=name)

@@ -31,10 +31,24 @@ def _boundaries(ax: Axes, rec: EncirclingRecord, every: int = 1) -> None:
             )
 
 
+def draw_obstacles(ax: Axes, rec: EncirclingRecord) -> None:
+    """The charted obstacles (quays, ships, buoys), filled grey."""
+    for i, ring in enumerate(rec.obstacles):
+        ax.fill(
+            ring[:, 0],
+            ring[:, 1],
+            color="0.55",
+            alpha=0.5,
+            lw=0.6,
+            label="charted obstacles" if i == 0 else None,
+        )
+
+
 def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
     rec = result.encircling
     assert rec is not None
     fig, ax = plt.subplots(figsize=(8, 7))
+    draw_obstacles(ax, rec)
     _boundaries(ax, rec)
     ref = result.reference_samples
     ax.plot(ref[:, 0], ref[:, 1], color="0.7", ls=":", lw=1.0, label="search pattern")
@@ -59,6 +73,36 @@ def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     ax.set_title(f"{run_label(result)}: XY view (* first detection)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_altitude(result: SimulationResult, path: FsPath) -> FsPath | None:
+    """The drone's altitude at each frame (issue 16's dynamic altitude), with the frames in
+    which the boundary was out of view; None when the altitude stayed within a metre."""
+    rec = result.encircling
+    if rec is None or not rec.altitudes:
+        return None
+    t, z = np.array(rec.altitudes).T
+    if np.ptp(z) < 1.0:
+        return None
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    ax.plot(t, z, color="tab:blue", lw=1.2, label="drone altitude (true)")
+    if rec.detected_at_s is not None:
+        ax.axvline(rec.detected_at_s, color="0.4", ls=":", lw=1.0, label="first sight")
+    for a, b in rec.lost_episodes:
+        ax.axvspan(a, b, color="tab:red", alpha=0.15, lw=0)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("altitude [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    ax.set_title(
+        f"{run_label(result)}: altitude (shaded: boundary lost; out of view "
+        f"{rec.out_of_view_s:.0f} s)",
+        fontsize=9,
+    )
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)

@@ -160,8 +160,19 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "lost_boundary_s": float(sum(b - a for a, b in rec.lost_episodes)),
         "longest_lost_s": float(max((b - a for a, b in rec.lost_episodes), default=0.0)),
         "continuations": rec.continuations,
+        "boundary_out_of_view_s": float(rec.out_of_view_s),
         "operating_area_excursions": rec.operating_area_excursions,
     }
+    if rec.altitudes:
+        z = np.array([a for _, a in rec.altitudes])
+        encircling["drone_altitude_m"] = {
+            "min": float(z.min()),
+            "mean": float(z.mean()),
+            "max": float(z.max()),
+        }
+    if rec.obstacles:
+        encircling["obstacle_clearance_m"] = dict(rec.obstacle_clearance_m)
+        encircling["keep_out_violations"] = rec.keep_out_violations
     if rec.min_vessel_separation_m is not None:
         encircling["min_vessel_separation_m"] = float(rec.min_vessel_separation_m)
     if rec.team is not None:

@@ -238,6 +238,49 @@ def encircle_team() -> Scenario:
     )
 
 
+def encircle_harbour() -> Scenario:
+    """Issue 16: a spill in a harbour basin next to a quay, a moored ship and a buoy; two
+    vessels on station spread round it once the drone has mapped it, keeping clear of them."""
+    from encircle.config.scenario import ObstacleSpec
+
+    data = encircle_team().model_dump(mode="json")
+    data.update(
+        name="encircle-harbour",
+        description="Issue 16: an 80 x 60 m spill (about 230 m of perimeter) 4 m off a quay "
+        "in a harbour basin, with a 40 m ship moored alongside the quay east of it and a "
+        "mooring buoy 3 m off its west edge. A quadrotor at 30 m maps it at 1 m/s while two "
+        "Medusa ASVs loiter on station; once it is closed they spread round it 3 m outside, "
+        "spraying, each keeping 3 m (plus 1.5 m of margin) clear of the quay, the ship and the "
+        "buoy: along the quay the vessels run as close as that allows, inside their offset.",
+        duration_s=1200.0,
+    )
+    data["world"]["current"] = [0.01, 0.0]  # sheltered water: a weak current along the quay
+    data["spill"].update(length_m=80.0, width_m=60.0)
+    # stations south-east of the spill: a vessel converging on the closed path from one
+    # (80 s, 50 m along it) must not cross the buoy on the way (the approach is not planned
+    # round obstacles: NOTES.md)
+    stations = [((25.0, -55.0), 0.0), ((62.0, -38.0), 90.0)]
+    names = ["iris", "medusa1", "medusa2"]
+    vessel = data["vehicles"][1]
+    data["vehicles"] = [data["vehicles"][0]]
+    for name, (xy, psi) in zip(names[1:], stations, strict=True):
+        v = dict(vessel, name=name)
+        v["initial"] = dict(vessel["initial"], position=list(xy), heading_deg=psi)
+        data["vehicles"].append(v)
+    data["coordination"]["edges"] = [[a, b] for i, a in enumerate(names) for b in names[i + 1 :]]
+    scenario = Scenario.model_validate(data)
+    scenario.world.obstacles = [
+        ObstacleSpec(
+            name="quay", points=[(-150.0, 34.0), (150.0, 34.0), (150.0, 80.0), (-150.0, 80.0)]
+        ),
+        ObstacleSpec(
+            name="moored ship", points=[(30.0, 26.0), (70.0, 26.0), (70.0, 34.0), (30.0, 34.0)]
+        ),
+        ObstacleSpec(name="mooring buoy", center=(-44.0, -8.0), radius_m=1.5),
+    ]
+    return Scenario.model_validate(scenario.model_dump(mode="json"))
+
+
 BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-pf-asv": paper_pf_asv,
     "paper-pf-quad": paper_pf_quad,
@@ -246,4 +289,5 @@ BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-encircle": paper_encircle,
     "paper-encircle-faithful": paper_encircle_faithful,
     "encircle-team": encircle_team,
+    "encircle-harbour": encircle_harbour,
 }

@@ -31,6 +31,7 @@ from encircle.missions.perimeter import TeamConfig
 from encircle.missions.search import SearchConfig
 from encircle.perception.camera import CameraConfig
 from encircle.perception.rendering import RenderConfig
+from encircle.planning.altitude import AltitudeConfig
 from encircle.planning.offset import FormationConfig
 from encircle.planning.planner import PlannerConfig
 from encircle.registry import PluginSpec
@@ -79,6 +80,37 @@ class OriginSpec(Section):
     lon: float = Field(ge=-180, le=180, description="longitude of the local frame's origin [deg]")
 
 
+class ObstacleSpec(Section):
+    """A charted obstacle the vessels keep clear of (issue 16): a polygon, a circle, or a
+    polygon read from a file (a shoreline or quay in lon/lat GeoJSON, as the spill's outline,
+    or a CSV of x, y metres)."""
+
+    name: str = Field(min_length=1, description="what it is (a quay, a moored ship, a buoy)")
+    points: list[Vec2] | None = Field(
+        None, description="polygon vertices [m] (at least 3, in the local ENU frame)"
+    )
+    center: Vec2 | None = Field(None, description="a circle's centre [m]")
+    radius_m: float | None = Field(None, gt=0, le=100000, description="a circle's radius [m]")
+    file: str | None = Field(
+        None, description="a polygon from a GeoJSON (lon/lat, in the spill's frame) or CSV file"
+    )
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> ObstacleSpec:
+        given = [
+            self.points is not None,
+            self.center is not None or self.radius_m is not None,
+            self.file is not None,
+        ]
+        if sum(given) != 1:
+            raise ValueError("give exactly one of points, center + radius_m, or file")
+        if given[1] and (self.center is None or self.radius_m is None):
+            raise ValueError("a circle needs both center and radius_m")
+        if self.points is not None and len(self.points) < 3:
+            raise ValueError("points: a polygon needs at least 3 vertices")
+        return self
+
+
 class WorldSpec(Section):
     current: Vec2 = Field((0.0, 0.0), description="ocean current [east, north] [m/s]")
     current_gradient: tuple[Vec2, Vec2] = Field(
@@ -94,6 +126,11 @@ class WorldSpec(Section):
     gusts: GustConfig = Field(default_factory=GustConfig, description="gusts on the mean wind")
     origin: OriginSpec | None = Field(
         None, description="WGS84 origin of the ENU frame; null: the outline file's centroid"
+    )
+    obstacles: list[ObstacleSpec] = Field(
+        default_factory=list,
+        description="charted obstacles (quays, shorelines, moored ships, buoys): the vessels' "
+        "paths keep limits.keep_out_m clear of them (issue 16)",
     )
 
 
@@ -268,6 +305,11 @@ class QuadrotorSpec(Section):
         "lyapunov", "path-following law: lyapunov (eqs. 23-38) or a plug-in"
     )
     altitude_m: float = Field(30.0, gt=0, le=10000, description="flight altitude above the sea [m]")
+    altitude_control: AltitudeConfig = Field(
+        default_factory=AltitudeConfig,
+        description="fixed at altitude_m (the paper) or chosen from what the camera sees "
+        "(dynamic, issue 16)",
+    )
     mu: Vec3 = Field((0.0, 0.0, 0.0), description="formation vector [along, left, up] [m]")
     initial: InitialSpec = Field(default_factory=InitialSpec)
     disturbance_mps2: Vec3 = Field(
@@ -373,6 +415,14 @@ class Scenario(Section):
                     f"vehicles[{i}].name: {name!r} is used twice; names must be unique"
                 )
         self._check_rates()
+        for i, v in enumerate(self.vehicles):
+            if isinstance(v, QuadrotorSpec) and v.altitude_control.mode == "dynamic":
+                a = v.altitude_control
+                if not a.min_m <= v.altitude_m <= a.max_m:
+                    raise ValueError(
+                        f"vehicles[{i}].altitude_control: altitude_m {v.altitude_m:g} m must lie "
+                        f"within [min_m, max_m] = [{a.min_m:g}, {a.max_m:g}] m"
+                    )
         from encircle.config.faults import resolve_faults
 
         self.faults = resolve_faults(self.faults, self)
@@ -466,3 +516,28 @@ def spill_outline(
         rotation=math.radians(spill.rotation_deg),
     )
     return outline, given
+
+
+def obstacle_shapes(scenario: Scenario, notes: list[str] | None = None) -> list[Any]:
+    """The charted obstacles as shapely polygons in the local frame (files in lon/lat are
+    placed with the spill's origin, so that both share one frame)."""
+    import shapely
+
+    from encircle.io.outline import read_outline
+
+    shapes = []
+    origin = None
+    for obstacle in scenario.world.obstacles:
+        if obstacle.points is not None:
+            shapes.append(shapely.Polygon(obstacle.points))
+        elif obstacle.file is not None:
+            if origin is None and scenario.spill is not None:
+                origin = spill_outline(scenario, notes)[1]
+            if origin is None and scenario.world.origin is not None:
+                origin = (scenario.world.origin.lat, scenario.world.origin.lon)
+            ring, _ = read_outline(obstacle.file, origin, notes)
+            shapes.append(shapely.Polygon(ring))
+        else:
+            assert obstacle.center is not None and obstacle.radius_m is not None
+            shapes.append(shapely.Point(obstacle.center).buffer(obstacle.radius_m, quad_segs=32))
+    return [s if s.is_valid else s.buffer(0) for s in shapes]

@@ -371,23 +371,31 @@ def lawn_mower(
 
 
 class Elevated(Path):
-    """A planar path flown at a constant ``altitude`` [m]: ``[x(gamma), y(gamma), altitude]``."""
+    """A planar path flown at ``altitude`` [m]: ``[x(gamma), y(gamma), altitude]``; with a
+    ``profile`` (an :class:`~encircle.planning.altitude.AltitudeProfile`, anything with
+    ``evaluate(gamma, order)``) the altitude is ``profile(gamma)`` instead (issue 16's dynamic
+    altitude)."""
 
-    def __init__(self, planar: Path, altitude: float) -> None:
+    def __init__(self, planar: Path, altitude: float, profile=None) -> None:
         if planar.dim != 2:
             raise ValueError("Elevated takes a planar (2-D) path")
         self.planar = planar
         self.altitude = float(altitude)
+        self.profile = profile
         self.dim = 3
         self.gamma_min, self.gamma_max = planar.gamma_min, planar.gamma_max
         self.periodic = planar.periodic
 
     def evaluate(self, gamma, order):
         planar = self.planar.evaluate(gamma, order)
+        heights = None if self.profile is None else self.profile.evaluate(gamma, order)
         out = []
         for k, arr in enumerate(planar):
             full = np.empty((arr.shape[0], 3))
             full[:, :2] = arr
-            full[:, 2] = self.altitude if k == 0 else 0.0
+            if heights is not None:
+                full[:, 2] = heights[k]
+            else:
+                full[:, 2] = self.altitude if k == 0 else 0.0
             out.append(full)
         return out

@@ -26,6 +26,7 @@ from encircle.coordination.path_sharing import KEEP_BEHIND_SEGMENTS, PathSharing
 from encircle.geometry.paths import Path
 from encircle.perception.camera import CameraPose
 from encircle.perception.detection import Detection
+from encircle.planning.altitude import AltitudeGovernor
 from encircle.planning.continuation import join_line, search_spiral, turn_towards
 from encircle.planning.drift import DriftEstimator, drift_prior, wind_at_10m, wind_from_disturbance
 from encircle.planning.planner import BoundaryPlanner, PlanResult
@@ -97,6 +98,10 @@ class BoundaryFollower:
             memory_s=cfg.drift_memory_s,
             heading_bias_std_deg=cfg.drift_heading_bias_std_deg,
         )
+        spec = drone.spec
+        camera = planner.camera  # the calibrated camera
+        #: the drone's altitude from what it sees (issue 16; inactive when fixed)
+        self.altitude = AltitudeGovernor(spec.altitude_control, spec.altitude_m, camera)
         self.drift = np.full(2, np.nan)  # the spill's drift [m/s] as the drone estimates it
         #: the same, unbiased and noisier (DriftEstimator.unbiased): for long averages
         self.drift_unbiased = np.full(2, np.nan)
@@ -135,6 +140,7 @@ class BoundaryFollower:
             detection, pose, drone.reference, gamma_d, t=t, drift_mps=drift
         )
         self._observe_drift(t, result, drift)
+        seen = result  # the frame's own points (before an approach or a search replaces it)
         kind = "boundary"
         if result.updated:
             self._found(t, result)
@@ -156,6 +162,9 @@ class BoundaryFollower:
         outcome = PlanOutcome(detection, result, first, detection_ms, 1e3 * (t3 - t2), kind)
         if result.updated:
             self._follow_and_share(result, gamma_d, first, t, network)
+        if self.altitude.active and self.first_sight_t is not None:
+            target = self.altitude.decide(t, seen.points, position, self.lost_since is not None)
+            drone.set_altitude(target, self.altitude.config.climb_rate_mps)
         return outcome
 
     # -- the spill's drift --------------------------------------------------------------------

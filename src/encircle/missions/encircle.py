@@ -21,7 +21,7 @@ import shapely
 
 from encircle import registry
 from encircle.analysis.laps import LapCounter
-from encircle.config.scenario import QuadrotorSpec, Scenario, spill_outline
+from encircle.config.scenario import QuadrotorSpec, Scenario, obstacle_shapes, spill_outline
 from encircle.coordination.messages import PathUpdate
 from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
@@ -30,6 +30,7 @@ from encircle.missions.perimeter import PerimeterTeam
 from encircle.missions.search import OperatingArea, Report, search_pattern
 from encircle.perception.camera import Camera, CameraPose, drone_camera
 from encircle.perception.rendering import CameraSensor
+from encircle.planning.keepout import union
 from encircle.planning.planner import BoundaryPlanner
 from encircle.records import PATH_HISTORY_S, CameraFrame, EncirclingRecord, WorldSample
 from encircle.sim.clock import period
@@ -101,6 +102,9 @@ class EncirclingMission:
         self.last_frame: CameraFrame | None = None
         self._outside: set[str] = set()  # vehicles outside the operating area now
         self.team: PerimeterTeam | None = None
+        #: the charted obstacles (the world's, for the metrics: clearance, keep-out breaches)
+        self.chart = union(obstacle_shapes(sc))
+        self.record.obstacles = [np.asarray(g.exterior.coords) for g in obstacle_shapes(sc)]
         self._update_boundary(0.0)
         #: the perimeter team's and the spray model's settings (each built only when on)
         self.team_config = sc.mission.team
@@ -276,6 +280,9 @@ class EncirclingMission:
         """Keep account of a frame's outcome for the metrics and the figures."""
         rec, result = self.record, outcome.result
         encircling = self.follower.first_sight_t is not None
+        rec.altitudes.append((t, float(self.drone.state.position[2])))
+        if encircling and len(outcome.detection.pixels) == 0:
+            rec.out_of_view_s += 1.0 / self.scenario.planner.rate_hz
         if not result.updated:
             if encircling:
                 rec.replans.append({"t": t, "updated": False, "reason": result.reason})
@@ -337,6 +344,15 @@ class EncirclingMission:
                 log.warning("t=%.1f s: %s is back in the operating area", t, a.name)
                 self._outside.discard(a.name)
         self._t = t
+        if self.chart is not None and self.vessels:
+            xy = np.array([a.position_xy for a in self.vessels])
+            clear = shapely.distance(self.chart, shapely.points(xy))
+            for a, c in zip(self.vessels, clear, strict=True):
+                rec.obstacle_clearance_m[a.name] = min(
+                    rec.obstacle_clearance_m.get(a.name, math.inf), float(c)
+                )
+                if c < a.spec.limits.keep_out_m:
+                    rec.keep_out_violations += 1
         if len(self.vessels) >= 2:
             # between working vessels; a dropped-out one is an obstacle the others do not
             # avoid (that is issue 16's keep-out), counted apart

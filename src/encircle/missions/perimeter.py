@@ -299,8 +299,10 @@ class PerimeterTeam:
         first = agent.name not in self.switched
         if agent.kind == "asv" and first:
             offset = self.side * self.config.offset_m
-            agent.path_maker = lambda ref, d=offset: (
-                periodic_offset(ref, d) if isinstance(ref, PeriodicBSplinePath) else ref
+            agent.path_maker = lambda ref, d=offset, ko=agent.keep_out: (
+                periodic_offset(ref, d, keep_out=ko)
+                if isinstance(ref, PeriodicBSplinePath)
+                else ref
             )
         if agent is self.drone:
             # the drone keeps following the boundary with its own planner (what it sees is

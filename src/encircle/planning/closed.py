@@ -35,6 +35,7 @@ from scipy.spatial import cKDTree
 
 from encircle.geometry.bspline import basis_columns, segment_gram
 from encircle.geometry.periodic import PeriodicBSplinePath
+from encircle.planning.keepout import KeepOut
 
 _GRAM1 = segment_gram(1)
 _GRAM2 = segment_gram(2)
@@ -199,23 +200,40 @@ def periodic_offset(
     distance_m: float,
     samples_per_segment: int = 8,
     smoothing: float = 0.05,
+    keep_out: KeepOut | None = None,
 ) -> PeriodicBSplinePath:
     """The closed curve ``distance_m`` along its left normal (> 0: left of the direction of
     travel), fitted in the reference's gamma; points that land closer than ``distance_m`` to
     another part of the curve (a bay narrower than the offset) are left out, so the fit
-    bridges its mouth."""
+    bridges its mouth. With ``keep_out`` the points are moved out of its zone and the path
+    refitted until it keeps clear (planning/keepout.py)."""
     n = reference.n_control
     g = np.arange(0.0, n, 1.0 / samples_per_segment)
     p, d1 = reference.derivatives(g, 1)
     t = d1[:, :2] / np.maximum(np.hypot(*d1[:, :2].T), 1e-9)[:, None]
     out = p[:, :2] + distance_m * np.column_stack((-t[:, 1], t[:, 0]))
+    feet = p[:, :2]
     if distance_m != 0.0:
         dense = reference.position(np.arange(0.0, n, 1.0 / 24))[:, :2]
         near, _ = cKDTree(dense).query(out)
         keep = near >= 0.8 * abs(distance_m)
         if keep.sum() >= 2 * n:
-            out, g = out[keep], g[keep]
-    return PeriodicBSplinePath(fit_periodic_bspline(out, n, 0.0, smoothing, gamma=g).control_points)
+            out, g, feet = out[keep], g[keep], feet[keep]
+
+    def fit(points: np.ndarray) -> PeriodicBSplinePath:
+        return PeriodicBSplinePath(
+            fit_periodic_bspline(points, n, 0.0, smoothing, gamma=g).control_points
+        )
+
+    if keep_out is None:
+        return fit(out)
+    fine = np.arange(0.0, n, 1.0 / 24)
+    nearest = np.clip(np.searchsorted(g, fine), 0, len(g) - 1)
+
+    def check(path: PeriodicBSplinePath) -> tuple[np.ndarray, np.ndarray]:
+        return path.position(fine)[:, :2], nearest
+
+    return keep_out.refit(fit, out, check, feet if distance_m != 0.0 else None)
 
 
 @dataclass

@@ -33,6 +33,7 @@ from scipy.spatial import cKDTree
 from encircle.geometry.paths import BSplinePath
 from encircle.planning.curvature import check_gammas, fit_bspline_limited
 from encircle.planning.fitting import fit_bspline
+from encircle.planning.keepout import KeepOut
 from encircle.schema import Settings
 
 
@@ -64,14 +65,27 @@ class FormationConfig(Settings):
     samples_per_segment: int = Field(
         8, ge=2, le=64, description="offset points per spline segment of the reference"
     )
+    keep_out_margin_m: float = Field(
+        1.5,
+        ge=0,
+        le=100,
+        description="a vessel's path keeps this much more than its keep_out_m from charted "
+        "obstacles, for its tracking error [m]",
+    )
 
 
 def offset_points(
-    reference: BSplinePath, gamma: np.ndarray, distance_m: float, lag_m: float, lo: float
-) -> np.ndarray:
+    reference: BSplinePath,
+    gamma: np.ndarray,
+    distance_m: float,
+    lag_m: float,
+    lo: float,
+    feet: bool = False,
+):
     """Offset points (N, 2) at ``gamma``: the reference ``lag_m`` of arc away, ``distance_m``
     along its left normal; NaN where that lands closer than ``distance_m`` to the reference
-    (a bay too narrow for the formation)."""
+    (a bay too narrow for the formation). With ``feet``: ``(points, the reference's points
+    they stand off from)``."""
     hi = reference.gamma_max
     start = max(reference.gamma_min, lo - 4.0)
     dense = np.linspace(start, hi, max(16, int(24 * (hi - start)) + 1))
@@ -87,7 +101,7 @@ def offset_points(
     if distance_m != 0.0:
         near, _ = cKDTree(p).query(out)
         out[near < 0.8 * abs(distance_m)] = np.nan
-    return out
+    return (out, np.column_stack((x, y))) if feet else out
 
 
 class OffsetPathBuilder:
@@ -109,6 +123,8 @@ class OffsetPathBuilder:
         self._reference: np.ndarray | None = None  # the last reference's control points
         self._reference_offset = 0
         self._points: np.ndarray | None = None  # our control points, aligned with them
+        #: charted obstacles to keep clear of (planning/keepout.py); None: open water
+        self.keep_out: KeepOut | None = None
 
     def build(self, reference: BSplinePath, shift_m=(0.0, 0.0)) -> BSplinePath:
         """The offset path of ``reference``, moved by ``shift_m`` (e.g. the spill's drift over
@@ -118,11 +134,29 @@ class OffsetPathBuilder:
         k_fit, held = self._refit_from(ref, offset)
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
-        target = offset_points(reference, gamma, self.distance_m, self.lag_m, float(k_fit))
-        target = target + np.asarray(shift_m, dtype=float)
+        target, feet = offset_points(
+            reference, gamma, self.distance_m, self.lag_m, float(k_fit), feet=True
+        )
+        shift = np.asarray(shift_m, dtype=float)
+        target, feet = target + shift, feet + shift
         keep = np.isfinite(target).all(axis=1)
         n_control = len(ref) - (k_fit - offset)
-        control = self._fit(target[keep], gamma[keep] - k_fit, n_control, held)
+        target, g_fit, feet = target[keep], gamma[keep] - k_fit, feet[keep]
+        if self.keep_out is None:
+            control = self._fit(target, g_fit, n_control, held)
+        else:
+            fine = np.arange(0.0, n_control - 3 + 1e-9, 1.0 / 24)
+            nearest = np.clip(np.searchsorted(g_fit, fine), 0, max(len(g_fit) - 1, 0))
+
+            def check(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                return BSplinePath(c).position(fine)[:, :2], nearest
+
+            control = self.keep_out.refit(
+                lambda pts: self._fit(pts, g_fit, n_control, held),
+                target,
+                check,
+                feet if self.distance_m != 0.0 else None,
+            )
         kept = k_fit - offset if held is not None and self._points is not None else 0
         before = self._points[:kept] if self._points is not None else np.zeros((0, 2))
         self._points = np.vstack((before, control))

@@ -31,6 +31,7 @@ from encircle.coordination.messages import GammaBroadcast
 from encircle.geometry.formation import FormationPath, SpeedProfile
 from encircle.geometry.frames import body_to_world, unit
 from encircle.geometry.paths import BSplinePath, Elevated, Path
+from encircle.planning.altitude import AltitudeProfile, ramp
 from encircle.planning.offset import FormationConfig, OffsetPathBuilder
 from encircle.records import VehicleSample
 from encircle.sim.clock import period
@@ -107,6 +108,9 @@ class VehicleAgent:
         limits = getattr(spec, "limits", None)  # a vessel's (a drone has no offset limit)
         turning = limits.turning_radius() if limits is not None else 0.0
         self.offset_builder = OffsetPathBuilder(spec.mu[1], spec.mu[0], self.formation, turning)
+        #: the charted obstacles' keep-out zone for this vessel (set by the engine; None:
+        #: open water or not a vessel)
+        self.keep_out: Any = None
         self.reference, self.profile = reference, profile
         self.spill_drift = (0.0, 0.0)  # the drift the drone told us the spill has [m/s]
         #: builds the vehicle's own path from a reference when set (the perimeter formation's
@@ -505,6 +509,9 @@ class QuadrotorAgent(VehicleAgent):
         navigation: str = "ideal",
         gnss_common: SharedGaussMarkov | None = None,
     ) -> None:
+        #: the altitude reference along the path (issue 16's dynamic altitude); None: the
+        #: spec's fixed altitude_m
+        self.altitude_profile: AltitudeProfile | None = None
         self._init_common(spec, reference, profile, agent_id, formation)
         nav = PROFILES[navigation]
         slow = np.random.default_rng(rng.bit_generator.seed_seq.spawn(1)[0])  # type: ignore[attr-defined]
@@ -572,7 +579,42 @@ class QuadrotorAgent(VehicleAgent):
 
     def _own_path(self, reference: Path) -> Path:
         planar = FormationPath(reference, (self.spec.mu[0], self.spec.mu[1], 0.0))
-        return Elevated(planar, self.spec.altitude_m + self.spec.mu[2])
+        return Elevated(planar, self.spec.altitude_m + self.spec.mu[2], self.altitude_profile)
+
+    def set_reference(
+        self,
+        reference: Path,
+        rebase: tuple[float, float, float] | None = None,
+        speed_mps: float | None = None,
+    ) -> None:
+        if rebase is not None and self.altitude_profile is not None:
+            self.altitude_profile = self.altitude_profile.shifted(*rebase)
+        super().set_reference(reference, rebase, speed_mps)
+
+    def set_altitude(self, target_m: float, climb_rate_mps: float) -> None:
+        """Climb or descend to ``target_m`` (above the sea, with the formation's mu_z): a
+        smooth ramp along the path from where the drone is, within ``climb_rate_mps``."""
+        gamma = float(self.law.gamma)
+        h_now = self.spec.altitude_m + self.spec.mu[2]
+        target = float(target_m) + self.spec.mu[2]
+        profile = self.altitude_profile
+        if profile is not None and profile.h1 == target:
+            return  # already heading there
+        if profile is None and target == h_now:
+            return
+        self.altitude_profile = ramp(
+            profile,
+            gamma,
+            h_now,
+            target,
+            self.profile.speed_mps,
+            self.tangent_norm_within(gamma),
+            climb_rate_mps,
+        )
+        self.path = (
+            self.path_maker(self.reference) if self.path_maker else self._own_path(self.reference)
+        )
+        self.law.set_path(self.path, self.profile)
 
     def _read_attitude(self, attitude: tuple[float, ...], t: float) -> tuple[float, ...]:
         """The AHRS's reading of ``attitude`` at ``t`` (its heading bias moves on by the time

@@ -96,6 +96,7 @@ class Simulation:
             for i, (spec, seed) in enumerate(zip(scenario.vehicles, seeds, strict=False))
         ]
         self.by_name = {a.name: a for a in self.agents}
+        self._chart(scenario)
         self.record_period = period(sim.physics_hz, sim.record_hz)
         self.network: Network = NullNetwork()
         self.edges: list[tuple[str, str]] = []
@@ -107,6 +108,22 @@ class Simulation:
         self.faults = FaultInjector(scenario.faults, scenario.seed)
         self.faults.events = getattr(self.mission, "events", dict)
         self.faults.install(self.network, self.agents, self.mission.camera_sensor)
+
+    def _chart(self, scenario: Scenario) -> None:
+        """Each vessel keeps its limits.keep_out_m clear of the charted obstacles (a chart is
+        known onboard before the mission: it is not the world's truth)."""
+        from encircle.config.scenario import obstacle_shapes
+        from encircle.planning.keepout import KeepOut, union
+
+        chart = union(obstacle_shapes(scenario))
+        margin = scenario.mission.formation.keep_out_margin_m
+        for agent in self.agents:
+            limits = getattr(agent.spec, "limits", None)
+            if chart is None or limits is None:
+                agent.keep_out = None
+                continue
+            agent.keep_out = KeepOut(chart, limits.keep_out_m, margin)
+            agent.offset_builder.keep_out = agent.keep_out
 
     def _connect(self, scenario: Scenario, rng: np.random.Generator) -> None:
         """The radio links of the communication graph and each vehicle's coordinator."""

@@ -44,6 +44,13 @@ class ASVLimits(Settings):
         "formation's min_radius_m binds)",
     )
 
+    keep_out_m: float = Field(
+        3.0,
+        ge=0,
+        le=1000,
+        description="nearest the vessel may come to a charted obstacle (world.obstacles) [m]",
+    )
+
     def turning_radius(self) -> float:
         """The turning limit [m]: as set, or the top surge over the top yaw rate."""
         if self.turning_radius_m is not None:

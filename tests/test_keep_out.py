@@ -1,0 +1,103 @@
+"""Keep-out zones round charted obstacles (issue 16): a vessel's offset path bends round a
+moored ship, runs along a quay as close as its keep-out allows, and is unchanged elsewhere;
+checked by distances computed with shapely from the obstacles as given."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from encircle.config.loading import load_scenario
+from encircle.errors import ScenarioError
+from encircle.geometry.paths import BSplinePath
+from encircle.geometry.periodic import PeriodicBSplinePath
+from encircle.planning.closed import fit_periodic_bspline, periodic_offset
+from encircle.planning.keepout import KeepOut
+from encircle.planning.offset import FormationConfig, OffsetPathBuilder
+
+R, OFFSET = 40.0, 5.0  # a round spill of radius 40 m, the vessel 5 m outside
+N_CONTROL = 60
+
+
+def _circle() -> PeriodicBSplinePath:
+    th = np.linspace(0.0, 2 * np.pi, 600, endpoint=False)
+    pts = np.column_stack((R * np.cos(th), R * np.sin(th)))  # anticlockwise: outside is right
+    return PeriodicBSplinePath(fit_periodic_bspline(pts, N_CONTROL, 0.0, 0.01).control_points)
+
+
+def _samples(path) -> np.ndarray:
+    return path.position(np.linspace(0.0, N_CONTROL, 20000, endpoint=False))[:, :2]
+
+
+def test_without_obstacles_the_offset_is_a_circle_of_r_plus_the_offset():
+    r = np.hypot(*_samples(periodic_offset(_circle(), -OFFSET)).T)
+    assert r.min() == pytest.approx(R + OFFSET, abs=0.01)
+    assert r.max() == pytest.approx(R + OFFSET, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    "obstacle, where",
+    [
+        (shapely.Point(47.0, 0.0).buffer(4.0, quad_segs=32), "a ship across the offset path"),
+        (shapely.box(43.0, -100.0, 200.0, 100.0), "a quay 3 m off the spill's edge"),
+        (shapely.Point(0.0, -46.0).buffer(1.0, quad_segs=32), "a buoy on the offset path"),
+    ],
+)
+def test_the_offset_path_keeps_its_keep_out_from_an_obstacle_and_its_offset_elsewhere(
+    obstacle, where
+):
+    """Keep-out 3 m with 1.5 m of margin: the fitted path stays at least 3.75 m clear (the
+    refit's check, keep-out plus half the margin); measured 4.13 / 4.39 / 4.1 m. Beyond 15 m
+    of the obstacle's zone the path is the plain offset within 0.1 m."""
+    keep = KeepOut(obstacle, 3.0, 1.5)
+    pts = _samples(periodic_offset(_circle(), -OFFSET, keep_out=keep))
+    clearance = shapely.distance(obstacle, shapely.points(pts))
+    assert clearance.min() >= 3.75, where
+    assert clearance.min() <= 4.6, where  # bent round it, not far out of the way
+    far = clearance > 4.5 + 15.0
+    assert far.sum() > 0.5 * len(pts)
+    np.testing.assert_allclose(np.hypot(*pts[far].T), R + OFFSET, atol=0.1)
+
+
+def test_a_point_on_land_goes_to_the_edge_of_the_zone():
+    quay = shapely.box(0.0, 0.0, 100.0, 20.0)
+    keep = KeepOut(quay, 3.0, 1.5)
+    moved = keep.push(np.array([[50.0, 2.0], [50.0, 25.0], [50.0, -2.0], [np.nan, 1.0]]))
+    assert moved[0] == pytest.approx([50.0, -4.5], abs=0.05)  # on land, nearest face: south
+    assert moved[1] == pytest.approx([50.0, 25.0])  # 5 m clear: stays
+    assert moved[2] == pytest.approx([50.0, -4.5], abs=1e-9)  # 2 m off: straight out
+    assert np.isnan(moved[3, 0]) and moved[3, 1] == 1.0  # not a point: left as it is
+
+
+def test_an_open_offset_path_bends_round_a_buoy_and_rejoins_its_offset():
+    """A straight reference along x; the vessel 5 m to its right; a buoy of 1 m radius on that
+    line: the grown offset path passes it at least 3.75 m clear (measured 4.02 m) and is
+    within 0.15 m of its -5 m offset from 20 m before to 20 m after (measured 0.105 m)."""
+    line = np.column_stack((np.linspace(-10.0, 130.0, 36), np.zeros(36)))
+    reference = BSplinePath(line)
+    builder = OffsetPathBuilder(-OFFSET, 0.0, FormationConfig())
+    buoy = shapely.Point(60.0, -5.0).buffer(1.0, quad_segs=32)
+    builder.keep_out = KeepOut(buoy, 3.0, 1.5)
+    path = builder.build(reference)
+    g = np.linspace(path.gamma_min, path.gamma_max, 4000)
+    pts = path.position(g)[:, :2]
+    clearance = shapely.distance(buoy, shapely.points(pts))
+    assert clearance.min() >= 3.75
+    away = (np.abs(pts[:, 0] - 60.0) > 20.0) & (pts[:, 0] > 0.0) & (pts[:, 0] < 110.0)
+    np.testing.assert_allclose(pts[away, 1], -OFFSET, atol=0.15)
+
+
+def test_an_obstacle_is_one_shape_or_refused_naming_the_field():
+    sc = load_scenario("encircle-harbour")
+    assert [o.name for o in sc.world.obstacles] == ["quay", "moored ship", "mooring buoy"]
+    with pytest.raises(ScenarioError, match=r"world\.obstacles\[0\].*exactly one"):
+        load_scenario(
+            "paper-encircle",
+            ["world.obstacles=[{name: x, center: [0, 0], radius_m: 1, points: [[0, 0], [1, 0]]}]"],
+        )
+    with pytest.raises(ScenarioError, match=r"world\.obstacles\[0\].*3 vertices"):
+        load_scenario("paper-encircle", ["world.obstacles=[{name: x, points: [[0, 0], [1, 0]]}]"])
+    assert math.isfinite(sc.vehicles[1].limits.keep_out_m)
