@@ -1,6 +1,6 @@
-"""encircle-team over seeds (two at a time), one JSON row per seed.
+"""encircle-team (or encircle-harbour) over seeds (two at a time), one JSON row per seed.
 
-    python scripts/team_seeds.py team|dropout|follow SEED...
+    python scripts/team_seeds.py team|dropout|follow|harbour SEED...   [WORKERS=1 for one]
 
 ``team``: the built-in; ``dropout``: with the ``dropout-mid`` preset; ``follow``: deploy follow,
 the drone at 0.5 m/s, the four vessels in a line on one offset path (mu = [-5, 5, 0]) starting
@@ -20,6 +20,8 @@ def scenario(kind, seed):
 
     if kind == "dropout":
         return load_scenario("encircle-team", faults=["dropout-mid"], seed=seed)
+    if kind == "harbour":
+        return load_scenario("encircle-harbour", seed=seed)
     data = encircle_team().model_dump(mode="json")
     data["seed"] = seed
     if kind == "follow":
@@ -55,11 +57,16 @@ def run(job):
         "sprayed": round(d["sprayed_share"], 4),
         "closest_vessels_m": round(rec.min_vessel_separation_m, 2),
         "spacing": spacing,
+        "laps": round(rec.laps, 2),
+        "obstacle_clearance_m": {k: round(v, 2) for k, v in rec.obstacle_clearance_m.items()},
+        "keep_out_violations": rec.keep_out_violations,
     }
 
 
 if __name__ == "__main__":
     kind, seeds = sys.argv[1], [int(s) for s in sys.argv[2:]]
-    with Pool(2) as pool:
+    import os
+
+    with Pool(int(os.environ.get("WORKERS", "2"))) as pool:
         for row in pool.imap(run, [(kind, s) for s in seeds]):
             print(json.dumps(row), flush=True)

@@ -199,5 +199,8 @@ def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario)
         "paper-encircle": 10,
         "paper-encircle-faithful": 10,
         "encircle-team": 12,
+        "encircle-harbour": 12,
+        "encircle-dynamic-altitude": 10,
+        "encircle-curvature-limited": 10,
     }
     assert applied == expected[scenario]

@@ -101,3 +101,17 @@ def test_an_obstacle_is_one_shape_or_refused_naming_the_field():
     with pytest.raises(ScenarioError, match=r"world\.obstacles\[0\].*3 vertices"):
         load_scenario("paper-encircle", ["world.obstacles=[{name: x, points: [[0, 0], [1, 0]]}]"])
     assert math.isfinite(sc.vehicles[1].limits.keep_out_m)
+
+
+def test_the_harbour_vessels_keep_clear_of_the_quay_the_ship_and_the_buoy():
+    """encircle-harbour, seed 2, 450 s (the boundary closes at about 255 s; both vessels are
+    then on the closed path, one past the quay): no record tick with a vessel inside its
+    3 m keep-out. Over 20 full missions (scripts/team_seeds.py harbour) the least clearance
+    was 3.23 m (docs/results.md, session 12)."""
+    from encircle.runner import run_scenario
+
+    metrics = run_scenario(load_scenario("encircle-harbour", seed=2, duration_s=450.0))[1]
+    enc = metrics["encircling"]
+    assert enc["team"]["closed_at_s"] is not None
+    assert enc["keep_out_violations"] == 0
+    assert min(enc["obstacle_clearance_m"].values()) > 3.0

@@ -163,6 +163,9 @@ class EncirclingRecord:
     obstacles: list[np.ndarray] = field(default_factory=list)
     obstacle_clearance_m: dict[str, float] = field(default_factory=dict)
     keep_out_violations: int = 0
+    #: each vessel's largest |kappa| of its path where it was, times its tightest bend
+    #: (formation.min_radius_m or its turning radius): above 1, tighter than it may turn
+    path_curvature_ratio: dict[str, float] = field(default_factory=dict)
 
 
 #: spacing of the planned-path snapshots kept for the animation [s]

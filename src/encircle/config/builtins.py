@@ -238,6 +238,48 @@ def encircle_team() -> Scenario:
     )
 
 
+def _packaged_outline(name: str) -> str:
+    """The path of an outline shipped in ``encircle/data/outlines``."""
+    from importlib.resources import files
+
+    return str(files("encircle") / "data" / "outlines" / name)
+
+
+def encircle_dynamic_altitude() -> Scenario:
+    """Issue 16: paper-encircle round a crescent with a deep bay, the drone choosing its
+    altitude from what its camera sees."""
+    data = paper_encircle().model_dump(mode="json")
+    data.update(
+        name="encircle-dynamic-altitude",
+        description="Issue 16: paper-encircle round a crescent with a deep bay (242 m of "
+        "perimeter, the robustness corpus's shape 6 of its crescent/inlet/ragged families; "
+        "data/outlines/deep_crescent_242m.csv), one lap; the drone climbs (to at most 60 m, "
+        "1 m/s) when the boundary leaves its view or the part in view is short, and comes "
+        "back down when it is well in view and the ground resolution coarse.",
+        duration_s=1000.0,
+    )
+    data["spill"]["outline"] = _packaged_outline("deep_crescent_242m.csv")
+    data["mission"]["laps"] = 1.0
+    data["vehicles"][0]["altitude_control"]["mode"] = "dynamic"
+    return Scenario.model_validate(data)
+
+
+def encircle_curvature_limited() -> Scenario:
+    """Issue 16: the same crescent with the plans' and the vessel's curvature bounded."""
+    data = encircle_dynamic_altitude().model_dump(mode="json")
+    data.update(
+        name="encircle-curvature-limited",
+        description="Issue 16: paper-encircle round the deep crescent of encircle-dynamic-"
+        "altitude (at the fixed 30 m), its plans fitted with their curvature bounded by "
+        "planner.max_curvature_per_m and the vessel's offset path by its turning limit "
+        "(convex QPs, planning/curvature.py) instead of refusing a fit that bends too tight.",
+    )
+    data["vehicles"][0]["altitude_control"]["mode"] = "fixed"
+    data["planner"]["curvature_limit"] = "constrain"
+    data["mission"]["formation"]["curvature_limit"] = "constrain"
+    return Scenario.model_validate(data)
+
+
 def encircle_harbour() -> Scenario:
     """Issue 16: a spill in a harbour basin next to a quay, a moored ship and a buoy; two
     vessels on station spread round it once the drone has mapped it, keeping clear of them."""
@@ -256,10 +298,10 @@ def encircle_harbour() -> Scenario:
     )
     data["world"]["current"] = [0.01, 0.0]  # sheltered water: a weak current along the quay
     data["spill"].update(length_m=80.0, width_m=60.0)
-    # stations south-east of the spill: a vessel converging on the closed path from one
-    # (80 s, 50 m along it) must not cross the buoy on the way (the approach is not planned
-    # round obstacles: NOTES.md)
-    stations = [((25.0, -55.0), 0.0), ((62.0, -38.0), 90.0)]
+    # stations 15 m off the spill, clear of the obstacles: a vessel joins the closed path by
+    # converging on it (the approach is not planned round obstacles: NOTES.md), and from 25 m
+    # off it took 100 s and 60 m along the path, past the buoy
+    stations = [((0.0, -46.0), 0.0), ((56.0, -20.0), 90.0)]
     names = ["iris", "medusa1", "medusa2"]
     vessel = data["vehicles"][1]
     data["vehicles"] = [data["vehicles"][0]]
@@ -290,4 +332,6 @@ BUILTINS: dict[str, Callable[[], Scenario]] = {
     "paper-encircle-faithful": paper_encircle_faithful,
     "encircle-team": encircle_team,
     "encircle-harbour": encircle_harbour,
+    "encircle-dynamic-altitude": encircle_dynamic_altitude,
+    "encircle-curvature-limited": encircle_curvature_limited,
 }

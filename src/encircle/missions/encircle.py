@@ -344,6 +344,16 @@ class EncirclingMission:
                 log.warning("t=%.1f s: %s is back in the operating area", t, a.name)
                 self._outside.discard(a.name)
         self._t = t
+        encircling = self.follower.first_sight_t is not None
+        for a in self.vessels if encircling else ():
+            # how tight the path a vessel is on bends where it is, against its turning limit
+            # (issue 16: the paths it flies must not bend tighter than it can turn)
+            kappa = float(np.abs(a.path.curvature(float(a.law.gamma))).reshape(-1)[0])
+            ratio = kappa * a.offset_builder.min_radius_m
+            if math.isfinite(ratio):
+                rec.path_curvature_ratio[a.name] = max(
+                    rec.path_curvature_ratio.get(a.name, 0.0), ratio
+                )
         if self.chart is not None and self.vessels:
             xy = np.array([a.position_xy for a in self.vessels])
             clear = shapely.distance(self.chart, shapely.points(xy))
