@@ -49,14 +49,14 @@ def test_without_obstacles_the_offset_is_a_circle_of_r_plus_the_offset():
 def test_the_offset_path_keeps_its_keep_out_from_an_obstacle_and_its_offset_elsewhere(
     obstacle, where
 ):
-    """Keep-out 3 m with 1.5 m of margin: the fitted path stays at least 3.75 m clear (the
-    refit's check, keep-out plus half the margin); measured 4.13 / 4.39 / 4.1 m. Beyond 15 m
-    of the obstacle's zone the path is the plain offset within 0.1 m."""
+    """Keep-out 3 m with 1.5 m of margin: the fitted path stays at least 4.25 m clear (the
+    refit's check, keep-out plus margin less 0.25 m); measured 4.58 / 4.55 / 4.53 m. Beyond
+    15 m of the obstacle's zone the path is the plain offset within 0.1 m (measured 0.036)."""
     keep = KeepOut(obstacle, 3.0, 1.5)
     pts = _samples(periodic_offset(_circle(), -OFFSET, keep_out=keep))
     clearance = shapely.distance(obstacle, shapely.points(pts))
-    assert clearance.min() >= 3.75, where
-    assert clearance.min() <= 4.6, where  # bent round it, not far out of the way
+    assert clearance.min() >= 4.25, where
+    assert clearance.min() <= 4.8, where  # bent round it, not far out of the way
     far = clearance > 4.5 + 15.0
     assert far.sum() > 0.5 * len(pts)
     np.testing.assert_allclose(np.hypot(*pts[far].T), R + OFFSET, atol=0.1)
@@ -74,8 +74,8 @@ def test_a_point_on_land_goes_to_the_edge_of_the_zone():
 
 def test_an_open_offset_path_bends_round_a_buoy_and_rejoins_its_offset():
     """A straight reference along x; the vessel 5 m to its right; a buoy of 1 m radius on that
-    line: the grown offset path passes it at least 3.75 m clear (measured 4.02 m) and is
-    within 0.15 m of its -5 m offset from 20 m before to 20 m after (measured 0.105 m)."""
+    line: the grown offset path passes it at least 4.25 m clear (measured 4.48 m) and is
+    within 0.1 m of its -5 m offset from 20 m before to 20 m after (measured 0.028 m)."""
     line = np.column_stack((np.linspace(-10.0, 130.0, 36), np.zeros(36)))
     reference = BSplinePath(line)
     builder = OffsetPathBuilder(-OFFSET, 0.0, FormationConfig())
@@ -85,9 +85,9 @@ def test_an_open_offset_path_bends_round_a_buoy_and_rejoins_its_offset():
     g = np.linspace(path.gamma_min, path.gamma_max, 4000)
     pts = path.position(g)[:, :2]
     clearance = shapely.distance(buoy, shapely.points(pts))
-    assert clearance.min() >= 3.75
+    assert clearance.min() >= 4.25
     away = (np.abs(pts[:, 0] - 60.0) > 20.0) & (pts[:, 0] > 0.0) & (pts[:, 0] < 110.0)
-    np.testing.assert_allclose(pts[away, 1], -OFFSET, atol=0.15)
+    np.testing.assert_allclose(pts[away, 1], -OFFSET, atol=0.1)
 
 
 def test_an_obstacle_is_one_shape_or_refused_naming_the_field():

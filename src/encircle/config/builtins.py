@@ -292,7 +292,7 @@ def encircle_harbour() -> Scenario:
         "in a harbour basin, with a 40 m ship moored alongside the quay east of it and a "
         "mooring buoy 3 m off its west edge. A quadrotor at 30 m maps it at 1 m/s while two "
         "Medusa ASVs loiter on station; once it is closed they spread round it 3 m outside, "
-        "spraying, each keeping 3 m (plus 1.5 m of margin) clear of the quay, the ship and the "
+        "spraying, each keeping 3 m (plus 2.5 m of margin) clear of the quay, the ship and the "
         "buoy: along the quay the vessels run as close as that allows, inside their offset.",
         duration_s=1200.0,
     )

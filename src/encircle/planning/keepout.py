@@ -8,8 +8,11 @@ points before the fit) within ``keep_out_m + margin_m`` of an obstacle are moved
 distance from it, along the line from the obstacle's nearest point (a point on land goes to the
 nearest point of the zone's edge); the smoothed fit of those points can cut inside a bulge
 round an obstacle, so after the fit the path's clearance is checked on a fine grid and the
-target points where it falls short are moved out by the shortfall and the path refitted (the
-margin is what the vessel's tracking error needs on top: its offset error's p95 is about 1 m).
+target points where it falls short (of keep-out plus margin, less ``CHECK_SLACK_M``) are
+moved out by the shortfall and the path refitted. The margin is what the vessel's own errors
+need on top: it follows its path by its navigation, and a GNSS bias of 0.7 m sigma per axis
+(the realistic profile) put one 1.6 m off its path towards a quay (encircle-harbour seed 10,
+with a 1.5 m margin checked at half: 2.97 m from the quay against a 3 m keep-out).
 Where a quay runs along the boundary the vessel so follows it as close as the zone allows and
 rejoins its offset after, at the same gamma: the team's coordination does not change.
 """
@@ -20,6 +23,9 @@ import numpy as np
 import shapely
 from shapely.geometry.base import BaseGeometry
 
+#: a fitted path may come this much inside keep-out plus margin before it is refitted [m]
+CHECK_SLACK_M = 0.25
+
 
 class KeepOut:
     """The water within ``keep_out_m`` of ``obstacles`` (a shapely geometry, their union)."""
@@ -28,7 +34,7 @@ class KeepOut:
         self,
         obstacles: BaseGeometry,
         keep_out_m: float,
-        margin_m: float = 1.5,
+        margin_m: float = 2.5,
         max_slope: float = 0.5,
     ):
         self.obstacles = obstacles
@@ -116,7 +122,8 @@ class KeepOut:
     def refit(self, fit, target: np.ndarray, check, feet: np.ndarray | None = None, rounds=4):
         """``fit(points) -> path`` of ``target`` moved out of the zone, then moved out further
         where ``check(path) -> (sample points (M, 2), index (M,) of the target point nearest
-        each)`` finds the path nearer than ``keep_out_m + margin_m / 2`` to an obstacle."""
+        each)`` finds the path nearer than ``keep_out_m + margin_m - CHECK_SLACK_M`` to an
+        obstacle."""
         extra = np.zeros(len(target))
         sides = np.zeros(len(target), dtype=int)
 
@@ -127,10 +134,10 @@ class KeepOut:
         path = fit(pushed(0.0))
         for _ in range(rounds):
             samples, nearest = check(path)
-            short = self.radius_m - 0.5 * self.margin_m - self.clearance(samples)
+            short = self.radius_m - CHECK_SLACK_M - self.clearance(samples)
             if not (short > 0).any():
                 break
-            np.maximum.at(extra, nearest[short > 0], short[short > 0] + 0.5 * self.margin_m)
+            np.maximum.at(extra, nearest[short > 0], short[short > 0] + CHECK_SLACK_M)
             if sides.any():  # a point moved only now goes the way its moved neighbours went
                 done = np.flatnonzero(sides)
                 fill = done[np.abs(np.arange(len(sides))[:, None] - done[None, :]).argmin(axis=1)]

@@ -66,11 +66,12 @@ class FormationConfig(Settings):
         8, ge=2, le=64, description="offset points per spline segment of the reference"
     )
     keep_out_margin_m: float = Field(
-        1.5,
+        2.5,
         ge=0,
         le=100,
         description="a vessel's path keeps this much more than its keep_out_m from charted "
-        "obstacles, for its tracking error [m]",
+        "obstacles, for its navigation and tracking errors [m] (3.5 sigma of the realistic "
+        "profile's 0.7 m GNSS bias per axis)",
     )
 
 
