@@ -593,19 +593,25 @@ class QuadrotorAgent(VehicleAgent):
 
     def set_altitude(self, target_m: float, climb_rate_mps: float) -> None:
         """Climb or descend to ``target_m`` (above the sea, with the formation's mu_z): a
-        smooth ramp along the path from where the drone is, within ``climb_rate_mps``."""
+        smooth ramp along the path from where the drone is, within ``climb_rate_mps``. A
+        ramp under way is finished first (a new one then goes straight to the latest
+        target): a quintic begun mid-ramp, matching its slope, overshot a near target by
+        up to 11 m (60 m allowed, 71.5 m flown)."""
         gamma = float(self.law.gamma)
-        h_now = self.spec.altitude_m + self.spec.mu[2]
         target = float(target_m) + self.spec.mu[2]
         profile = self.altitude_profile
-        if profile is not None and profile.h1 == target:
-            return  # already heading there
-        if profile is None and target == h_now:
+        if profile is None:
+            level = self.spec.altitude_m + self.spec.mu[2]
+        elif gamma < profile.g1:
+            return  # climbing or descending: on to the latest target once level
+        else:
+            level = profile.h1
+        if target == level:
             return
         self.altitude_profile = ramp(
-            profile,
+            None,
             gamma,
-            h_now,
+            level,
             target,
             self.profile.speed_mps,
             self.tangent_norm_within(gamma),
