@@ -152,3 +152,17 @@ def test_the_quadrotor_law_follows_a_commanded_climb_within_the_rate(seed):
     assert np.abs(z[after] - ref[after]).max() < 0.1
     # 99 % of the rise where the smoothstep 10u^3 - 15u^4 + 6u^5 is 0.99: u = 0.8944 (brentq)
     assert t[after][np.argmax(z[after] > 39.9)] == pytest.approx(60.0 + 18.75 * 0.8944, abs=0.5)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_dynamic_altitude_mission_stays_within_its_limits_and_on_the_edge(seed):
+    """encircle-dynamic-altitude (the deep crescent), 400 s: the drone's true altitude moves
+    (measured 15.4-45.6 m and 19.1-49.9 m on seeds 0 and 1) within 15-60 m but for its
+    navigation's height error, and it keeps to the edge (boundary distance p95 0.62 / 0.64 m)."""
+    from encircle.runner import run_scenario
+
+    sc = load_scenario("encircle-dynamic-altitude", seed=seed, duration_s=400.0)
+    metrics = run_scenario(sc)[1]
+    z = metrics["encircling"]["drone_altitude_m"]
+    assert 14.0 < z["min"] < 22.0 and 40.0 < z["max"] < 61.5
+    assert metrics["vehicles"]["iris"]["boundary_distance_m"]["p95"] < 0.8

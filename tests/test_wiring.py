@@ -63,6 +63,8 @@ def base_data(path: tuple = ()) -> dict:
     if path[:2] != ("network", "default_link"):  # an override would hide the default link
         data["network"]["links"] = [{"between": ["iris", "medusa"], "latency_s": 0.1}]
     data["faults"] = [{"kind": "glare", "start_s": 5.0, "duration_s": 2.0}]
+    # a charted buoy far off, so that the vessel's keep-out zone is built
+    data["world"]["obstacles"] = [{"name": "buoy", "center": [300.0, 300.0], "radius_m": 1.0}]
     return data
 
 
@@ -109,6 +111,8 @@ SPECIAL: dict[tuple, list] = {
     ("mission", "formation", "curvature_limit"): ["constrain"],
     ("planner", "curvature_limit"): ["constrain"],
     ("mission", "team", "deploy"): ["stations"],
+    ("vehicles", 0, "altitude_control", "mode"): ["dynamic"],
+    ("world", "obstacles"): [[{"name": "quay", "points": [[250, 250], [400, 250], [400, 260]]}]],
     # wider than the formation's 4 m, so that it binds
     ("vehicles", 1, "limits", "turning_radius_m"): [9.0],
 }
@@ -198,6 +202,7 @@ SECTIONS = {
     ("vehicles", 0, "camera", "mount"): lambda sim: sim.mission.camera.mount,
     ("vehicles", 0, "camera", "render"): lambda sim: sim.mission.camera_sensor.renderer.config,
     ("vehicles", 0, "detector"): lambda sim: sim.mission.follower.detector,
+    ("vehicles", 0, "altitude_control"): lambda sim: sim.mission.follower.altitude.config,
     ("vehicles", 1, "gains", "kp"): lambda sim: _asv(sim).law.gains.kp,
     ("vehicles", 1, "gains"): lambda sim: _asv(sim).law.gains,
     ("vehicles", 1, "observer"): lambda sim: _asv(sim).observer.gains,
@@ -253,6 +258,12 @@ HOLDS = {
     ("vehicles", 0, "initial", "gamma"): lambda sim: [_quad(sim).law.gamma],
     ("vehicles", 1, "initial", "gamma"): lambda sim: [_asv(sim).law.gamma],
     ("seed",): lambda sim: [int(_asv(sim).gnss.rng.bit_generator.seed_seq.entropy)],
+    # the keep-out zone round the charted obstacles is built with them
+    ("vehicles", 1, "limits", "keep_out_m"): lambda sim: [
+        _asv(sim).keep_out.keep_out_m,
+        _asv(sim).offset_builder.keep_out.keep_out_m,
+    ],
+    ("mission", "formation", "keep_out_margin_m"): lambda sim: [_asv(sim).keep_out.margin_m],
 }
 for _leaf in (
     "resolution_m",
@@ -304,6 +315,11 @@ DIRECT = {
     ("network", "links"): lambda sim: _link(sim).latency_s,
     ("spill", "model", "type"): lambda sim: type(sim.mission.spill).__name__,
     ("spill", "update_hz"): lambda sim: sim.mission.p_field,
+    # the chart reaches the vessel's keep-out zone and the mission's clearance metric
+    ("world", "obstacles"): lambda sim: [
+        round(float(_asv(sim).keep_out.obstacles.area), 3),
+        round(float(sim.mission.chart.area), 3),
+    ],
 }
 for _leaf in ("outline", "length_m", "width_m", "center", "rotation_deg", "crease_depth"):
     DIRECT[("spill", _leaf)] = _outline_print
