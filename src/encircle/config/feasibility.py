@@ -165,6 +165,15 @@ def _check_camera_and_spill(scenario: Scenario, outline: np.ndarray, warnings: l
             f"begins {nearest:.0f} m ahead, beyond planner.max_range_m = {reach:g} m: the planner "
             "would discard every point"
         )
+    control = drone.altitude_control
+    if control.mode == "dynamic":
+        top = camera.nearest_visible_m(CameraPose((0.0, 0.0, control.max_m)))
+        if top is not None and top > reach:
+            raise ScenarioError(
+                f"vehicles.{drone.name}.altitude_control.max_m: from {control.max_m:g} m the "
+                f"camera's view begins {top:.0f} m ahead, beyond planner.max_range_m = "
+                f"{reach:g} m: a climb there would lose every point"
+            )
     area = shapely.Polygon(outline).area
     need = scenario.planner.acquisition_min_area_m2
     if area < need:

@@ -1,11 +1,13 @@
 """The drone's altitude chosen from what its camera sees (issue 16; the paper's sec. 9 lists a
 dynamic altitude for the quadrotor as future work; the paper flies a fixed 30 m).
 
-A forward-looking camera (pitched -45 deg, 64 deg of vertical field of view) sees the sea from
-about ``0.23 h`` to ``4.3 h`` ahead of the drone and, at the near edge, about ``0.73 h`` to
-each side: at 30 m a 7 m blind zone ahead and a 44 m wide near edge. Higher, it sees an area
-growing as ``h^2`` (a lost boundary is found again sooner, a tight bend stays in view longer);
-lower, each pixel covers less sea (``range / f`` metres per pixel).
+A forward-looking camera (the paper's pinhole, pitched -45 deg, 64 deg of vertical field of
+view) sees the sea from about ``0.23 h`` to ``4.4 h`` ahead of the drone (the realistic
+profile's barrel lens from ``0.17 h``) and, at the near edge, about ``0.73 h`` to each side:
+at 30 m a 7 m blind zone ahead and a 44 m wide near edge; nothing beside or behind it.
+Higher, it sees an area growing as ``h^2`` (a lost boundary is found again sooner, a bend
+ahead stays in view longer, but the blind zone moves out); lower, each pixel covers less sea
+(``range / f`` metres per pixel).
 
 :class:`AltitudeGovernor` decides once a frame, onboard, from the frame's boundary points and
 the navigation's altitude (never the truth):
