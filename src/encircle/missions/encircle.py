@@ -172,6 +172,8 @@ class EncirclingMission:
     # -- the world -------------------------------------------------------------------------
     def _update_boundary(self, t: float) -> None:
         lines = self.spill.boundary()
+        if self.chart is not None:
+            lines = _ashore_removed(lines, self.chart)
         self.boundaries = lines
         self.boundary = lines[0] if lines else np.zeros((0, 2))
         self.boundary_version += 1
@@ -471,3 +473,23 @@ class EncirclingMission:
             "snapshots": spray.snapshots,
             "full_share": spray.config.full_share,
         }
+
+
+def _ashore_removed(lines: list[np.ndarray], chart) -> list[np.ndarray]:
+    """The spill's outlines less what lies on a charted obstacle (a slick stops at a quay or a
+    ship's hull: the spill models move its edge through them), largest first."""
+    parts = []
+    for ring in lines:
+        if len(ring) < 4:
+            continue
+        shape = shapely.Polygon(ring)
+        if not shape.is_valid:
+            shape = shape.buffer(0)
+        if not shape.intersects(chart):
+            parts.append(shape)
+            continue
+        rest = shape.difference(chart)
+        parts.extend(getattr(rest, "geoms", [rest]))
+    parts = [p for p in parts if isinstance(p, shapely.Polygon) and not p.is_empty]
+    parts.sort(key=lambda p: -p.area)
+    return [np.asarray(p.exterior.coords)[:-1] for p in parts] or lines

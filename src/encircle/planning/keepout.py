@@ -91,17 +91,33 @@ class KeepOut:
     def _along_normal(
         self, point: np.ndarray, foot: np.ndarray, want: float, side: int
     ) -> tuple[np.ndarray | None, int]:
+        """The clear spot on the line from ``foot`` through ``point`` nearest ``point``, on
+        the foot's side of every obstacle (never beyond a quay or across a moored ship: the
+        spline between would run over it; in encircle-harbour seed 15 a path went 16 m into
+        a quay that way)."""
         v = point - foot
         s = float(np.hypot(*v))
         if s < 1e-9:
             return None, side
         n = v / s
-        reach = s + 2.0 * want + 60.0  # past a moored ship's beam on either side
-        cand = np.arange(-reach, reach, 0.25)
+        if float(self.clearance(foot[None, :])[0]) <= 0.0:
+            # a map of the edge on land (it cannot be: the slick stops at the quay) is taken
+            # to the water's edge nearest it, so that the spot is sought on the water's side
+            moved = self._radial(foot, 0.0, 0.05)
+            s = float(np.dot(point - moved, n))
+            foot = moved
+        reach = abs(s) + 2.0 * want + 10.0
+        cand = np.arange(-reach, reach + 1e-9, 0.25)
+        clear = self.clearance(foot + cand[:, None] * n)
+        ok = clear >= want
+        zero = int(np.argmin(np.abs(cand)))
+        if clear[zero] > 0.0:  # the foot is in the water: only spots not behind land
+            land = clear <= 0.0
+            ahead = np.cumsum(land[zero:]) == 0
+            behind = (np.cumsum(land[zero::-1]) == 0)[::-1]
+            ok &= np.concatenate((behind[:-1], ahead))
         if side:
-            cand = cand[(cand - s) * side >= 0.0]
-        spots = foot + cand[:, None] * n
-        ok = self.clearance(spots) >= want
+            ok &= (cand - s) * side >= 0.0
         if not ok.any():
             return None, side
         best = cand[ok][np.argmin(np.abs(cand[ok] - s))]
@@ -132,18 +148,25 @@ class KeepOut:
             return moved if feet is None else self._ramp(target, moved, feet)
 
         path = fit(pushed(0.0))
+        best, best_clear = path, -np.inf
         for _ in range(rounds):
             samples, nearest = check(path)
-            short = self.radius_m - CHECK_SLACK_M - self.clearance(samples)
+            clearance = self.clearance(samples)
+            if clearance.min() > best_clear:  # the refits need not improve: keep the best
+                best, best_clear = path, float(clearance.min())
+            short = self.radius_m - CHECK_SLACK_M - clearance
             if not (short > 0).any():
-                break
+                return path
             np.maximum.at(extra, nearest[short > 0], short[short > 0] + CHECK_SLACK_M)
             if sides.any():  # a point moved only now goes the way its moved neighbours went
                 done = np.flatnonzero(sides)
-                fill = done[np.abs(np.arange(len(sides))[:, None] - done[None, :]).argmin(axis=1)]
-                sides = np.where(sides == 0, sides[fill], sides)
+                gap = np.abs(np.arange(len(sides))[:, None] - done[None, :])
+                fill = done[gap.argmin(axis=1)]
+                near = gap.min(axis=1) <= 8  # one obstacle's detour, not another's
+                sides = np.where((sides == 0) & near, sides[fill], sides)
             path = fit(pushed(extra))
-        return path
+        samples, _ = check(path)
+        return path if self.clearance(samples).min() > best_clear else best
 
     def _ramp(self, target: np.ndarray, moved: np.ndarray, feet: np.ndarray) -> np.ndarray:
         """The points' sideways shifts (along each one's normal line) spread so that they grow
