@@ -98,29 +98,30 @@ def test_a_dynamic_altitude_outside_its_limits_is_refused_naming_the_field():
         )
 
 
-def test_a_ramp_extends_the_same_way_and_waits_to_turn_back_and_none_overshoots():
-    """paper-pf-quad: told to climb to 40 m at 40 s, to 45 m at 45 s (mid-climb: extended),
-    to 35 m at 50 s (mid-climb, the other way: waits) and repeated every second as the
-    governor does: it climbs to 45 m, levels, then descends to 35 m; never above 45 m nor
-    faster than 1 m/s vertically (measured: 45.006 m at 71.6 s, 1.002 m/s, 34.97 m at the end)."""
-    sc = load_scenario("paper-pf-quad", ["simulation.navigation=ideal"], duration_s=150)
+def test_a_new_target_waits_for_the_ramp_under_way_and_none_overshoots():
+    """paper-pf-quad: told to climb to 40 m at 40 s, then to 45 m at 45 s (mid-ramp) and to
+    35 m at 70 s: it levels at 40 m, then ramps to the latest target it was given while
+    climbing (45 m), and then to 35 m; never above 45 m nor faster than 1 m/s vertically."""
+    sc = load_scenario("paper-pf-quad", ["simulation.navigation=ideal"], duration_s=140)
     sim = Simulation(sc)
     drone = sim.agents[0]
     rows = []
+    orders = {40.0: 40.0, 45.0: 45.0, 70.0: 35.0}
 
     class Orders:
         def on_record(self, event):
-            t = event.t
-            if abs(t - round(t)) < 1e-6 and t >= 40.0:  # once a second, as the governor
-                drone.set_altitude(40.0 if t < 45.0 else 45.0 if t < 50.0 else 35.0, 1.0)
+            for t, h in orders.items():
+                if abs(event.t - t) < 1e-6:
+                    drone.set_altitude(h, 1.0)
+            if event.t > 60.0 and drone.altitude_profile.h1 == 40.0:
+                drone.set_altitude(45.0, 1.0)  # the governor repeats its target every frame
             s = drone.model.state
-            rows.append((t, s.position[2], s.velocity[2]))
+            rows.append((event.t, s.position[2], s.velocity[2]))
 
     sim.run(recorders=[Orders()])
     t, z, vz = np.array(rows).T
     assert z.max() < 45.1 and np.abs(vz).max() < 1.05
-    top = t[np.argmax(z)]
-    assert 40.0 + 15 / 8 * 15.0 * 0.9 < top  # one climb of 15 m at most 1 m/s
+    assert z[np.searchsorted(t, 60.0)] == pytest.approx(40.0, abs=0.1)  # 40 s + 18.75 s
     assert z[-1] == pytest.approx(35.0, abs=0.1)
 
 

@@ -594,27 +594,23 @@ class QuadrotorAgent(VehicleAgent):
     def set_altitude(self, target_m: float, climb_rate_mps: float) -> None:
         """Climb or descend to ``target_m`` (above the sea, with the formation's mu_z): a
         smooth ramp along the path from where the drone is, within ``climb_rate_mps``. A
-        ramp under way is extended to a target further the same way (the new quintic starts
-        with the old one's slope and curvature: its slope in u is then at most 15/8 of the
-        rise, so it neither overshoots nor climbs faster); a target the other way, or nearer,
-        waits for the ramp to end (begun mid-ramp, a quintic matching a climb to a lower
-        target overshot by up to 11 m: 71.5 m flown with 60 m allowed)."""
+        ramp under way is finished first (a new one then goes straight to the latest
+        target): a quintic begun mid-ramp, matching its slope, overshot a near target by
+        up to 11 m (60 m allowed, 71.5 m flown), and one extending a climb to a further
+        target by up to 8.7 m (68.7 m flown; the path's |C'| changes between plans)."""
         gamma = float(self.law.gamma)
         target = float(target_m) + self.spec.mu[2]
         profile = self.altitude_profile
         if profile is None:
-            start, level = None, self.spec.altitude_m + self.spec.mu[2]
+            level = self.spec.altitude_m + self.spec.mu[2]
         elif gamma < profile.g1:
-            rising = profile.h1 - profile.h0
-            if rising == 0.0 or (target - profile.h1) * rising <= 0.0:
-                return  # on to a target the other way (or nearer) once level
-            start, level = profile, profile.h1
+            return  # climbing or descending: on to the latest target once level
         else:
-            start, level = None, profile.h1
+            level = profile.h1
         if target == level:
             return
         self.altitude_profile = ramp(
-            start,
+            None,
             gamma,
             level,
             target,
