@@ -475,7 +475,7 @@ class EncirclingMission:
         }
 
 
-def _ashore_removed(lines: list[np.ndarray], chart) -> list[np.ndarray]:
+def _ashore_removed(lines: list[np.ndarray], chart: Any) -> list[np.ndarray]:
     """The spill's outlines less what lies on a charted obstacle (a slick stops at a quay or a
     ship's hull: the spill models move its edge through them), largest first."""
     parts = []
