@@ -106,8 +106,8 @@ def test_an_obstacle_is_one_shape_or_refused_naming_the_field():
 def test_the_harbour_vessels_keep_clear_of_the_quay_the_ship_and_the_buoy():
     """encircle-harbour, seed 2, 450 s (the boundary closes at about 255 s; both vessels are
     then on the closed path, one past the quay): no record tick with a vessel inside its
-    3 m keep-out. Over 20 full missions (scripts/team_seeds.py harbour) the least clearance
-    was 3.23 m (docs/results.md, session 12)."""
+    3 m keep-out. Over 20 full missions (scripts/team_seeds.py harbour) 19 kept clear, the
+    least clearance 2.67 m on seed 1 (docs/results.md, session 12)."""
     from encircle.runner import run_scenario
 
     metrics = run_scenario(load_scenario("encircle-harbour", seed=2, duration_s=450.0))[1]
