@@ -23,9 +23,11 @@ the navigation's altitude (never the truth):
 
 The altitude reference is a function of the path parameter (so the law of eqs. 23-38 follows
 it as the third coordinate of its 3-D path, with its derivatives): :class:`AltitudeProfile`, a
-quintic from the reference's value, slope and curvature where the drone is to the new level with
-zero slope and curvature, long enough that the vertical speed never exceeds
-``climb_rate_mps`` at the mission's speed.
+quintic from where the drone is to the new level, level at both ends, long enough that the
+vertical speed never exceeds ``climb_rate_mps`` at the mission's speed. The agent starts a new
+ramp only once the one under way has ended (``QuadrotorAgent.set_altitude``): begun mid-ramp
+with the old slope and curvature (which :func:`ramp` and the profile support), a quintic
+overshot its target.
 """
 
 from __future__ import annotations
