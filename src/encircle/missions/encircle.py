@@ -103,8 +103,9 @@ class EncirclingMission:
         self._outside: set[str] = set()  # vehicles outside the operating area now
         self.team: PerimeterTeam | None = None
         #: the charted obstacles (the world's, for the metrics: clearance, keep-out breaches)
-        self.chart = union(obstacle_shapes(sc))
-        self.record.obstacles = [np.asarray(g.exterior.coords) for g in obstacle_shapes(sc)]
+        shapes = obstacle_shapes(sc)
+        self.chart = union(shapes)
+        self.record.obstacles = [np.asarray(g.exterior.coords) for g in shapes]
         self._update_boundary(0.0)
         #: the perimeter team's and the spray model's settings (each built only when on)
         self.team_config = sc.mission.team

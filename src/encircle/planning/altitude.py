@@ -184,7 +184,6 @@ class AltitudeGovernor:
             else self.nominal_m / max(math.sin(depression), 0.1) / self.focal_px
         )
         self._in_view_since: float | None = None
-        self.decisions = {"climb": 0, "descend": 0, "hold": 0}
 
     @property
     def active(self) -> bool:
@@ -200,27 +199,27 @@ class AltitudeGovernor:
         extent = _extent(pts)
         if lost or len(pts) < 2 or extent < cfg.min_visible_m:
             self._in_view_since = None
-            return self._move(+cfg.step_m, "climb")
+            return self._move(+cfg.step_m)
         if extent < 2.0 * cfg.min_visible_m:
             self._in_view_since = None
-            return self._move(0.0, "hold")
+            return self._move(0.0)
         if self._in_view_since is None:
             self._in_view_since = t
         if t - self._in_view_since < cfg.hold_s:
-            return self._move(0.0, "hold")
+            return self._move(0.0)
         x, y, z = (float(v) for v in position)
         slant = np.hypot(np.hypot(pts[:, 0] - x, pts[:, 1] - y), z)
         # the near part of what is in view (its 10th percentile of range): flown next
         resolution = float(np.percentile(slant, 10)) / self.focal_px
         if resolution > 1.15 * self.resolution_m_per_px:
             self._in_view_since = t  # one step, then in view for hold_s again
-            return self._move(-cfg.step_m, "descend")
-        return self._move(0.0, "hold")
+            return self._move(-cfg.step_m)
+        return self._move(0.0)
 
-    def _move(self, delta: float, what: str) -> float:
+    def _move(self, delta: float) -> float:
+        """The target moved by ``delta`` (0: held), within the limits."""
         cfg = self.config
         self.target_m = float(min(max(self.target_m + delta, cfg.min_m), cfg.max_m))
-        self.decisions[what] += 1
         return self.target_m
 
 

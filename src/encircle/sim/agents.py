@@ -212,8 +212,7 @@ class VehicleAgent:
         self.reference = reference
         speed = self.profile.speed_mps if speed_mps is None else speed_mps
         self.profile = SpeedProfile(reference, speed)
-        self.path = self.path_maker(reference) if self.path_maker else self._own_path(reference)
-        self.law.set_path(self.path, self.profile)
+        self._rebuild_path()
         if rebase is not None:
             old, new, scale = rebase
             self.law.gamma = new + (self.law.gamma - old) * scale
@@ -222,6 +221,12 @@ class VehicleAgent:
                 self.coordinator.rebase(old, new, scale)
             self.epoch += 1
             self.rebases.append(rebase)
+
+    def _rebuild_path(self) -> None:
+        """The vehicle's own path from its reference (after a new reference or altitude)."""
+        ref = self.reference
+        self.path = self.path_maker(ref) if self.path_maker else self._own_path(ref)
+        self.law.set_path(self.path, self.profile)
 
     # -- the radio -------------------------------------------------------------------------
     def receive(self, message: Any, sender: str, ctx: TickContext) -> None:
@@ -618,10 +623,7 @@ class QuadrotorAgent(VehicleAgent):
             self.tangent_norm_within(gamma),
             climb_rate_mps,
         )
-        self.path = (
-            self.path_maker(self.reference) if self.path_maker else self._own_path(self.reference)
-        )
-        self.law.set_path(self.path, self.profile)
+        self._rebuild_path()
 
     def _read_attitude(self, attitude: tuple[float, ...], t: float) -> tuple[float, ...]:
         """The AHRS's reading of ``attitude`` at ``t`` (its heading bias moves on by the time
