@@ -10,7 +10,8 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	@echo "== creating $(VENV) and installing encircle (pip install -e '.[dev]'): numpy, scipy,"
 	@echo "   OpenCV, shapely, pydantic, typer, rich, matplotlib, foxglove-sdk, mcap, and the dev"
-	@echo "   tools pytest, pytest-xdist, hypothesis, ruff, mypy, dask, ray; two minutes on a fresh machine"
+	@echo "   tools pytest, pytest-xdist, hypothesis, ruff, mypy, dask, ray, cyclonedds, rosbags; two"
+	@echo "   minutes on a fresh machine"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e ".[dev]"

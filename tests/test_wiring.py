@@ -341,6 +341,9 @@ ELSEWHERE = {
     ("outputs", "animation_frames"): "runner: test_outputs_settings_reach_the_writers",
     ("outputs", "time_base"): "the MCAP writer: test_mcap_log.py::test_the_wall_time_base",
     ("outputs", "video"): "the runner: test_encircle_mission.py::test_no_video_when_turned_off",
+    # a DDS participant opens sockets: only inside a network namespace (test_dds.py)
+    ("network", "transport"): "radio: test_dds.py::test_a_run_over_dds_equals_the_run_in_memory",
+    ("network", "dds_domain"): "radio: test_dds.py::test_a_run_over_dds_equals_the_run_in_memory",
 }
 
 

@@ -347,6 +347,13 @@ class NetworkSpec(Section):
     links: list[LinkOverride] = Field(
         default_factory=list, description="settings of particular links, overriding the default"
     )
+    transport: Literal["memory", "cyclonedds"] = Field(
+        "memory",
+        description="what carries the team's messages: the simulated bus in memory, or Cyclone"
+        " DDS as ROS 2 topics (rt/<vehicle>/gamma, ...; needs the dds extra); the links above"
+        " apply at each receiver either way",
+    )
+    dds_domain: int = Field(0, ge=0, le=232, description="the DDS domain (ROS_DOMAIN_ID)")
 
 
 Edge = tuple[str, str] | tuple[str, str, float]

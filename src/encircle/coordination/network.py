@@ -2,15 +2,19 @@
 
 Per directed link: latency and jitter, independent loss, bursty loss (Gilbert-Elliott: a good and
 a bad state with their own loss probabilities), a maximum message rate, and counters of messages
-and bytes sent, delivered and dropped. Delivery is in arrival order; all randomness comes from the
-generator passed in, so a seeded run is reproducible. A vehicle learns about another only through
-the bytes this bus delivers.
+and bytes sent, delivered and dropped. Delivery is in arrival order. Each directed link draws
+from its own generator, seeded from the one passed in and the link's two names, so a seeded run
+is reproducible and a link's losses do not depend on what the other links carried, or in which
+order: the same link model can run at the receiver of a real transport (``transport.radio``),
+one process per vehicle. A vehicle learns about another only through the bytes this bus
+delivers.
 """
 
 from __future__ import annotations
 
 import heapq
 import logging
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -57,16 +61,24 @@ class LinkStats:
 @dataclass
 class _LinkState:
     config: LinkConfig
+    rng: np.random.Generator
     stats: LinkStats = field(default_factory=LinkStats)
     bad: bool = False
     last_sent: float = -np.inf
 
 
+def link_rng(base: int, src: str, dst: str) -> np.random.Generator:
+    """The generator of the directed link ``src -> dst`` (names hashed by CRC-32: stable across
+    processes, unlike ``hash``)."""
+    return np.random.default_rng([base, zlib.crc32(src.encode()), zlib.crc32(dst.encode())])
+
+
 class Network:
     def __init__(self, rng: np.random.Generator) -> None:
-        self.rng = rng
+        #: the seed every link's generator is derived from (one draw of ``rng``)
+        self.seed = int(rng.integers(2**63))
         self.links: dict[tuple[str, str], _LinkState] = {}
-        self._queue: list[tuple[float, int, str, str, bytes]] = []
+        self._queue: list[tuple[float, float, int, str, int, str, bytes]] = []
         self._seq = 0
         self.policy: LinkPolicy | None = None  # a hook: faults change links through it
 
@@ -77,7 +89,8 @@ class Network:
     def connect(self, a: str, b: str, config: LinkConfig | None = None) -> None:
         """A bidirectional link: two directed links with the same configuration."""
         for src, dst in ((a, b), (b, a)):
-            self.links[(src, dst)] = _LinkState(config or LinkConfig())
+            rng = link_rng(self.seed, src, dst)
+            self.links[(src, dst)] = _LinkState(config or LinkConfig(), rng)
 
     def neighbours(self, name: str) -> list[str]:
         return [dst for (src, dst) in self.links if src == name]
@@ -100,32 +113,42 @@ class Network:
             log.debug("t=%.2f s %s -> %s: dropped, over the link's rate", t, src, dst)
             return False
         link.last_sent = t
+        rng = link.rng
         # Gilbert-Elliott state change, then the loss draw of the current state
         if link.bad:
-            link.bad = self.rng.random() >= cfg.burst_exit
+            link.bad = rng.random() >= cfg.burst_exit
         else:
-            link.bad = cfg.burst_enter > 0 and self.rng.random() < cfg.burst_enter
+            link.bad = cfg.burst_enter > 0 and rng.random() < cfg.burst_enter
         p_loss = cfg.burst_loss if link.bad else cfg.loss
-        if not up or (p_loss > 0 and self.rng.random() < p_loss):
+        if not up or (p_loss > 0 and rng.random() < p_loss):
             st.dropped_loss += 1
             log.debug(
                 "t=%.2f s %s -> %s: lost (%s)", t, src, dst, "link down" if not up else "loss"
             )
             return False
-        delay = cfg.latency_s + (self.rng.uniform(0.0, cfg.jitter_s) if cfg.jitter_s else 0.0)
-        heapq.heappush(self._queue, (t + delay, self._seq, src, dst, data))
+        delay = cfg.latency_s + (rng.uniform(0.0, cfg.jitter_s) if cfg.jitter_s else 0.0)
+        # arrival order; at the same arrival, by send time, then path updates before gamma
+        # broadcasts (a gamma may belong to the path the update brings), then by sender: an
+        # order a receiver can rebuild from what it received, whatever order it took it in
+        rank = 1 if data[:1] == b"\x01" else 0  # the message type byte: 1 = gamma broadcast
+        heapq.heappush(self._queue, (t + delay, t, rank, src, self._seq, dst, data))
         self._seq += 1
         return True
 
     def broadcast(self, src: str, data: bytes, t: float) -> int:
         """Send to every out-neighbour; returns how many copies were queued."""
-        return sum(self.send(src, dst, data, t) for dst in self.neighbours(src))
+        return self.multicast(src, self.neighbours(src), data, t)
+
+    def multicast(self, src: str, dsts: list[str], data: bytes, t: float) -> int:
+        """Send the same bytes to each of ``dsts`` (one radio transmission, one copy per link);
+        returns how many copies were queued."""
+        return sum(self.send(src, dst, data, t) for dst in dsts)
 
     def deliver(self, t: float) -> list[tuple[str, str, bytes]]:
         """Messages that have arrived by time ``t``: ``(src, dst, data)`` in arrival order."""
         out = []
         while self._queue and self._queue[0][0] <= t + 1e-12:
-            _, _, src, dst, data = heapq.heappop(self._queue)
+            _, _, _, src, _, dst, data = heapq.heappop(self._queue)
             st = self.links[(src, dst)].stats
             st.delivered += 1
             st.bytes_delivered += len(data)
@@ -134,3 +157,7 @@ class Network:
 
     def stats(self) -> dict[str, LinkStats]:
         return {f"{a}->{b}": link.stats for (a, b), link in self.links.items()}
+
+    def close(self) -> None:
+        """Release what the radio holds (nothing in memory; a transport's sockets)."""
+        return None

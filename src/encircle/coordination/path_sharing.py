@@ -90,8 +90,8 @@ class PathSharing:
         if not neighbours:
             return
         data = msg.encode()
-        for dst in neighbours:
-            if dst != exclude:
-                self.messages_sent += 1
-                self.bytes_sent += len(data)
-                network.send(self.vehicle.name, dst, data, t)
+        dsts = [dst for dst in neighbours if dst != exclude]
+        self.messages_sent += len(dsts)
+        self.bytes_sent += len(data) * len(dsts)
+        if dsts:
+            network.multicast(self.vehicle.name, dsts, data, t)

@@ -286,11 +286,11 @@ class PerimeterTeam:
         exclude: str | None,
     ) -> None:
         data = msg.encode()
-        for dst in network.neighbours(agent.name):
-            if dst != exclude:
-                self.messages_sent += 1
-                self.bytes_sent += len(data)
-                network.send(agent.name, dst, data, t)
+        dsts = [dst for dst in network.neighbours(agent.name) if dst != exclude]
+        self.messages_sent += len(dsts)
+        self.bytes_sent += len(data) * len(dsts)
+        if dsts:
+            network.multicast(agent.name, dsts, data, t)
 
     def _adopt(self, agent: VehicleAgent, msg: ClosedPathUpdate, t: float) -> None:
         """One vehicle takes the closed path (the first time: switch and re-rank)."""

@@ -131,7 +131,7 @@ class Simulation:
         assert coord is not None
         graph = scenario.graph()
         assert graph is not None
-        self.network = Network(rng)
+        self.network = _radio(scenario, rng)
         for a, b, _ in graph.edges:
             self.network.connect(a, b, scenario.link_config(a, b))
             self.edges.append((a, b))
@@ -186,11 +186,33 @@ class Simulation:
         duration = self.duration_s if duration_s is None else duration_s
         n_steps = round(duration * self.physics_hz)
         series = SeriesRecorder()
-        progress_every = max(1, n_steps // 200)
         sent = {a.name: 0 for a in self.agents}
         coordinated = any(a.coordinator is not None for a in self.agents)
-        clock = time.perf_counter
         spent = dict.fromkeys(PHASES, 0.0)  # wall time per phase [s]
+        last = n_steps
+        try:
+            last = self._loop(n_steps, series, sent, coordinated, spent, progress, recorders)
+        finally:
+            self.network.close()
+        result = self._result(series, last * self.dt)
+        own = dict(getattr(self.mission, "spent_s", {}))  # the mission's account of its part
+        spent["mission"] = max(spent["mission"] - sum(own.values()), 0.0)
+        result.timing_s = {**spent, **own}
+        return result
+
+    def _loop(
+        self,
+        n_steps: int,
+        series: SeriesRecorder,
+        sent: dict[str, int],
+        coordinated: bool,
+        spent: dict[str, float],
+        progress: Callable[[float], None] | None,
+        recorders: Sequence[Recorder],
+    ) -> int:
+        """The ticks; returns the last one simulated."""
+        clock = time.perf_counter
+        progress_every = max(1, n_steps // 200)
         last = n_steps
         for k in range(n_steps + 1):
             t = k * self.dt
@@ -211,11 +233,7 @@ class Simulation:
             self._step(TickContext(k, t, self.dt, self.network), coordinated, spent)
             if progress is not None and k % progress_every == 0:
                 progress(t)
-        result = self._result(series, last * self.dt)
-        own = dict(getattr(self.mission, "spent_s", {}))  # the mission's account of its part
-        spent["mission"] = max(spent["mission"] - sum(own.values()), 0.0)
-        result.timing_s = {**spent, **own}
-        return result
+        return last
 
     def _step(self, ctx: TickContext, coordinated: bool, spent: dict[str, float]) -> None:
         """One physics tick: messages, the mission, coordination, control, the world, physics;
@@ -283,6 +301,18 @@ class Simulation:
             self.faults.report() if self.scenario.faults else None,
             {a.name: (a.estimate_name, a.estimate_truth(self.environment)) for a in self.agents},
         )
+
+
+def _radio(scenario: Scenario, rng: np.random.Generator) -> Network:
+    """The team's radio: the simulated bus, or the same links over a DDS transport."""
+    spec = scenario.network
+    if spec.transport == "memory":
+        return Network(rng)
+    from encircle.transport.cyclone import CycloneTransport
+    from encircle.transport.radio import TransportNetwork
+
+    ids = {v.name: i for i, v in enumerate(scenario.vehicles)}
+    return TransportNetwork(rng, CycloneTransport(spec.dds_domain), ids)
 
 
 def _profile_of(agent: VehicleAgent) -> Callable[[float], tuple[float, float]]:

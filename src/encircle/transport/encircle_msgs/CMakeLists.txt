@@ -1,0 +1,15 @@
+cmake_minimum_required(VERSION 3.8)
+project(encircle_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/GammaBroadcast.msg"
+  "msg/PathUpdate.msg"
+  "msg/ClosedPathUpdate.msg"
+  DEPENDENCIES std_msgs
+)
+
+ament_package()

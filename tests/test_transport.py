@@ -1,0 +1,219 @@
+"""The team's messages as ROS 2 types, their checks, and the radio over a transport.
+
+The codec is checked against two independent serialisers: rosbags decodes what the project
+sends as the ROS 2 type it claims, field by field, and Cyclone's IDL classes (built from the
+same definitions) serialise the same message to the same bytes. The radio over a transport
+must deliver what the in-memory bus delivers (same links, same losses, same order).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+
+from encircle.coordination.messages import ClosedPathUpdate, GammaBroadcast, PathUpdate
+from encircle.coordination.network import LinkConfig, Network
+from encircle.errors import MessageError
+
+pytest.importorskip("rosbags")
+
+from encircle.transport.base import LoopbackTransport
+from encircle.transport.radio import TransportNetwork
+from encircle.transport.ros_types import (
+    PACKAGE_DIR,
+    ROS_TYPES,
+    dds_type_name,
+    from_cdr,
+    to_cdr,
+    topic_name,
+    type_hash,
+    typestore,
+)
+
+GAMMA = GammaBroadcast(2, 12.34, 7.25, 3, (0.05, -0.02), (10.5, -3.25))
+PATH = PathUpdate(0, 5.5, 9, 14, np.arange(14.0).reshape(7, 2) * 1.5, (3.5, 0.8), (0.01, 0.02))
+CLOSED = ClosedPathUpdate(0, 8.0, 4, np.column_stack([np.cos(range(6)), np.sin(range(6))]))
+
+
+def _f32(x: float) -> float:
+    return float(np.float32(x))
+
+
+def test_rosbags_decodes_each_message_as_the_type_it_claims():
+    store = typestore()
+    ros_type, raw = to_cdr(GAMMA, [0, 1])
+    assert ros_type == "encircle_msgs/msg/GammaBroadcast"
+    assert raw[:4] == b"\x00\x01\x00\x00"  # plain CDR, little-endian: what ROS 2 writes
+    ros = store.deserialize_cdr(raw, ros_type)
+    assert (ros.header.stamp.sec, ros.header.stamp.nanosec) == (12, 340_000_000)
+    assert ros.header.frame_id == "map"
+    assert (ros.sender, list(ros.recipients), ros.send_time) == (2, [0, 1], 12.34)
+    assert (ros.gamma, ros.epoch) == (7.25, 3)
+    assert list(ros.current) == [_f32(0.05), _f32(-0.02)]
+    assert list(ros.position) == [10.5, -3.25]
+
+    ros_type, raw = to_cdr(PATH, [1], transmit_time=6.0)  # a relay's copy
+    ros = store.deserialize_cdr(raw, ros_type)
+    assert (ros.seq, ros.gamma_s, ros.has_rebase) == (9, 14, True)
+    assert (ros.rebase_old_gamma, ros.rebase_scale) == (3.5, 0.8)
+    assert (ros.send_time, ros.transmit_time, ros.header.stamp.sec) == (5.5, 6.0, 6)
+    np.testing.assert_array_equal(ros.control_points, PATH.control_points.reshape(-1))
+
+    ros_type, raw = to_cdr(CLOSED, [1, 2])
+    ros = store.deserialize_cdr(raw, ros_type)
+    assert ros.epoch == 4 and all(math.isnan(d) for d in ros.drift)
+    np.testing.assert_array_equal(ros.control_points, CLOSED.control_points.reshape(-1))
+
+
+def test_round_trip_gives_what_the_in_memory_bus_gives():
+    """What a receiver gets over the transport is exactly what the bus's bytes give (the
+    single-precision fields rounded as the bus rounds them)."""
+    from encircle.coordination.messages import decode
+
+    for message in (GAMMA, PATH, CLOSED):
+        ros_type, raw = to_cdr(message, [3])
+        back, recipients, sent = from_cdr(ros_type, raw)
+        assert recipients == (3,) and sent == message.send_time
+        assert back.encode() == decode(message.encode()).encode()
+
+
+def test_cyclone_idl_classes_serialise_to_the_same_bytes():
+    """Cyclone's own serialiser, given the classes built from the .msg definitions, writes the
+    bytes rosbags writes: the DDS type and the ROS type are one definition."""
+    pytest.importorskip("cyclonedds")
+    from encircle.transport.cyclone import idl_struct
+
+    store = typestore()
+    for message in (GAMMA, PATH, CLOSED):
+        ros_type, raw = to_cdr(message, [0, 5])
+        cls = idl_struct(ros_type)
+        assert cls.__idl_typename__ == dds_type_name(ros_type)
+        ros = store.deserialize_cdr(raw, ros_type)
+
+        def convert(value, kind):
+            fields = getattr(kind, "__annotations__", None)
+            if value.__class__.__name__.endswith(("Header", "Time")) and fields:
+                names = list(fields)
+                return kind(*(convert(getattr(value, n), fields[n]) for n in names))
+            if isinstance(value, np.ndarray):
+                return value.tolist()
+            return value
+
+        sample = cls(
+            **{
+                name: convert(getattr(ros, name), kind)
+                for name, kind in cls.__annotations__.items()
+            }
+        )
+        assert sample.serialize() == raw.ljust((len(raw) + 3) & ~3, b"\0")
+
+
+def test_names_and_hashes():
+    assert dds_type_name("encircle_msgs/msg/PathUpdate") == "encircle_msgs::msg::dds_::PathUpdate_"
+    assert topic_name("medusa1", "gamma") == "rt/medusa1/gamma"
+    hashes = {name: type_hash(name) for name, _ in ROS_TYPES.values()}
+    assert all(h.startswith("RIHS01_") and len(h) == 7 + 64 for h in hashes.values())
+    assert len(set(hashes.values())) == 3
+    assert {p.stem for p in (PACKAGE_DIR / "msg").glob("*.msg")} == {
+        name.rsplit("/", 1)[1] for name, _ in ROS_TYPES.values()
+    }
+
+
+def test_every_truncation_and_random_payload_is_refused():
+    rng = np.random.default_rng(5)
+    for message in (GAMMA, PATH, CLOSED):
+        ros_type, raw = to_cdr(message, [1])
+        for n in range(len(raw)):
+            with pytest.raises(MessageError):
+                from_cdr(ros_type, raw[:n])
+        with pytest.raises(MessageError):
+            from_cdr(ros_type, raw + b"\0" * 4)  # more than DDS's padding
+        from_cdr(ros_type, raw.ljust((len(raw) + 3) & ~3, b"\0"))  # DDS's padding is fine
+        for _ in range(300):
+            junk = rng.bytes(int(rng.integers(0, 400)))
+            with pytest.raises(MessageError):
+                from_cdr(ros_type, junk)
+    with pytest.raises(MessageError, match="unknown"):
+        from_cdr("std_msgs/msg/String", to_cdr(GAMMA, [])[1])
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        GammaBroadcast(0, 1.0, math.nan),
+        GammaBroadcast(0, math.inf, 1.0),
+        PathUpdate(0, 1.0, 1, 0, np.array([[0.0, math.nan]] * 4)),
+        PathUpdate(0, 1.0, 1, 0, np.zeros((5000, 2))),
+        PathUpdate(0, 1.0, 1, 0, np.zeros((4, 2)), (math.nan, 1.0)),
+        ClosedPathUpdate(0, 1.0, 1, np.zeros((3, 2))),
+    ],
+)
+def test_valid_cdr_with_bad_values_is_refused(bad):
+    ros_type, raw = to_cdr(bad, [1])
+    with pytest.raises(MessageError):
+        from_cdr(ros_type, raw)
+
+
+def test_odd_coordinates_are_refused():
+    store = typestore()
+    ros_type, raw = to_cdr(PATH, [1])
+    ros = store.deserialize_cdr(raw, ros_type)
+    ros.control_points = ros.control_points[:-1]
+    with pytest.raises(MessageError, match="coordinates"):
+        from_cdr(ros_type, bytes(store.serialize_cdr(ros, ros_type)))
+
+
+def _traffic(network, names, rng, steps=400, dt=0.01):
+    """Random sends and relays on a line of vehicles; returns what was delivered, when."""
+    delivered = []
+    for k in range(steps):
+        t = k * dt
+        for src, dst, data in network.deliver(t):
+            delivered.append((round(t, 6), src, dst, data))
+        src = names[int(rng.integers(len(names)))]
+        if rng.random() < 0.5:
+            msg = GammaBroadcast(names.index(src), t, float(rng.random()), 0, (0.1, 0.0))
+            network.broadcast(src, msg.encode(), t)
+        elif rng.random() < 0.3:
+            pts = rng.normal(size=(5, 2))
+            msg = PathUpdate(0, t - 0.05, k, 3, pts)  # a relay: sent earlier, by the drone
+            network.multicast(src, network.neighbours(src)[:1], msg.encode(), t)
+    return delivered
+
+
+def test_radio_over_a_transport_delivers_what_the_bus_delivers():
+    names = ["drone", "a", "b", "c"]
+    config = LinkConfig(latency_s=0.03, jitter_s=0.02, loss=0.2, burst_enter=0.1)
+    runs = []
+    for over_transport in (False, True):
+        rng = np.random.default_rng(11)
+        if over_transport:
+            ids = {n: i for i, n in enumerate(names)}
+            net = TransportNetwork(rng, LoopbackTransport(), ids)
+        else:
+            net = Network(rng)
+        for a, b in itertools.pairwise(names):
+            net.connect(a, b, config)
+        runs.append((_traffic(net, names, np.random.default_rng(3)), net.stats()))
+    (memory, stats_m), (transport, stats_t) = runs
+    assert len(memory) > 100
+    assert memory == transport
+    assert stats_m == stats_t
+
+
+def test_radio_counts_what_fails_the_checks_and_goes_on():
+    ids = {"drone": 0, "a": 1}
+    bus = LoopbackTransport()
+    net = TransportNetwork(np.random.default_rng(0), bus, ids, local=["a"])
+    net.connect("drone", "a", LinkConfig(latency_s=0.0))
+    ros_type, raw = to_cdr(GAMMA, [1])  # claims sender 2 on the drone's topic: spoofed
+    bus.publish("rt/drone/gamma", ros_type, raw)
+    bus.publish("rt/drone/gamma", ros_type, raw[:20])
+    good_type, good = to_cdr(GammaBroadcast(0, 0.0, 1.5), [1])
+    bus.publish("rt/drone/gamma", good_type, good)
+    out = net.deliver(0.01)
+    assert net.rejected == {"rt/drone/gamma": 2}
+    assert [(s, d) for s, d, _ in out] == [("drone", "a")]
