@@ -117,7 +117,7 @@ def test_names_and_hashes():
     hashes = {name: type_hash(name) for name, _ in ROS_TYPES.values()}
     assert all(h.startswith("RIHS01_") and len(h) == 7 + 64 for h in hashes.values())
     assert len(set(hashes.values())) == 3
-    assert {p.stem for p in (PACKAGE_DIR / "msg").glob("*.msg")} == {
+    assert {p.stem for p in (PACKAGE_DIR / "msg").glob("*.msg")} >= {
         name.rsplit("/", 1)[1] for name, _ in ROS_TYPES.values()
     }
 

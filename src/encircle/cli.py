@@ -690,6 +690,16 @@ def _bench_planner_rows(table: Table, planner: dict) -> None:
     )
 
 
+def _register_distributed() -> None:
+    from encircle import cli_distributed as commands
+
+    for command in (commands.world, commands.agent, commands.launch):
+        app.command()(command)
+
+
+_register_distributed()
+
+
 def main() -> int:
     """The command line; returns its exit code. A signal outside a run (while parsing, or in a
     command that has no clean-up of its own) ends it with 128 + the signal."""

@@ -226,14 +226,16 @@ def run_scenario(
     run_id: str | None = None,
     live: LiveOptions | None = None,
     status: Callable[[str, float, float], None] | None = None,
+    simulation: Simulation | None = None,
 ) -> tuple[SimulationResult, dict]:
     """Simulate ``scenario``; when ``out`` is given, write every output there.
 
     The MCAP log is written as the run goes and closed whatever happens (Ctrl-C, an error), so
-    it stays a valid file; the metrics are written only for a finished run.
+    it stays a valid file; the metrics are written only for a finished run. ``simulation``: one
+    built already (the world process's, whose vehicles run elsewhere).
     """
     start = time.perf_counter()
-    sim = Simulation(scenario)
+    sim = Simulation(scenario) if simulation is None else simulation
     recorders: list = [signals.Checkpoint()]
     if out is not None and scenario.outputs.mcap:
         out.mkdir(parents=True, exist_ok=True)
@@ -261,6 +263,7 @@ def run_scenario(
     metrics = mission_metrics(result, wall)
     metrics["timing_s"]["post_run"] = {"close_logs": closed - closing}
     metrics["warnings"] = check_feasibility(scenario) + metrics["warnings"]
+    metrics.update(getattr(sim, "extra_metrics", dict)())
     if run_id is not None:
         metrics = {"run_id": run_id, **metrics}
     if out is not None:

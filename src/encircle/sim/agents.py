@@ -56,6 +56,8 @@ DEG = math.pi / 180.0
 
 #: ``handler(message, sender, ctx)`` for one message type
 Handler = Callable[[Any, str, TickContext], None]
+#: one tick's sensor readings by name (what the vehicle's side gives its onboard side)
+Readings = dict[str, Any]
 
 
 def initial_pose(path: Path, initial: InitialSpec) -> tuple[np.ndarray, float]:
@@ -144,7 +146,30 @@ class VehicleAgent:
         raise NotImplementedError
 
     def on_tick(self, ctx: TickContext) -> None:
-        """Sensors, observers and the law, each at its own rate."""
+        """Sensors, observers and the law, each at its own rate: ``sense`` (the vehicle's
+        side), ``take`` and ``control`` (onboard), ``actuate`` (the vehicle's side), which a
+        distributed run splits between the world and the vehicle's process."""
+        raise NotImplementedError
+
+    #: the readings the navigation started from (``init_navigation``)
+    initial_readings: Readings
+
+    def sense_initial(self) -> Readings:
+        raise NotImplementedError
+
+    def sense(self, k: int) -> Readings:
+        raise NotImplementedError
+
+    def actuate(self, k: int, command: tuple[Any, ...] | None) -> None:
+        raise NotImplementedError
+
+    def init_navigation(self, readings: Readings) -> None:
+        raise NotImplementedError
+
+    def take(self, readings: Readings) -> None:
+        raise NotImplementedError
+
+    def control(self, k: int, t: float) -> tuple[Any, ...] | None:
         raise NotImplementedError
 
     def physics(self, dt: float, env: Environment) -> None:
@@ -400,9 +425,7 @@ class ASVAgent(VehicleAgent):
         self.dt_ctrl = self.p_ctrl * dt
         self.dt_inner = self.p_inner * dt
         self.dt = dt
-        self._sample_sensors(0)
-        self.observer = CurrentObserver(spec.observer, self.fix)
-        self.position_filter = ComplementaryPositionFilter(spec.observer.position_gain, self.fix)
+        self.init_navigation(self.sense_initial())
 
     def _own_path(self, reference: Path) -> Path:
         """Eq. 67 on the search path; on a planned path, the offset formation (or eq. 67)."""
@@ -414,20 +437,60 @@ class ASVAgent(VehicleAgent):
             return self.offset_builder.build(reference, shift)
         return FormationPath(reference, self.spec.mu)
 
-    def _sample_sensors(self, k: int) -> None:
+    # -- the vehicle's side (world): sensors from the true state, the inner loops -----------
+    def sense_initial(self) -> Readings:
+        """What the navigation starts from (read before the first tick)."""
+        return self.sense(0)
+
+    def sense(self, k: int) -> Readings:
+        """The readings of the sensors due at tick ``k``, from the true state (an outage's
+        fix is NaN: the filter dead-reckons)."""
         s = self.model.state
+        out: Readings = {}
         if k % self.p_gnss == 0:
             t = k * self.dt
             fix = self.gnss_filter(t, self.gnss.position((s.x, s.y), t))
-            self.fix = np.full(2, np.nan) if fix is None else fix  # an outage: dead-reckon
+            out["fix"] = np.full(2, np.nan) if fix is None else fix
         if k % self.p_dvl == 0:
-            self.dvl = self.dvl_sensor.velocity((s.u, s.v))
+            out["dvl"] = self.dvl_sensor.velocity((s.u, s.v))
         if k % self.p_ahrs == 0:
-            self.heading = float(self.ahrs.angles(s.psi))
+            out["heading"] = float(self.ahrs.angles(s.psi))
+        return out
+
+    def actuate(self, k: int, command: tuple[Any, ...] | None) -> None:
+        """The law's command (surge, yaw rate) to the inner loops, which run at their rate on
+        the vehicle's own high-rate velocity and yaw rate."""
+        if command is not None:
+            self.model.set_reference(*command)
+        if k % self.p_inner == 0:
+            self.model.inner_loop(self.dt_inner)
+
+    # -- onboard: navigation and the law ---------------------------------------------------
+    def init_navigation(self, readings: Readings) -> None:
+        self.initial_readings = readings
+        self.take(readings)
+        self.observer = CurrentObserver(self.spec.observer, self.fix)
+        self.position_filter = ComplementaryPositionFilter(
+            self.spec.observer.position_gain, self.fix
+        )
+
+    def take(self, readings: Readings) -> None:
+        """The latest reading of each sensor (the law uses the latest at its rate)."""
+        if "fix" in readings:
+            self.fix = readings["fix"]
+        if "dvl" in readings:
+            self.dvl = readings["dvl"]
+        if "heading" in readings:
+            self.heading = readings["heading"]
 
     def on_tick(self, ctx: TickContext) -> None:
-        k, t = ctx.k, ctx.t
-        self._sample_sensors(k)
+        k = ctx.k
+        self.take(self.sense(k))
+        self.actuate(k, self.control(k, ctx.t))
+
+    def control(self, k: int, t: float) -> tuple[Any, ...] | None:
+        """Eq. 19's observer, the position filter and the law, at the control rate; the
+        command, or None between control ticks."""
         if k % self.p_ctrl == 0:
             self.observer.update(self.fix, self.heading, self.dvl, self.dt_ctrl)
             u, v = float(self.dvl[0]), float(self.dvl[1])
@@ -444,11 +507,9 @@ class ASVAgent(VehicleAgent):
                 self.v_coord_dot,
             )
             self.command = (cmd.surge_mps, cmd.yaw_rate_rps)
-            self.model.set_reference(*self.command)
             self._gamma_time = t + self.dt_ctrl
-        if k % self.p_inner == 0:
-            # the inner loops read the vehicle's own high-rate velocity and yaw rate
-            self.model.inner_loop(self.dt_inner)
+            return self.command
+        return None
 
     def physics(self, dt: float, env: Environment) -> None:
         self.model.step(dt, env.current_at(self.position_xy))
@@ -560,8 +621,40 @@ class QuadrotorAgent(VehicleAgent):
         self._pose_log: deque[tuple[float, tuple[float, ...], tuple[float, ...]]] = deque(
             maxlen=max(2, round(spec.rates.control_hz))
         )
+        self.dt = dt
+        self.init_navigation(self.sense_initial())
+
+    # -- the vehicle's side (world): sensors from the true state, the inner loop ------------
+    def sense_initial(self) -> Readings:
+        """What the navigation starts from: a first fix (read before the first tick)."""
+        return {"fix": self.gnss.position(self.model.state.position)}
+
+    def sense(self, k: int) -> Readings:
+        """The readings due at tick ``k`` from the true state: the IMU at the control rate,
+        the barometer, the GNSS fix (None in an outage) and velocity at theirs."""
+        s = self.model.state
+        out: Readings = {}
+        if k % self.p_ctrl == 0:
+            out["accel"] = self.imu.acceleration(self.model.acceleration())
+        if self._use_baro and k % self.p_baro == 0:
+            out["baro"] = self.baro.altitude(float(s.position[2]))
+        if k % self.p_gnss == 0:
+            t = k * self.dt
+            out["fix"] = self.gnss_filter(t, self.gnss.position(s.position, t))
+            out["velocity"] = self.gnss.velocity(s.velocity)
+        return out
+
+    def actuate(self, k: int, command: tuple[Any, ...] | None) -> None:
+        """The law's acceleration and yaw to the attitude and thrust inner loop."""
+        if command is not None:
+            self.model.set_reference(*command)
+
+    # -- onboard: navigation and the law ---------------------------------------------------
+    def init_navigation(self, readings: Readings) -> None:
+        self.initial_readings = readings
+        sensors = self.spec.sensors
         self.nav = NavigationFilter(
-            self.gnss.position(state.position),
+            readings["fix"],
             np.zeros(3),
             sensors.imu.accel_std_mps2,
             sensors.gnss.position_std_m,
@@ -659,29 +752,40 @@ class QuadrotorAgent(VehicleAgent):
         return tuple(float(v) for v in pos), self._read_attitude(att, t)
 
     def on_tick(self, ctx: TickContext) -> None:
-        k, t = ctx.k, ctx.t
-        self._now = t
-        s = self.model.state
-        if k % self.p_ctrl == 0:
-            self.nav.predict(self.imu.acceleration(self.model.acceleration()), self.dt_ctrl)
-        if self._use_baro and k % self.p_baro == 0:
-            self.baro_altitude = self.baro.altitude(float(s.position[2]))
-        if k % self.p_gnss == 0:
-            fix = self.gnss_filter(t, self.gnss.position(s.position, t))
+        k = ctx.k
+        self.take(self.sense(k))
+        self.actuate(k, self.control(k, ctx.t))
+
+    def take(self, readings: Readings) -> None:
+        """The navigation filter: predict with the IMU, correct with the GNSS fix (its
+        height fused with the barometer's)."""
+        if "accel" in readings:
+            self.nav.predict(readings["accel"], self.dt_ctrl)
+        if "baro" in readings:
+            self.baro_altitude = readings["baro"]
+        if "velocity" in readings:
+            fix = readings["fix"]
             if fix is not None and self._use_baro:
                 fix = self._fuse_height(fix)
-            vel = self.gnss.velocity(s.velocity)
-            self.nav.correct(fix, None if fix is None else vel)
-        if k % self.p_ctrl == 0:
-            cmd = self.law.step(
-                self.nav.position, self.nav.velocity, self.dt_ctrl, self.v_coord, self.v_coord_dot
-            )
-            self.model.set_reference(cmd.accel_mps2, cmd.yaw_rad)
-            self.command = (float(np.linalg.norm(cmd.accel_mps2)), cmd.yaw_rad)
-            self._gamma_time = t + self.dt_ctrl
-            if self.keep_pose_log:  # for frames stamped in the past (camera latency)
-                position = tuple(float(v) for v in self.nav.position)
-                self._pose_log.append((t, position, (s.roll, s.pitch, s.yaw)))
+            self.nav.correct(fix, None if fix is None else readings["velocity"])
+
+    def control(self, k: int, t: float) -> tuple[Any, ...] | None:
+        """Eqs. 23-38 at the control rate: (acceleration, yaw) for the inner loop, or None."""
+        self._now = t
+        if k % self.p_ctrl != 0:
+            return None
+        cmd = self.law.step(
+            self.nav.position, self.nav.velocity, self.dt_ctrl, self.v_coord, self.v_coord_dot
+        )
+        self.command = (float(np.linalg.norm(cmd.accel_mps2)), cmd.yaw_rad)
+        self._gamma_time = t + self.dt_ctrl
+        if self.keep_pose_log:  # for frames stamped in the past (camera latency)
+            # the true attitude, which the AHRS reads when the planner looks the pose up:
+            # the camera pipeline is not split from the world yet (issue 18)
+            s = self.model.state
+            position = tuple(float(v) for v in self.nav.position)
+            self._pose_log.append((t, position, (s.roll, s.pitch, s.yaw)))
+        return (cmd.accel_mps2, cmd.yaw_rad)
 
     def physics(self, dt: float, env: Environment) -> None:
         """The air pushes the drone (drag in the wind at its height, eq. 10's d), then it moves."""

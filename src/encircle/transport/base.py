@@ -27,6 +27,19 @@ class Transport(Protocol):
 
     def subscribe(self, topic: str, ros_type: str, durable: bool = False) -> Subscription: ...
 
+    def advertise(self, topic: str, ros_type: str, durable: bool = False) -> None:
+        """Open ``topic`` for publishing before the first sample (so that discovery is done
+        by the time it matters)."""
+        ...
+
+    def matched(self, topic: str) -> tuple[int, int]:
+        """(readers matched to our writer, writers matched to our reader) on ``topic``."""
+        ...
+
+    def wait(self, timeout_s: float) -> bool:
+        """Block until a subscription has something to take, or ``timeout_s`` passes."""
+        ...
+
     def flush(self) -> None:
         """Return once what was published has reached every matched subscriber (lock-step)."""
         ...
@@ -74,6 +87,16 @@ class LoopbackTransport:
             queue.items.extend(self._kept.get(topic, ()))
         self._subs.setdefault(topic, []).append(queue)
         return queue
+
+    def advertise(self, topic: str, ros_type: str, durable: bool = False) -> None:
+        self._check_type(topic, ros_type)
+
+    def matched(self, topic: str) -> tuple[int, int]:
+        subs = len(self._subs.get(topic, []))
+        return subs, int(topic in self._types)
+
+    def wait(self, timeout_s: float) -> bool:
+        return any(q.items for queues in self._subs.values() for q in queues)
 
     def flush(self) -> None:
         return None

@@ -113,6 +113,9 @@ class CycloneTransport:
         self._topics: dict[str, Any] = {}
         self._writers: dict[str, Any] = {}
         self._readers: list[Any] = []
+        self._reader_of: dict[str, Any] = {}
+        self._waitset: Any = None
+        self._conditions: list[Any] = []
 
     @staticmethod
     def qos(durable: bool) -> Any:
@@ -133,8 +136,7 @@ class CycloneTransport:
             )
         return self._topics[name]
 
-    def publish(self, topic: str, ros_type: str, payload: bytes, durable: bool = False) -> None:
-        from cyclonedds._clayer import ddspy_write
+    def advertise(self, topic: str, ros_type: str, durable: bool = False) -> Any:
         from cyclonedds.pub import DataWriter
 
         writer = self._writers.get(topic)
@@ -143,6 +145,12 @@ class CycloneTransport:
                 self.participant, self._topic(topic, ros_type, durable), qos=self.qos(durable)
             )
             self._writers[topic] = writer
+        return writer
+
+    def publish(self, topic: str, ros_type: str, payload: bytes, durable: bool = False) -> None:
+        from cyclonedds._clayer import ddspy_write
+
+        writer = self.advertise(topic, ros_type, durable)
         padded = payload.ljust((len(payload) + 3) & ~3, b"\0")
         ret = ddspy_write(writer._ref, padded)
         if ret < 0:
@@ -155,29 +163,52 @@ class CycloneTransport:
             self.participant, self._topic(topic, ros_type, durable), qos=self.qos(durable)
         )
         self._readers.append(reader)
+        self._reader_of[topic] = reader
+        if self._waitset is None:
+            from cyclonedds.core import WaitSet
+
+            self._waitset = WaitSet(self.participant)
+        from cyclonedds.core import InstanceState, ReadCondition, SampleState, ViewState
+
+        mask = SampleState.Any | ViewState.Any | InstanceState.Any
+        condition = ReadCondition(reader, mask)  # true while the reader holds a sample
+        self._conditions.append(condition)
+        self._waitset.attach(condition)
         return _RawReader(reader)
+
+    def wait(self, timeout_s: float) -> bool:
+        if self._waitset is None:
+            time.sleep(timeout_s)
+            return False
+        return bool(self._waitset.wait(int(timeout_s * 1e9)) > 0)
 
     def flush(self, timeout_s: float = 5.0) -> None:
         for writer in self._writers.values():
             writer.wait_for_acks(int(timeout_s * 1e9))
 
-    def matched(self, topic: str) -> int:
-        """How many readers (local and remote) match our writer on ``topic``."""
-        writer = self._writers.get(topic)
-        return 0 if writer is None else len(writer.get_matched_subscriptions())
+    def matched(self, topic: str) -> tuple[int, int]:
+        """(readers matched to our writer, writers matched to our reader) on ``topic``, local
+        and remote."""
+        writer, reader = self._writers.get(topic), self._reader_of.get(topic)
+        readers = 0 if writer is None else len(writer.get_matched_subscriptions())
+        writers = 0 if reader is None else len(reader.get_matched_publications())
+        return readers, writers
 
     def wait_for_readers(self, topic: str, count: int, timeout_s: float = 10.0) -> bool:
         """Wait until ``count`` readers match our writer on ``topic`` (discovery is
         asynchronous: a sample written before a remote reader is matched does not reach it)."""
         deadline = time.monotonic() + timeout_s
-        while self.matched(topic) < count:
+        while self.matched(topic)[0] < count:
             if time.monotonic() > deadline:
                 return False
             time.sleep(0.02)
         return True
 
     def close(self) -> None:
+        self._waitset = None
+        self._conditions.clear()
         self._writers.clear()
         self._readers.clear()
+        self._reader_of.clear()
         self._topics.clear()
         self.participant = None

@@ -50,6 +50,8 @@ class TransportNetwork(Network):
         self._subs: dict[str, tuple[str, str, Subscription]] = {}
         self.rejected: dict[str, int] = {}  # topic -> payloads that failed the checks
         self.taken = 0  # payloads taken from the transport
+        self.taken_on: dict[str, int] = {}  # topic -> payloads taken from it
+        self.published: dict[str, int] = {}  # topic -> samples this process published on it
 
     def connect(self, a: str, b: str, config: LinkConfig | None = None) -> None:
         super().connect(a, b, config)
@@ -76,9 +78,9 @@ class TransportNetwork(Network):
         message = decode(data)
         ros_type, payload = to_cdr(message, [self.ids[d] for d in dsts], t)
         _, suffix = ROS_TYPES[type(message)]
-        self.transport.publish(
-            topic_name(src, suffix), ros_type, payload, isinstance(message, _DURABLE)
-        )
+        topic = topic_name(src, suffix)
+        self.transport.publish(topic, ros_type, payload, isinstance(message, _DURABLE))
+        self.published[topic] = self.published.get(topic, 0) + 1
         return len(dsts)
 
     def _reject(self, topic: str, why: str) -> None:
@@ -92,6 +94,7 @@ class TransportNetwork(Network):
         for topic, (src, ros_type, sub) in self._subs.items():
             for payload in sub.take():
                 self.taken += 1
+                self.taken_on[topic] = self.taken_on.get(topic, 0) + 1
                 try:
                     message, recipients, sent = from_cdr(ros_type, payload)
                 except MessageError as exc:
@@ -107,6 +110,10 @@ class TransportNetwork(Network):
                     dst = names.get(r)
                     if dst in self.local and (src, dst) in self.links:
                         super().send(src, dst, data, sent)
+
+    def topics_of(self, vehicle: str) -> list[str]:
+        """A vehicle's radio topics, in the order of ``ROS_TYPES``."""
+        return [topic_name(vehicle, suffix) for _, suffix in ROS_TYPES.values()]
 
     def deliver(self, t: float) -> list[tuple[str, str, bytes]]:
         self.pump()

@@ -9,6 +9,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/GammaBroadcast.msg"
   "msg/PathUpdate.msg"
   "msg/ClosedPathUpdate.msg"
+  "msg/VehicleSensors.msg"
+  "msg/VehicleStep.msg"
+  "msg/AgentReport.msg"
   DEPENDENCIES std_msgs
 )
 

@@ -1,0 +1,160 @@
+"""One vehicle's onboard stack as a process: navigation filter, path-following law and
+coordination (Algorithm 1), fed by the world's sensor messages, steering by its commands, and
+talking to its radio neighbours directly over the transport (``TransportNetwork``: the
+scenario's links and link faults applied on receipt).
+
+Each tick: the radio messages that have arrived, the trigger check (when due), the filter and
+the law, the radio flushed to the neighbours, then the answer to the world. The process builds
+the scenario's vehicles as ``encircle run`` does (the same seeds, coordinators and handlers,
+so that its numbers are the same), runs only its own vehicle's onboard parts, and never steps
+a model or reads a sensor: its navigation starts from, and is fed by, the world's readings.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+
+import numpy as np
+
+from encircle.config.scenario import Scenario
+from encircle.distributed import protocol as p
+from encircle.distributed.world import check_distributable, in_memory
+from encircle.errors import MessageError
+from encircle.sim.context import TickContext
+from encircle.sim.engine import Simulation
+from encircle.transport.base import Transport
+from encircle.transport.radio import TransportNetwork
+from encircle.transport.ros_types import ROS_TYPES, topic_name
+
+log = logging.getLogger(__name__)
+
+
+class OnboardProcess:
+    def __init__(self, scenario: Scenario, vehicle: str, transport: Transport) -> None:
+        check_distributable(scenario)
+        sim = Simulation(in_memory(scenario))
+        if vehicle not in sim.by_name:
+            names = ", ".join(sim.by_name)
+            raise KeyError(f"--vehicle: no vehicle {vehicle!r} in the scenario (it has {names})")
+        self.sim, self.name, self.transport = sim, vehicle, transport
+        self.agent = sim.by_name[vehicle]
+        ids = {a.name: i for i, a in enumerate(sim.agents)}
+        net = TransportNetwork(np.random.default_rng(0), transport, ids, local=[vehicle])
+        net.seed = sim.network.seed  # the links' generators as in one process
+        for a, b in sim.edges:
+            net.connect(a, b, sim.network.link_config(a, b))
+        if sim.faults._network_kinds:
+            net.set_policy(sim.faults.link_policy)  # link faults act at the receiver
+        self.net = net
+        self.neighbours = net.neighbours(vehicle)
+        self.coordinated = self.agent.coordinator is not None
+        self.sensors = transport.subscribe(topic_name(vehicle, "sensors"), p.SENSORS)
+        transport.advertise(topic_name(vehicle, "step"), p.STEP)
+        transport.advertise(topic_name(vehicle, "report"), p.REPORT)
+        for ros_type, suffix in ROS_TYPES.values():
+            durable = suffix != "gamma"
+            transport.advertise(topic_name(vehicle, suffix), ros_type, durable)
+        self.rejected = 0  # world messages that failed the checks
+        self.state = "initial"  # -> radio (matching the neighbours) -> running -> finished
+        self.ticks = 0
+
+    def _reply(self, step: p.Step) -> None:
+        self.transport.publish(topic_name(self.name, "step"), p.STEP, p.encode_step(step))
+
+    def _radio_matched(self) -> bool:
+        """Every neighbour reads our topics, and we read every neighbour's."""
+        for _, (_, suffix) in ROS_TYPES.items():
+            readers, _ = self.transport.matched(topic_name(self.name, suffix))
+            if readers < len(self.neighbours):
+                return False
+            for other in self.neighbours:
+                if self.transport.matched(topic_name(other, suffix))[1] < 1:
+                    return False
+        return True
+
+    def poll(self) -> bool:
+        """Handle what the world has sent (never blocks); True once the run is over."""
+        for payload in self.sensors.take():
+            try:
+                msg = p.decode_sensors(payload, self.agent.kind)
+            except MessageError as exc:
+                self.rejected += 1
+                log.debug("%s: world message dropped (%s)", self.name, exc)
+                continue
+            self._handle(msg)
+        if self.state == "radio" and self._radio_matched():
+            self.state = "running"
+            self._reply(p.step_of(self.agent, p.READY, None, ()))
+        return self.state == "finished"
+
+    def run(self, timeout_s: float = 60.0) -> int:
+        """Serve the world until it says the run is over; returns the ticks served."""
+        heard = time.monotonic()
+        served = self.ticks
+        while not self.poll():
+            if self.ticks != served or self.state == "radio":
+                heard, served = time.monotonic(), self.ticks
+            if time.monotonic() - heard > timeout_s:
+                what = "radio neighbours not found" if self.state == "radio" else "no word"
+                raise TimeoutError(f"{self.name}: {what} from the world or the team")
+            self.transport.wait(0.05)
+        return self.ticks
+
+    def _handle(self, msg: p.Sensors) -> None:
+        agent, net, sim = self.agent, self.net, self.sim
+        if msg.initial:
+            agent.init_navigation(msg.readings)
+            self.state = "radio"
+            return
+        if msg.finish:
+            self._report(msg.time)
+            self.state = "finished"
+            return
+        k, t = msg.tick, msg.time
+        ctx = TickContext(k, t, sim.dt, net)
+        self._await_radio(msg.radio_expected)
+        for src, dst, data in net.deliver(t):
+            sim._deliver(src, dst, data, ctx)
+        sent = len(agent.broadcast_times)
+        command = None
+        if msg.available:
+            if self.coordinated and k % sim.coord_period == 0:
+                agent.coordinate(ctx)
+            agent.take(msg.readings)
+            command = agent.control(k, t)
+        own = net.topics_of(self.name)
+        published = tuple(net.published.get(topic, 0) for topic in own)
+        step = p.step_of(agent, k, command, agent.broadcast_times[sent:], published)  # type: ignore[arg-type]
+        self._reply(step)
+        self.ticks += 1
+
+    def _await_radio(self, expected: tuple[int, ...], timeout_s: float = 10.0) -> None:
+        """Lock-step: take every sample the neighbours had published before this tick (the
+        world counts them from their answers), so that what is delivered does not depend on
+        how fast the transport is."""
+        topics = [t for other in self.neighbours for t in self.net.topics_of(other)]
+        want = dict(zip(topics, expected, strict=False))
+        deadline = time.monotonic() + timeout_s
+        while True:
+            self.net.pump()
+            missing = [t for t, n in want.items() if self.net.taken_on.get(t, 0) < n]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                log.warning("%s: samples on %s never came", self.name, ", ".join(missing))
+                return
+            self.transport.wait(0.01)
+
+    def _report(self, t: float) -> None:
+        links = {
+            f"{src}->{dst}": vars(link.stats).copy()
+            for (src, dst), link in self.net.links.items()
+            if dst == self.name
+        }
+        rejected = sum(self.net.rejected.values())
+        report = p.Report(self.name, links, rejected)
+        self.transport.publish(
+            topic_name(self.name, "report"), p.REPORT, p.encode_report(report, t)
+        )
+        self.transport.flush()
