@@ -11,9 +11,12 @@ many DDS refused at write and how many it sent.
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -115,5 +118,40 @@ def receive() -> None:
     bus.close()
 
 
+def _pids_of(needle: str) -> list[int]:
+    """The processes whose command line holds ``needle`` (from /proc)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            if needle in cmdline:
+                out.append(int(entry.name))
+    return out
+
+
+def kill_one() -> None:
+    """``encircle launch`` of a scenario, and one vessel's onboard process killed (SIGKILL)
+    once the run is under way; prints the launch's exit code, what it said and the metrics."""
+    out, scenario, duration, victim = Path(sys.argv[2]), sys.argv[3], sys.argv[4], sys.argv[5]
+    cmd = [sys.executable, "-m", "encircle.cli", "launch", scenario, "--duration", duration]
+    cmd += ["--out", str(out), "--force", "-q", "--agent-timeout", "2"]
+    launch = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60.0
+    while not (out / "run.mcap.partial").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)  # the world opens its log when every vehicle is ready
+    time.sleep(1.0)
+    killed = _pids_of(f"--vehicle {victim}")
+    for pid in killed:
+        os.kill(pid, signal.SIGKILL)
+    _, err = launch.communicate(timeout=300)
+    metrics = json.loads((out / "metrics.json").read_text()) if launch.returncode == 0 else {}
+    print(
+        json.dumps({"rc": launch.returncode, "killed": killed, "stderr": err, "metrics": metrics})
+    )
+
+
 if __name__ == "__main__":
-    {"send": send, "receive": receive}[sys.argv[1]]()
+    {"send": send, "receive": receive, "kill": kill_one}[sys.argv[1]]()

@@ -184,3 +184,21 @@ def test_no_figures_and_no_gif(tmp_path):
     assert (tmp_path / "b" / "encircling_xy.png").exists()
     assert not (tmp_path / "b" / "mission.gif").exists()
     assert not (tmp_path / "b" / "mission.mp4").exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "says"),
+    [
+        (["launch", "paper-encircle"], "mission.kind: 'encircle' does not run distributed yet"),
+        (["agent", "paper-pf-asv", "--vehicle", "nobody"], "--vehicle: no vehicle 'nobody'"),
+        (["launch", "paper-pf-asv", "--clock", "sundial"], "--clock: expected lockstep"),
+        (["world", "paper-pf-asv", "--speed", "0"], "--speed: expected a positive"),
+    ],
+)
+def test_distributed_commands_refuse_what_they_cannot_run(tmp_path, args, says):
+    """Refused before any process starts or any socket opens: exit 2, one line, nothing
+    written."""
+    res = runner.invoke(app, [*args, "--duration", "5"])
+    assert res.exit_code == 2, res.output
+    assert says in " ".join(res.output.split())
+    assert "Traceback" not in res.output

@@ -122,3 +122,69 @@ def test_a_run_over_dds_equals_the_run_in_memory(tmp_path, scenario, duration, f
     assert len(a) > 100
     assert {k: (a[k], b.get(k)) for k in a if a[k] != b.get(k)} == {}
     assert a["coordination.messages_delivered"] > 100  # the radio carried the traffic
+
+
+def _run(tmp_path: Path, name: str, *args: str) -> Path:
+    out = tmp_path / name
+    done = subprocess.run(
+        [sys.executable, "-m", "encircle.cli", "run", *args, "--out", str(out), "-q"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        stdin=subprocess.DEVNULL,
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    return out
+
+
+def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
+    """The world and one onboard process per vehicle over DDS (sensor readings, commands and
+    the radio as ROS 2 messages): the metrics of `encircle run`, losses included."""
+    args = ["paper-lawnmower-quad-2asv", "--duration", "60", "--faults", "lossy-30-bursty"]
+    memory = _run(tmp_path, "memory", *args, "--no-figures")
+    launched = _namespaced(
+        [sys.executable, "-m", "encircle.cli", "launch", *args, "--out", str(tmp_path / "l")],
+        timeout=300,
+    )
+    assert launched.returncode == 0, launched.stderr[-2000:]
+    assert "started the world and 3 onboard processes" in launched.stderr
+    a, b = _metrics(memory), _metrics(tmp_path / "l")
+    distributed = {k: v for k, v in b.items() if k.startswith("distributed.")}
+    assert distributed == {
+        "distributed.clock": "lockstep",
+        "distributed.processes": 4,
+        "distributed.rejected_answers": 0,
+    }
+    assert {k: (a[k], b.get(k)) for k in a if a[k] != b.get(k)} == {}
+    assert (tmp_path / "l" / "run.mcap").exists() and (tmp_path / "l" / "xy.png").exists()
+
+
+def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
+    """SIGKILL to one vessel's onboard process once the run is under way: the launcher says
+    so, the world holds that vessel still from then on, and the drone and the other vessel
+    finish the mission, following as closely as without the loss."""
+    whole = _metrics(_run(tmp_path, "whole", "paper-lawnmower-quad-2asv", "--duration", "60"))
+    run = _namespaced(
+        [
+            sys.executable,
+            str(HERE / "dds_peer.py"),
+            "kill",
+            str(tmp_path / "k"),
+            "paper-lawnmower-quad-2asv",
+            "60",
+            "medusa2",
+        ],
+        timeout=400,
+    )
+    assert run.returncode == 0, run.stderr[-2000:]
+    out = json.loads(run.stdout.strip().splitlines()[-1])
+    assert out["rc"] == 0 and len(out["killed"]) == 1
+    assert "medusa2's onboard process ended with code -9" in out["stderr"]
+    m = out["metrics"]
+    lost = m["distributed"]["lost_vehicles"]
+    assert list(lost) == ["medusa2"] and 0 < lost["medusa2"] < 60
+    v = m["vehicles"]
+    assert v["medusa2"]["final_gamma"] < v["medusa1"]["final_gamma"] - 0.1  # it stopped
+    assert v["iris"]["final_gamma"] >= whole["vehicles.iris.final_gamma"] - 0.01
+    p95 = v["medusa1"]["path_following_error_m"]["p95"]
+    assert abs(p95 - whole["vehicles.medusa1.path_following_error_m.p95"]) < 0.1

@@ -217,3 +217,79 @@ def test_radio_counts_what_fails_the_checks_and_goes_on():
     out = net.deliver(0.01)
     assert net.rejected == {"rt/drone/gamma": 2}
     assert [(s, d) for s, d, _ in out] == [("drone", "a")]
+
+
+# -- the world and the onboard stacks, split over an in-memory transport ----------------------
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[prefix + k] = v
+    return out
+
+
+@pytest.mark.parametrize(
+    ("scenario", "faults"),
+    [
+        ("paper-lawnmower-quad-2asv", ["lossy-30-bursty"]),
+        ("paper-lawnmower-quad-2asv", ["dropout", "gnss-outage-10s"]),
+        ("paper-lawnmower-2asv", ["slow-radio"]),
+    ],
+)
+def test_the_team_split_into_processes_runs_as_in_one(scenario, faults):
+    """The world and one onboard stack per vehicle, each with its own objects, exchanging
+    only messages (sensor readings, commands, the radio) over an in-memory transport: the
+    same metrics as the run in one process, faults included."""
+    from encircle.analysis.metrics import mission_metrics
+    from encircle.config.loading import load_scenario
+    from encircle.distributed.agent import OnboardProcess
+    from encircle.distributed.world import WorldSimulation
+    from encircle.sim.engine import Simulation
+
+    sc = load_scenario(scenario, duration_s=40.0, faults=faults)
+    reference = mission_metrics(Simulation(sc).run(), 1.0)
+    bus = LoopbackTransport(depth=1000)
+    world = WorldSimulation(sc, bus)
+    onboard = [OnboardProcess(sc, v.name, bus) for v in sc.vehicles]
+    world.idle = lambda: [o.poll() for o in onboard]
+    world.connect_agents(10.0)
+    split = mission_metrics(world.run(), 1.0)
+    assert all(o.state == "finished" and o.ticks == 4000 for o in onboard)
+    a, b = _flat(reference), _flat(split)
+    skip = {"wall_time_s", "real_time_factor"}
+    assert len(a) > 70
+    same = {k for k in a if k in skip or k.startswith("timing_s.") or a[k] == b.get(k)}
+    assert {k: (a[k], b.get(k)) for k in set(a) - same} == {}
+
+
+def test_world_and_vehicle_messages_are_checked():
+    from encircle.distributed import protocol as p
+
+    readings = {"fix": np.array([1.0, 2.0]), "dvl": np.array([0.5, 0.0]), "heading": 0.3}
+    raw = p.encode_sensors(p.Sensors(7, 0.07, readings, radio_expected=(1, 0, 0)))
+    back = p.decode_sensors(raw, "asv")
+    assert (back.tick, back.time, back.radio_expected) == (7, 0.07, (1, 0, 0))
+    np.testing.assert_array_equal(back.readings["fix"], readings["fix"])
+    assert back.readings["heading"] == 0.3
+    with pytest.raises(MessageError, match="fix has 2 values"):
+        p.decode_sensors(raw, "quadrotor")  # a drone's fix has 3
+    withheld = p.decode_sensors(p.encode_sensors(p.Sensors(1, 0.01, {"fix": None})), "quadrotor")
+    assert withheld.readings == {"fix": None}
+    step = p.Step(7, (0.5, 0.01), 1.0, 0.1, 0.08, 0.0, 0.0, 0.0, (0.5, 0.01), (0.01, 0.02))
+    assert p.decode_step(p.encode_step(step), "asv") == step
+    rng = np.random.default_rng(2)
+    for payload in (raw, p.encode_step(step)):
+        for n in range(len(payload)):
+            with pytest.raises(MessageError):
+                p.decode_sensors(payload[:n], "asv")
+            with pytest.raises(MessageError):
+                p.decode_step(payload[:n], "asv")
+    for _ in range(200):
+        junk = rng.bytes(int(rng.integers(0, 300)))
+        with pytest.raises(MessageError):
+            p.decode_step(junk, "quadrotor")
+    bad = p.Step(7, (math.nan, 0.0), estimate=(0.0, 0.0))
+    with pytest.raises(MessageError, match="finite"):
+        p.decode_step(p.encode_step(bad), "asv")

@@ -104,7 +104,10 @@ def decode_sensors(data: bytes, kind: str) -> Sensors:
         readings["fix"] = None
     if not math.isfinite(msg.time):
         raise MessageError(f"{SENSORS}: time is not finite")
-    return Sensors(int(msg.tick), float(msg.time), readings, msg.initial, msg.available, msg.finish)
+    expected = tuple(int(n) for n in msg.radio_expected)
+    return Sensors(
+        int(msg.tick), float(msg.time), readings, msg.initial, msg.available, msg.finish, expected
+    )
 
 
 @dataclass
