@@ -11,6 +11,7 @@ many DDS refused at write and how many it sent.
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -153,5 +154,59 @@ def kill_one() -> None:
     )
 
 
+def listen() -> None:
+    """A ROS 2 user's view of a launched team: the standard topics each process publishes,
+    decoded with rosbags as the types they claim, until the run's metrics appear."""
+    from encircle.distributed import telemetry
+    from encircle.transport.ros_types import typestore
+
+    out, vehicles = Path(sys.argv[2]), sys.argv[3:]
+    bus = CycloneTransport()
+    kinds = {
+        "odom": (telemetry.ODOMETRY, False),
+        "path": (telemetry.PATH, True),
+        "truth/pose": (telemetry.POSE, False),
+        "gamma": ("encircle_msgs/msg/GammaBroadcast", False),
+    }
+    subs = {
+        (v, k): (ros_type, bus.subscribe(topic_name(v, k), ros_type, durable))
+        for v in vehicles
+        for k, (ros_type, durable) in kinds.items()
+    }
+    store = typestore()
+    counts = {f"{v}/{k}": 0 for v, k in subs}
+    last: dict[str, object] = {}
+    deadline = time.monotonic() + 300.0
+    done_at = None
+    while time.monotonic() < deadline:
+        bus.wait(0.05)
+        for (v, k), (ros_type, sub) in subs.items():
+            for payload in sub.take():
+                msg = store.deserialize_cdr(payload, ros_type)
+                counts[f"{v}/{k}"] += 1
+                last[f"{v}/{k}"] = msg
+        if done_at is None and (out / "metrics.json").exists():
+            done_at = time.monotonic()
+        if done_at is not None and time.monotonic() - done_at > 0.5:
+            break
+    summary = {"counts": counts}
+    for v in vehicles:
+        odom, truth, path = (
+            last.get(f"{v}/odom"),
+            last.get(f"{v}/truth/pose"),
+            last.get(f"{v}/path"),
+        )
+        if odom is not None and truth is not None:
+            a, b = odom.pose.pose.position, truth.pose.position  # type: ignore[attr-defined]
+            summary[f"{v}/estimate_error_m"] = math.hypot(a.x - b.x, a.y - b.y)
+            summary[f"{v}/child_frame_id"] = odom.child_frame_id  # type: ignore[attr-defined]
+        if path is not None:
+            summary[f"{v}/path_poses"] = len(path.poses)  # type: ignore[attr-defined]
+            summary[f"{v}/frame_id"] = path.header.frame_id  # type: ignore[attr-defined]
+    print(json.dumps(summary), flush=True)
+    bus.close()
+
+
 if __name__ == "__main__":
-    {"send": send, "receive": receive, "kill": kill_one}[sys.argv[1]]()
+    roles = {"send": send, "receive": receive, "kill": kill_one, "listen": listen}
+    roles[sys.argv[1]]()

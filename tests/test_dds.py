@@ -139,16 +139,25 @@ def _run(tmp_path: Path, name: str, *args: str) -> Path:
 
 def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
     """The world and one onboard process per vehicle over DDS (sensor readings, commands and
-    the radio as ROS 2 messages): the metrics of `encircle run`, losses included."""
+    the radio as ROS 2 messages): the metrics of `encircle run`, losses included; and what a
+    ROS 2 user sees meanwhile, in standard messages."""
     args = ["paper-lawnmower-quad-2asv", "--duration", "60", "--faults", "lossy-30-bursty"]
     memory = _run(tmp_path, "memory", *args, "--no-figures")
-    launched = _namespaced(
-        [sys.executable, "-m", "encircle.cli", "launch", *args, "--out", str(tmp_path / "l")],
-        timeout=300,
-    )
+    out = tmp_path / "l"
+    vehicles = ["iris", "medusa1", "medusa2"]
+    listen = " ".join([sys.executable, str(HERE / "dds_peer.py"), "listen", str(out), *vehicles])
+    launch = " ".join([sys.executable, "-m", "encircle.cli", "launch", *args, "--out", str(out)])
+    launched = _namespaced(["sh", "-c", f"{listen} > {tmp_path}/seen.json & {launch}; wait"], 400)
     assert launched.returncode == 0, launched.stderr[-2000:]
     assert "started the world and 3 onboard processes" in launched.stderr
-    a, b = _metrics(memory), _metrics(tmp_path / "l")
+    seen = json.loads((tmp_path / "seen.json").read_text())
+    counts = seen["counts"]
+    for v in vehicles:  # at the record rate, 10 Hz for 60 s; the path once (durable)
+        assert counts[f"{v}/odom"] == counts[f"{v}/truth/pose"] == 600
+        assert counts[f"{v}/path"] == 1 and seen[f"{v}/path_poses"] == 71  # 7 units of gamma
+        assert seen[f"{v}/child_frame_id"] == f"{v}/base_link" and seen[f"{v}/frame_id"] == "map"
+        assert seen[f"{v}/estimate_error_m"] < 1.5  # the navigation's error (0.06-0.42 m seen)
+    a, b = _metrics(memory), _metrics(out)
     distributed = {k: v for k, v in b.items() if k.startswith("distributed.")}
     assert distributed == {
         "distributed.clock": "lockstep",
@@ -156,7 +165,9 @@ def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
         "distributed.rejected_answers": 0,
     }
     assert {k: (a[k], b.get(k)) for k in a if a[k] != b.get(k)} == {}
-    assert (tmp_path / "l" / "run.mcap").exists() and (tmp_path / "l" / "xy.png").exists()
+    assert (out / "run.mcap").exists() and (out / "xy.png").exists()
+    for v in vehicles:  # every gamma broadcast went out on the vehicle's topic
+        assert counts[f"{v}/gamma"] == b[f"coordination.broadcasts.{v}"] > 0
 
 
 def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):

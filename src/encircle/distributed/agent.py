@@ -13,12 +13,15 @@ a model or reads a sensor: its navigation starts from, and is fed by, the world'
 from __future__ import annotations
 
 import logging
+import math
 import time
+from typing import Any
 
 import numpy as np
 
 from encircle.config.scenario import Scenario
 from encircle.distributed import protocol as p
+from encircle.distributed import telemetry
 from encircle.distributed.world import check_distributable, in_memory
 from encircle.errors import MessageError
 from encircle.sim.context import TickContext
@@ -55,6 +58,9 @@ class OnboardProcess:
         for ros_type, suffix in ROS_TYPES.values():
             durable = suffix != "gamma"
             transport.advertise(topic_name(vehicle, suffix), ros_type, durable)
+        transport.advertise(topic_name(vehicle, "odom"), telemetry.ODOMETRY)
+        transport.advertise(topic_name(vehicle, "path"), telemetry.PATH, durable=True)
+        self._shown_path: object = None  # the path last published on /<vehicle>/path
         self.rejected = 0  # world messages that failed the checks
         self.state = "initial"  # -> radio (matching the neighbours) -> running -> finished
         self.ticks = 0
@@ -123,11 +129,33 @@ class OnboardProcess:
                 agent.coordinate(ctx)
             agent.take(msg.readings)
             command = agent.control(k, t)
+        if k % sim.record_period == 0:
+            self._show(t)
         own = net.topics_of(self.name)
         published = tuple(net.published.get(topic, 0) for topic in own)
         step = p.step_of(agent, k, command, agent.broadcast_times[sent:], published)  # type: ignore[arg-type]
         self._reply(step)
         self.ticks += 1
+
+    def _show(self, t: float) -> None:
+        """The vehicle's estimate (Odometry) and, when it changed, its path, for rviz2."""
+        agent: Any = self.agent  # a vessel's or a drone's readings
+        name = self.name
+        if agent.kind == "asv":
+            x, y = agent.estimated_xy()
+            yaw = float(agent.heading)
+            odom = telemetry.odometry(t, name, (x, y, 0.0), yaw, (*agent.dvl, 0.0))
+        else:
+            yaw = float(agent.command[1])  # the attitude loop's yaw (the law's command)
+            c, s = math.cos(yaw), math.sin(yaw)
+            vx, vy, vz = (float(v) for v in agent.nav.velocity)
+            body = (c * vx + s * vy, -s * vx + c * vy, vz)
+            odom = telemetry.odometry(t, name, agent.nav.position, yaw, body)
+        self.transport.publish(topic_name(name, "odom"), telemetry.ODOMETRY, odom)
+        if agent.path is not self._shown_path:
+            self._shown_path = agent.path
+            shown = telemetry.path(t, telemetry.path_points(agent.path))
+            self.transport.publish(topic_name(name, "path"), telemetry.PATH, shown, durable=True)
 
     def _await_radio(self, expected: tuple[int, ...], timeout_s: float = 10.0) -> None:
         """Lock-step: take every sample the neighbours had published before this tick (the

@@ -27,6 +27,7 @@ from encircle.config.scenario import Scenario
 from encircle.contracts import Recorder
 from encircle.coordination.network import LinkStats
 from encircle.distributed import protocol as p
+from encircle.distributed import telemetry
 from encircle.errors import MessageError, ScenarioError
 from encircle.sim.context import TickContext
 from encircle.sim.engine import Simulation
@@ -76,6 +77,7 @@ class WorldSimulation(Simulation):
         for agent in self.agents:
             name = agent.name
             transport.advertise(topic_name(name, "sensors"), p.SENSORS)
+            transport.advertise(topic_name(name, "truth/pose"), telemetry.POSE)
             self._steps[name] = transport.subscribe(topic_name(name, "step"), p.STEP)
             self._reports[name] = transport.subscribe(topic_name(name, "report"), p.REPORT)
         self._wall0 = 0.0
@@ -177,6 +179,17 @@ class WorldSimulation(Simulation):
                 break
         return got
 
+    def _show_truth(self, t: float) -> None:
+        """Every vehicle's true pose on /<vehicle>/truth/pose (for rviz2 beside the
+        estimates)."""
+        for agent in self.agents:
+            s = agent.state
+            if agent.kind == "asv":
+                msg = telemetry.pose_stamped(t, (s.x, s.y, 0.0), (0.0, 0.0, s.psi))
+            else:
+                msg = telemetry.pose_stamped(t, s.position, (s.roll, s.pitch, s.yaw))
+            self.transport.publish(topic_name(agent.name, "truth/pose"), telemetry.POSE, msg)
+
     def _radio_expected(self, name: str) -> tuple[int, ...]:
         """What ``name``'s radio neighbours had published by their last answers."""
         out: list[int] = []
@@ -225,6 +238,7 @@ class WorldSimulation(Simulation):
         t5 = clock()
         if k % self.record_period == 0:
             self.environment.advance(self.record_period * self.dt)
+            self._show_truth(t)
         for agent in self.agents:
             agent.physics(self.dt, self.environment)
         t6 = clock()
