@@ -3,11 +3,12 @@ coordination (Algorithm 1), fed by the world's sensor messages, steering by its 
 talking to its radio neighbours directly over the transport (``TransportNetwork``: the
 scenario's links and link faults applied on receipt).
 
-Each tick: the radio messages that have arrived, the trigger check (when due), the filter and
-the law, the radio flushed to the neighbours, then the answer to the world. The process builds
-the scenario's vehicles as ``encircle run`` does (the same seeds, coordinators and handlers,
-so that its numbers are the same), runs only its own vehicle's onboard parts, and never steps
-a model or reads a sensor: its navigation starts from, and is fed by, the world's readings.
+Each tick: the radio samples its neighbours published before the tick (the world passes on
+their counts), the messages that have arrived, the trigger check (when due), the filter and the
+law, then the answer to the world. The process builds its own vehicle as ``encircle run`` does
+(the same seeds, coordinator and handlers, so that its numbers are the same) and no other; it
+never steps the model or reads a sensor: its navigation starts from, and is fed by, the
+world's readings.
 """
 
 from __future__ import annotations
@@ -36,13 +37,13 @@ log = logging.getLogger(__name__)
 class OnboardProcess:
     def __init__(self, scenario: Scenario, vehicle: str, transport: Transport) -> None:
         check_distributable(scenario)
-        sim = Simulation(in_memory(scenario))
-        if vehicle not in sim.by_name:
-            names = ", ".join(sim.by_name)
+        names = [v.name for v in scenario.vehicles]
+        if vehicle not in names:
             raise KeyError(f"--vehicle: no vehicle {vehicle!r} in the scenario (it has {names})")
+        sim = Simulation(in_memory(scenario), only=vehicle)
         self.sim, self.name, self.transport = sim, vehicle, transport
         self.agent = sim.by_name[vehicle]
-        ids = {a.name: i for i, a in enumerate(sim.agents)}
+        ids = {name: i for i, name in enumerate(names)}
         net = TransportNetwork(np.random.default_rng(0), transport, ids, local=[vehicle])
         net.seed = sim.network.seed  # the links' generators as in one process
         for a, b in sim.edges:

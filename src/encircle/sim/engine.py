@@ -51,7 +51,9 @@ PHASES = ("metrics", "logging", "network", "mission", "coordination", "control",
 
 
 class Simulation:
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, only: str | None = None) -> None:
+        """``only``: build that vehicle alone (a vehicle's own process in a distributed run:
+        its objects, seeds and coordinator as in the whole team's simulation, nobody else's)."""
         self.scenario = scenario
         sim = scenario.simulation
         self.physics_hz = sim.physics_hz
@@ -94,6 +96,7 @@ class Simulation:
                 gnss_common=common,
             )
             for i, (spec, seed) in enumerate(zip(scenario.vehicles, seeds, strict=False))
+            if only is None or spec.name == only
         ]
         self.by_name = {a.name: a for a in self.agents}
         self._chart(scenario)
