@@ -1,6 +1,7 @@
 """encircle-team (or encircle-harbour) over seeds (two at a time), one JSON row per seed.
 
     python scripts/team_seeds.py team|dropout|follow|harbour SEED...   [WORKERS=1 for one]
+    SET="mission.formation.keep_out_margin_m=3;..." python scripts/team_seeds.py harbour ...
 
 ``team``: the built-in; ``dropout``: with the ``dropout-mid`` preset; ``follow``: deploy follow,
 the drone at 0.5 m/s, the four vessels in a line on one offset path (mu = [-5, 5, 0]) starting
@@ -21,7 +22,10 @@ def scenario(kind, seed):
     if kind == "dropout":
         return load_scenario("encircle-team", faults=["dropout-mid"], seed=seed)
     if kind == "harbour":
-        return load_scenario("encircle-harbour", seed=seed)
+        import os
+
+        overrides = [s for s in os.environ.get("SET", "").split(";") if s]
+        return load_scenario("encircle-harbour", overrides, seed=seed)
     data = encircle_team().model_dump(mode="json")
     data["seed"] = seed
     if kind == "follow":
