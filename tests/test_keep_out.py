@@ -115,3 +115,33 @@ def test_the_harbour_vessels_keep_clear_of_the_quay_the_ship_and_the_buoy():
     assert enc["team"]["closed_at_s"] is not None
     assert enc["keep_out_violations"] == 0
     assert min(enc["obstacle_clearance_m"].values()) > 3.0
+
+
+def test_a_vessel_refuses_a_closed_path_whose_offset_enters_its_keep_out_zone():
+    """A closed-path update whose vessel offset would still run through a quay after the
+    refit (a map folded near one turned its normals: encircle-harbour seed 15 with a 3 m
+    margin, 9 m onto the quay) is refused while the path the vessel follows is clear; one that
+    keeps clear is taken, and its offset built once."""
+    from types import SimpleNamespace
+
+    from encircle.missions.perimeter import PerimeterTeam
+
+    quay = shapely.box(-100.0, 52.0, 100.0, 80.0)  # 7 m beyond the offset circle's top
+    keep = KeepOut(quay, 3.0, 2.5)
+    circle = _circle()
+    team = SimpleNamespace(refused_updates={}, _built={})
+    vessel = SimpleNamespace(name="v", kind="asv", keep_out=keep)
+    make = PerimeterTeam._path_maker(team, vessel, -OFFSET)
+    vessel.path = make(circle)
+    assert shapely.distance(quay, shapely.points(_samples(vessel.path))).min() > 3.0
+    # what a folded map's offset looked like: its top 10 m onto the quay
+    folded = PeriodicBSplinePath(circle.closed_points * np.array([1.0, 1.0]) + [0.0, 17.0])
+    vessel.path_maker = lambda ref: folded if ref is folded else make(ref)
+    assert PerimeterTeam._enters_keep_out(team, vessel, folded)
+    assert team.refused_updates == {"v": 1}
+    # the map where it was: taken, and the offset set_reference asks for is the one checked
+    vessel.path_maker = make
+    assert not PerimeterTeam._enters_keep_out(team, vessel, circle)
+    checked = team._built["v"][1]
+    assert make(circle) is checked and team._built == {}
+    assert make(circle) is not checked  # built afresh when not just checked

@@ -149,6 +149,9 @@ class PerimeterTeam:
         self.closed_at_s: float | None = None
         self.epochs_seen = {a.name: 0 for a in agents}
         self.messages_sent = 0
+        #: closed-path updates a vessel refused (its offset would enter its keep-out zone)
+        self.refused_updates: dict[str, int] = {}
+        self._built: dict[str, tuple[Any, Any]] = {}  # vessel -> (reference, its offset)
         self.bytes_sent = 0
         self.refits = 0
         self._last_t: float | None = None
@@ -298,12 +301,7 @@ class PerimeterTeam:
         reference = PeriodicBSplinePath(msg.control_points)
         first = agent.name not in self.switched
         if agent.kind == "asv" and first:
-            offset = self.side * self.config.offset_m
-            agent.path_maker = lambda ref, d=offset, ko=agent.keep_out: (
-                periodic_offset(ref, d, keep_out=ko)
-                if isinstance(ref, PeriodicBSplinePath)
-                else ref
-            )
+            agent.path_maker = self._path_maker(agent, self.side * self.config.offset_m)
         if agent is self.drone:
             # the drone keeps following the boundary with its own planner (what it sees is
             # better than any map of it) and leaves the vessels' consensus
@@ -314,6 +312,8 @@ class PerimeterTeam:
                     agent.coordinator.set_perimeter(agent.name, None)
             return
         if not first:
+            if self._enters_keep_out(agent, reference):
+                return
             old = agent.reference
             agent.set_reference(reference)
             if isinstance(old, PeriodicBSplinePath) and old.period == reference.period:
@@ -363,6 +363,42 @@ class PerimeterTeam:
             return None
         return path.position(np.linspace(0.0, path.period, per_point * path.n_control + 1))
 
+    def _enters_keep_out(self, agent: VehicleAgent, reference: PeriodicBSplinePath) -> bool:
+        """Whether the vessel's offset of a new closed path would still run inside its
+        keep-out zone after the refit (a map that folds near a quay turns the offset's
+        normals: encircle-harbour seed 15, 3 m margin, a path 9 m onto the quay) while the
+        path it follows does not: then it keeps that one (as the planner refuses a plan) and
+        takes the next epoch; counted in the summary."""
+        keep_out, maker = agent.keep_out, agent.path_maker
+        if keep_out is None or maker is None or agent.kind != "asv":
+            return False
+        own = maker(reference)
+        self._built[agent.name] = (reference, own)  # set_reference takes it from here
+        current = agent.path
+        if not (isinstance(own, PeriodicBSplinePath) and isinstance(current, PeriodicBSplinePath)):
+            return False
+        limit = keep_out.keep_out_m
+        if _least_clearance(keep_out, own) >= limit or _least_clearance(keep_out, current) < limit:
+            return False  # clear, or no better path to keep
+        self.refused_updates[agent.name] = self.refused_updates.get(agent.name, 0) + 1
+        log.debug("%s: closed path refused, its offset enters the keep-out zone", agent.name)
+        return True
+
+    def _path_maker(self, agent: VehicleAgent, offset: float) -> Callable[[Any], Any]:
+        """The vessel's own path of a reference: its offset, kept clear of the charted
+        obstacles (the one ``_enters_keep_out`` built already, when it is for that one)."""
+        keep_out = agent.keep_out
+
+        def make(ref: Any) -> Any:
+            if not isinstance(ref, PeriodicBSplinePath):
+                return ref
+            built = self._built.pop(agent.name, None)
+            if built is not None and built[0] is ref:
+                return built[1]
+            return periodic_offset(ref, offset, keep_out=keep_out)
+
+        return make
+
     def summary(self) -> dict[str, Any]:
         return {
             "closed_at_s": self.closed_at_s,
@@ -372,4 +408,11 @@ class PerimeterTeam:
             "fit_rms_m": self.boundary.rms_m if self.closed else None,
             "messages": self.messages_sent,
             "bytes": self.bytes_sent,
+            "updates_refused_for_keep_out": dict(self.refused_updates),
         }
+
+
+def _least_clearance(keep_out: Any, path: PeriodicBSplinePath) -> float:
+    """The path's least distance from the charted obstacles, sampled 24 times a segment."""
+    g = np.arange(0.0, path.n_control, 1.0 / 24)
+    return float(keep_out.clearance(path.position(g)[:, :2]).min())
