@@ -164,7 +164,19 @@ def test_bad_fault_input_is_refused(tmp_path):
     assert res.exit_code == 2
 
 
-@pytest.mark.parametrize("scenario", sorted(BUILTINS))
+#: building encircle-curvature-limited takes 12 s (its vessel's constrained offset of the long
+#: search path: 60 rounds of the QP, NOTES.md session 13), 10 presets 4 min of CI's critical
+#: path; its faults are wired as encircle-dynamic-altitude's (same mission and outline)
+_SLOW_TO_BUILD = {"encircle-curvature-limited"}
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [
+        pytest.param(name, marks=pytest.mark.slow) if name in _SLOW_TO_BUILD else name
+        for name in sorted(BUILTINS)
+    ],
+)
 def test_every_preset_runs_on_every_scenario_it_applies_to_or_says_why(scenario):
     from encircle.config.faults import PRESETS
 
