@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from encircle.errors import MessageError
-from encircle.transport.ros_types import PACKAGE, _header, typestore
+from encircle.transport.ros_types import PACKAGE, checked_decode, header, typestore
 
 SENSORS = f"{PACKAGE}/msg/VehicleSensors"
 STEP = f"{PACKAGE}/msg/VehicleStep"
@@ -41,17 +41,7 @@ _SCALARS = {"heading", "baro"}
 
 
 def _decode(ros_type: str, data: bytes) -> Any:
-    if not 8 <= len(data) <= MAX_BYTES:
-        raise MessageError(f"{ros_type}: payload of {len(data)} bytes")
-    store = typestore()
-    try:
-        msg = store.deserialize_cdr(data, ros_type)
-        size = len(store.serialize_cdr(msg, ros_type))
-    except Exception as exc:  # a malformed payload: whatever the decoder raised
-        raise MessageError(f"{ros_type}: not a valid CDR payload ({type(exc).__name__})") from exc
-    if not size <= len(data) <= size + 3:
-        raise MessageError(f"{ros_type}: {len(data)} bytes for a message of {size}")
-    return msg
+    return checked_decode(ros_type, data, MAX_BYTES)
 
 
 @dataclass
@@ -70,7 +60,7 @@ def encode_sensors(s: Sensors) -> bytes:
     r = s.readings
     fix = r.get("fix", ())
     fields: dict[str, Any] = {
-        "header": _header(store, s.time),
+        "header": header(store, s.time),
         "tick": int(s.tick),
         "time": float(s.time),
         "initial": s.initial,
@@ -135,7 +125,7 @@ _STEP_FLOATS = ("gamma", "gamma_dot", "gamma_time", "e_gamma", "v_coord", "v_coo
 def encode_step(s: Step) -> bytes:
     store = typestore()
     fields: dict[str, Any] = {
-        "header": _header(store, s.gamma_time),
+        "header": header(store, s.gamma_time),
         "tick": int(s.tick),
         "command": np.asarray(s.command if s.command is not None else (), dtype=np.float64),
         "command_summary": np.asarray(s.command_summary, dtype=np.float64),
@@ -186,7 +176,7 @@ def encode_report(r: Report, t: float) -> bytes:
     store = typestore()
     names = list(r.links)
     fields: dict[str, Any] = {
-        "header": _header(store, t),
+        "header": header(store, t),
         "vehicle": r.vehicle,
         "links": names,
         "rejected": int(r.rejected),

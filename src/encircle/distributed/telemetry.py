@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from encircle.transport.ros_types import FRAME_ID, _header, topic_name, typestore
+from encircle.transport.ros_types import FRAME_ID, header, topic_name, typestore
 
 ODOMETRY = "nav_msgs/msg/Odometry"
 PATH = "nav_msgs/msg/Path"
@@ -62,7 +62,7 @@ def odometry(t: float, vehicle: str, position: Any, yaw: float, body_velocity: A
         covariance=np.zeros(36),
     )
     msg = types[ODOMETRY](
-        header=_header(store, t), child_frame_id=f"{vehicle}/base_link", pose=pose, twist=twist
+        header=header(store, t), child_frame_id=f"{vehicle}/base_link", pose=pose, twist=twist
     )
     return bytes(store.serialize_cdr(msg, ODOMETRY))
 
@@ -74,16 +74,16 @@ def path(t: float, points: np.ndarray) -> bytes:
     pts = np.asarray(points, dtype=float)
     heading = np.arctan2(np.gradient(pts[:, 1]), np.gradient(pts[:, 0])) if len(pts) > 1 else [0]
     poses = [
-        types[POSE](header=_header(store, t), pose=_pose(p, (0.0, 0.0, float(h))))
+        types[POSE](header=header(store, t), pose=_pose(p, (0.0, 0.0, float(h))))
         for p, h in zip(pts, heading, strict=False)
     ]
-    msg = types[PATH](header=_header(store, t), poses=poses)
+    msg = types[PATH](header=header(store, t), poses=poses)
     return bytes(store.serialize_cdr(msg, PATH))
 
 
 def pose_stamped(t: float, position: Any, attitude: tuple[float, float, float]) -> bytes:
     store = typestore()
-    msg = store.types[POSE](header=_header(store, t), pose=_pose(position, attitude))
+    msg = store.types[POSE](header=header(store, t), pose=_pose(position, attitude))
     return bytes(store.serialize_cdr(msg, POSE))
 
 

@@ -73,7 +73,8 @@ def type_hash(ros_type: str) -> str:
     return str(typestore().hash_rihs01(ros_type))
 
 
-def _header(store: Any, t: float) -> Any:
+def header(store: Any, t: float) -> Any:
+    """A std_msgs/Header stamped ``t`` [s] in the world frame."""
     sec = math.floor(t) if math.isfinite(t) else 0
     nanosec = min(round((t - sec) * 1e9), 999_999_999) if math.isfinite(t) else 0
     time_type = store.types["builtin_interfaces/msg/Time"]
@@ -96,7 +97,7 @@ def to_cdr(
     ros_type, _ = ROS_TYPES[type(message)]
     sent = message.send_time if transmit_time is None else float(transmit_time)
     common = {
-        "header": _header(store, sent),
+        "header": header(store, sent),
         "sender": int(message.sender),
         "recipients": np.asarray(recipients, dtype=np.uint16),
         "send_time": float(message.send_time),
@@ -147,22 +148,29 @@ def _pair_out(values: np.ndarray) -> tuple[float, float]:
     return float(values[0]), float(values[1])
 
 
+def checked_decode(ros_type: str, data: bytes, max_bytes: int) -> Any:
+    """One message of ``ros_type`` from CDR bytes, or MessageError: the size bounded, the
+    payload decoded and re-encoded to its own length (DDS pads a sample to 4 bytes, no more)."""
+    if not 8 <= len(data) <= max_bytes:
+        raise MessageError(f"{ros_type}: payload of {len(data)} bytes (8-{max_bytes} expected)")
+    store = typestore()
+    try:
+        msg = store.deserialize_cdr(data, ros_type)
+        size = len(store.serialize_cdr(msg, ros_type))
+    except Exception as exc:  # a malformed payload: whatever the decoder raised
+        raise MessageError(f"{ros_type}: not a valid CDR payload ({type(exc).__name__})") from exc
+    if not size <= len(data) <= size + 3:
+        raise MessageError(f"{ros_type}: {len(data)} bytes for a message of {size}")
+    return msg
+
+
 def from_cdr(ros_type: str, data: bytes) -> tuple[Message, tuple[int, ...], float]:
     """CDR bytes of ``ros_type`` -> (project message, recipients, transmit time [s]). Raises
     MessageError for anything that is not exactly one valid message of that type."""
     kinds = {name: cls for cls, (name, _) in ROS_TYPES.items()}
     if ros_type not in kinds:
         raise MessageError(f"unknown message type {ros_type!r}")
-    if not 8 <= len(data) <= MAX_PAYLOAD:
-        raise MessageError(f"{ros_type}: payload of {len(data)} bytes (8-{MAX_PAYLOAD} expected)")
-    store = typestore()
-    try:
-        ros = store.deserialize_cdr(data, ros_type)
-        size = len(store.serialize_cdr(ros, ros_type))
-    except Exception as exc:  # a malformed payload: whatever the decoder raised
-        raise MessageError(f"{ros_type}: not a valid CDR payload ({type(exc).__name__})") from exc
-    if not size <= len(data) <= size + 3:  # DDS pads a sample to 4 bytes, no more
-        raise MessageError(f"{ros_type}: {len(data)} bytes for a message of {size}")
+    ros = checked_decode(ros_type, data, MAX_PAYLOAD)
     recipients = tuple(int(r) for r in ros.recipients)
     if len(recipients) > MAX_RECIPIENTS:
         raise MessageError(f"{ros_type}: {len(recipients)} recipients")
