@@ -189,7 +189,11 @@ def test_no_figures_and_no_gif(tmp_path):
 @pytest.mark.parametrize(
     ("args", "says"),
     [
-        (["launch", "paper-encircle"], "mission.kind: 'encircle' does not run distributed yet"),
+        (["launch", "encircle-team"], "mission.team.spread: the perimeter team does not run"),
+        (
+            ["world", "encircle-dynamic-altitude"],
+            "vehicles.iris.altitude_control.mode: 'dynamic' does not run distributed yet",
+        ),
         (["agent", "paper-pf-asv", "--vehicle", "nobody"], "--vehicle: no vehicle 'nobody'"),
         (["launch", "paper-pf-asv", "--clock", "sundial"], "--clock: expected lockstep"),
         (["world", "paper-pf-asv", "--speed", "0"], "--speed: expected a positive"),
@@ -201,4 +205,40 @@ def test_distributed_commands_refuse_what_they_cannot_run(tmp_path, args, says):
     res = runner.invoke(app, [*args, "--duration", "5"])
     assert res.exit_code == 2, res.output
     assert says in " ".join(res.output.split())
+    assert "Traceback" not in res.output
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["launch", "paper-pf-asv", "--out", "o"],
+        ["world", "paper-pf-asv", "--out", "o"],
+        ["agent", "paper-pf-asv", "--vehicle", "medusa"],
+        [
+            "run",
+            "paper-lawnmower-2asv",
+            "-q",
+            "--out",
+            "o",
+            "--set",
+            "network.transport=cyclonedds",
+        ],
+    ],
+)
+def test_without_the_dds_extra_the_error_names_it(tmp_path, monkeypatch, args):
+    """As on a machine without ``pip install 'encircle[dds]'``: exit 2 naming the extra, no
+    ModuleNotFoundError traceback."""
+    import importlib.util
+
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util,
+        "find_spec",
+        lambda name, *a: None if name in ("cyclonedds", "rosbags") else real(name, *a),
+    )
+    monkeypatch.chdir(tmp_path)
+    res = runner.invoke(app, [*args, "--duration", "2"])
+    assert res.exit_code == 2, res.output
+    text = " ".join(res.output.split())
+    assert "pip install 'encircle[dds]'" in text
     assert "Traceback" not in res.output

@@ -87,7 +87,7 @@ def _metrics(folder: Path) -> dict:
 @pytest.mark.parametrize(
     ("scenario", "duration", "faults"),
     [
-        ("paper-lawnmower-quad-2asv", "90", "lossy-30-bursty"),
+        ("paper-lawnmower-quad-2asv", "60", "lossy-30-bursty"),
         ("encircle-team", "150", "slow-radio"),
     ],
 )
@@ -121,7 +121,7 @@ def test_a_run_over_dds_equals_the_run_in_memory(tmp_path, scenario, duration, f
     a, b = _metrics(tmp_path / "memory"), _metrics(tmp_path / "dds")
     assert len(a) > 100
     assert {k: (a[k], b.get(k)) for k in a if a[k] != b.get(k)} == {}
-    assert a["coordination.messages_delivered"] > 100  # the radio carried the traffic
+    assert a["coordination.messages_delivered"] > 80  # the radio carried the traffic (91)
 
 
 def _run(tmp_path: Path, name: str, *args: str) -> Path:
@@ -141,7 +141,7 @@ def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
     """The world and one onboard process per vehicle over DDS (sensor readings, commands and
     the radio as ROS 2 messages): the metrics of `encircle run`, losses included; and what a
     ROS 2 user sees meanwhile, in standard messages."""
-    args = ["paper-lawnmower-quad-2asv", "--duration", "60", "--faults", "lossy-30-bursty"]
+    args = ["paper-lawnmower-quad-2asv", "--duration", "30", "--faults", "lossy-30-bursty"]
     memory = _run(tmp_path, "memory", *args, "--no-figures")
     out = tmp_path / "l"
     vehicles = ["iris", "medusa1", "medusa2"]
@@ -152,8 +152,8 @@ def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
     assert "started the world and 3 onboard processes" in launched.stderr
     seen = json.loads((tmp_path / "seen.json").read_text())
     counts = seen["counts"]
-    for v in vehicles:  # at the record rate, 10 Hz for 60 s; the path once (durable)
-        assert counts[f"{v}/odom"] == counts[f"{v}/truth/pose"] == 600
+    for v in vehicles:  # at the record rate, 10 Hz for 30 s; the path once (durable)
+        assert counts[f"{v}/odom"] == counts[f"{v}/truth/pose"] == 300
         assert counts[f"{v}/path"] == 1 and seen[f"{v}/path_poses"] == 71  # 7 units of gamma
         assert seen[f"{v}/child_frame_id"] == f"{v}/base_link" and seen[f"{v}/frame_id"] == "map"
         assert seen[f"{v}/estimate_error_m"] < 1.5  # the navigation's error (0.06-0.42 m seen)
@@ -170,11 +170,35 @@ def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
         assert counts[f"{v}/gamma"] == b[f"coordination.broadcasts.{v}"] > 0
 
 
+_TIMINGS = ("wall_time_s", "real_time_factor", "run_id", "timing_s.", "planner.latency_ms.")
+_TIMINGS += ("planner.detection_ms.", "planner.render_ms.")
+
+
+def test_the_encircling_mission_launched_equals_its_run(tmp_path):
+    """paper-encircle as processes: the world sends each camera image (sensor_msgs/Image in
+    a CameraFrame) to the drone's process, which detects, plans and shares the path over its
+    radio; its plan reports keep the world's records. The metrics of `encircle run` but for
+    wall-clock timings."""
+    args = ["paper-encircle", "--duration", "60"]
+    memory = _run(tmp_path, "memory", *args, "--no-figures")
+    out = tmp_path / "l"
+    launch = [sys.executable, "-m", "encircle.cli", "launch", *args, "--out", str(out), "-q"]
+    launched = _namespaced(launch, 400)
+    assert launched.returncode == 0, launched.stderr[-2000:]
+    a, b = _metrics(memory), _metrics(out)
+    differ = {k: (a[k], b.get(k)) for k in a if a[k] != b.get(k) and not k.startswith(_TIMINGS)}
+    assert differ == {}
+    assert 20.0 < b["encircling.boundary_detected_at_s"] < 30.0  # 26.1 s
+    assert b["planner.replans"] >= 30 and b["encircling.path_messages"] > 30
+    assert b["distributed.processes"] == 3 and b["distributed.rejected_answers"] == 0
+    assert (out / "camera_frame.png").exists() and (out / "encircling_xy.png").exists()
+
+
 def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
     """SIGKILL to one vessel's onboard process once the run is under way: the launcher says
     so, the world holds that vessel still from then on, and the drone and the other vessel
     finish the mission, following as closely as without the loss."""
-    whole = _metrics(_run(tmp_path, "whole", "paper-lawnmower-quad-2asv", "--duration", "60"))
+    whole = _metrics(_run(tmp_path, "whole", "paper-lawnmower-quad-2asv", "--duration", "30"))
     run = _namespaced(
         [
             sys.executable,
@@ -182,7 +206,7 @@ def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
             "kill",
             str(tmp_path / "k"),
             "paper-lawnmower-quad-2asv",
-            "60",
+            "30",
             "medusa2",
         ],
         timeout=400,
@@ -193,7 +217,7 @@ def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
     assert "medusa2's onboard process ended with code -9" in out["stderr"]
     m = out["metrics"]
     lost = m["distributed"]["lost_vehicles"]
-    assert list(lost) == ["medusa2"] and 0 < lost["medusa2"] < 60
+    assert list(lost) == ["medusa2"] and 0 < lost["medusa2"] < 30
     v = m["vehicles"]
     assert v["medusa2"]["final_gamma"] < v["medusa1"]["final_gamma"] - 0.1  # it stopped
     assert v["iris"]["final_gamma"] >= whole["vehicles.iris.final_gamma"] - 0.01

@@ -230,25 +230,39 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
+#: wall-clock figures, which no two runs share
+_TIMINGS = ("wall_time_s", "real_time_factor", "timing_s.", "planner.latency_ms.")
+_TIMINGS += ("planner.detection_ms.", "planner.render_ms.")
+
+
 @pytest.mark.parametrize(
-    ("scenario", "faults"),
+    ("scenario", "duration", "faults", "sets"),
     [
-        ("paper-lawnmower-quad-2asv", ["lossy-30-bursty"]),
-        ("paper-lawnmower-quad-2asv", ["dropout", "gnss-outage-10s"]),
-        ("paper-lawnmower-2asv", ["slow-radio"]),
+        ("paper-lawnmower-quad-2asv", 40.0, ["lossy-30-bursty"], []),
+        ("paper-lawnmower-quad-2asv", 40.0, ["dropout", "gnss-outage-10s"], []),
+        ("paper-lawnmower-2asv", 40.0, ["slow-radio"], []),
+        # the drone's camera frames (images) and plans cross too; first sight at 26 s
+        ("paper-encircle", 45.0, [], []),
+        # the geometric detection instead of an image, and the faults timed from first sight
+        (
+            "paper-encircle",
+            90.0,
+            ["detection-dropout-20s", "lossy-30-bursty"],
+            ["vehicles.0.camera.render.mode=geometry"],
+        ),
     ],
 )
-def test_the_team_split_into_processes_runs_as_in_one(scenario, faults):
+def test_the_team_split_into_processes_runs_as_in_one(scenario, duration, faults, sets):
     """The world and one onboard stack per vehicle, each with its own objects, exchanging
-    only messages (sensor readings, commands, the radio) over an in-memory transport: the
-    same metrics as the run in one process, faults included."""
+    only messages (sensor readings, commands, the radio; camera frames and plan reports) over
+    an in-memory transport: the same metrics as the run in one process, faults included."""
     from encircle.analysis.metrics import mission_metrics
     from encircle.config.loading import load_scenario
     from encircle.distributed.agent import OnboardProcess
     from encircle.distributed.world import WorldSimulation
     from encircle.sim.engine import Simulation
 
-    sc = load_scenario(scenario, duration_s=40.0, faults=faults)
+    sc = load_scenario(scenario, sets, duration_s=duration, faults=faults)
     reference = mission_metrics(Simulation(sc).run(), 1.0)
     bus = LoopbackTransport(depth=1000)
     world = WorldSimulation(sc, bus)
@@ -256,12 +270,17 @@ def test_the_team_split_into_processes_runs_as_in_one(scenario, faults):
     world.idle = lambda: [o.poll() for o in onboard]
     world.connect_agents(10.0)
     split = mission_metrics(world.run(), 1.0)
-    assert all(o.state == "finished" and o.ticks == 4000 for o in onboard)
+    ticks = round(duration * sc.simulation.physics_hz)
+    assert all(o.state == "finished" and o.ticks == ticks for o in onboard)
     a, b = _flat(reference), _flat(split)
-    skip = {"wall_time_s", "real_time_factor"}
     assert len(a) > 70
-    same = {k for k in a if k in skip or k.startswith("timing_s.") or a[k] == b.get(k)}
+    same = {k for k in a if k.startswith(_TIMINGS) or a[k] == b.get(k)}
     assert {k: (a[k], b.get(k)) for k in set(a) - same} == {}
+    if sc.mission.kind == "encircle":  # it planned: the frames reached the drone's planner
+        assert 20.0 < a["encircling.boundary_detected_at_s"] < 30.0  # 26.1 s, 24.1 s seen
+        link = world._camera
+        assert link.sent == link.taken == duration * sc.planner.rate_hz  # one a second
+        assert world.rejected == 0
 
 
 def test_world_and_vehicle_messages_are_checked():
@@ -293,3 +312,110 @@ def test_world_and_vehicle_messages_are_checked():
     bad = p.Step(7, (math.nan, 0.0), estimate=(0.0, 0.0))
     with pytest.raises(MessageError, match="finite"):
         p.decode_step(p.encode_step(bad), "asv")
+
+
+def test_camera_frames_and_plan_reports_are_checked():
+    """The encircling mission's two messages: round trips (image and geometric detection),
+    every truncation and random bytes refused, and valid CDR with bad values refused."""
+    from encircle.distributed import camera
+    from encircle.perception.detection import Detection
+
+    rng = np.random.default_rng(5)
+    image = rng.integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    frame = camera.Frame(300, 4, 2.99, True, 3.01, (0.01, -0.02, 1.5), image)
+    back = camera.decode_frame(camera.encode_frame(frame))
+    np.testing.assert_array_equal(back.content, image)
+    assert (back.tick, back.seq, back.taken, back.late, back.stamp, back.attitude) == (
+        300,
+        4,
+        2.99,
+        True,
+        3.01,
+        (0.01, -0.02, 1.5),
+    )
+    seen = Detection(rng.uniform(0, 600, (30, 2)), np.array([320.5, 240.25]), 1234, 2)
+    geometric = camera.decode_frame(
+        camera.encode_frame(camera.Frame(1, 1, 0, 0, 0, (0, 0, 0), seen))
+    )
+    np.testing.assert_array_equal(geometric.content.pixels, seen.pixels)
+    np.testing.assert_array_equal(geometric.content.region_centroid, seen.region_centroid)
+    assert (geometric.content.region_area_px, geometric.content.regions) == (1234, 2)
+    good = camera.encode_frame(camera.Frame(1, 1, 0, 0, 0, (0, 0, 0), image[:4, :4]))
+    for n in range(len(good)):
+        with pytest.raises(MessageError):
+            camera.decode_frame(good[:n])
+    for _ in range(100):
+        with pytest.raises(MessageError):
+            camera.decode_frame(rng.bytes(int(rng.integers(0, 400))))
+    store = typestore()
+    msg = store.deserialize_cdr(good, camera.FRAME)
+    for change, says in [
+        (lambda m: setattr(m.image, "encoding", "rgba16"), "encoding"),
+        (lambda m: setattr(m.image, "step", 13), "4 x 4 with step 13"),
+        (lambda m: setattr(m.image, "height", 5), "48 bytes, not 60"),
+        (lambda m: setattr(m, "attitude", np.array([0.0, np.nan, 0.0])), "finite"),
+        (lambda m: setattr(m, "geometric", True) or setattr(m, "pixels", np.ones(3)), "pairs"),
+    ]:
+        bad = store.deserialize_cdr(good, camera.FRAME)
+        change(bad)
+        with pytest.raises(MessageError, match=says):
+            camera.decode_frame(bytes(store.serialize_cdr(bad, camera.FRAME)))
+    assert msg.image.encoding == "bgr8"
+
+
+def _a_plan_report() -> bytes:
+    """A plan report from the drone of a short paper-encircle run (after first sight)."""
+    from types import SimpleNamespace
+
+    from encircle.distributed import camera
+    from encircle.geometry.paths import BSplinePath
+    from encircle.missions.boundary_follower import PlanOutcome
+    from encircle.perception.detection import Detection
+    from encircle.planning.growing import GrowingSpline
+    from encircle.planning.planner import PlanResult
+
+    points = np.column_stack((np.arange(8.0), np.sin(np.arange(8.0))))
+    result = PlanResult(
+        BSplinePath(points, 3), "updated", 5, points=points, ordered=points[:5], fit_rms_m=0.1
+    )
+    outcome = PlanOutcome(Detection(np.ones((6, 2)), None, 0), result, True, 3.0, 9.0, "boundary")
+    follower = SimpleNamespace(
+        planner=SimpleNamespace(spline=GrowingSpline(points[2:], 5)),
+        drone=SimpleNamespace(rebases=[(1.5, 5.0, 0.8)]),
+        lost_episodes=[(10.0, 12.5)],
+        first_sight_t=26.1,
+        lost_since=None,
+        continuations=2,
+        area=SimpleNamespace(offset=np.array([0.3, -0.1])),
+    )
+    return camera.encode_plan(2700, 27, 27.0, outcome, follower)
+
+
+def test_plan_reports_carry_what_the_records_need_and_are_checked():
+    from encircle.distributed import camera
+
+    raw = _a_plan_report()
+    plan = camera.decode_plan(raw)
+    assert (plan.tick, plan.seq, plan.first_sight, plan.lost_since) == (2700, 27, 26.1, None)
+    assert plan.rebase == (1.5, 5.0, 0.8) and plan.lost_episodes == [(10.0, 12.5)]
+    assert plan.continuations == 2 and plan.outcome.kind == "boundary" and plan.outcome.first
+    path = plan.outcome.result.path
+    assert path.gamma_min == 3.0 and path.control_points.shape == (8, 2)
+    assert plan.spline.gamma_offset == 5 and len(plan.spline.control_points) == 6
+    np.testing.assert_array_equal(plan.area_offset, [0.3, -0.1])
+    for n in range(len(raw)):
+        with pytest.raises(MessageError):
+            camera.decode_plan(raw[:n])
+    store = typestore()
+    for change, says in [
+        (lambda m: setattr(m, "kind", "sideways"), "kind"),
+        (lambda m: setattr(m, "path_points", np.ones(6)), "at least 4"),
+        (lambda m: setattr(m, "rebase", np.ones(2)), "rebase"),
+        (lambda m: setattr(m, "lost_episodes", np.array([1.0, np.inf])), "lost_episodes"),
+        (lambda m: setattr(m, "first_sight", np.inf), "first_sight"),
+        (lambda m: setattr(m, "planner_ms", -1.0), "timings"),
+    ]:
+        bad = store.deserialize_cdr(raw, camera.PLAN)
+        change(bad)
+        with pytest.raises(MessageError, match=says):
+            camera.decode_plan(bytes(store.serialize_cdr(bad, camera.PLAN)))

@@ -59,8 +59,10 @@ def _scenario(scenario: str, seed, duration, set_, faults):
             scenario, list(set_ or []), seed=seed, duration_s=duration, faults=faults
         )
         from encircle.distributed.world import check_distributable
+        from encircle.transport import require_dds
 
         check_distributable(sc)
+        require_dds("the team as processes (encircle world | agent | launch)")
     except EncircleError as exc:
         _fail(str(exc))
     return sc

@@ -21,10 +21,13 @@ from typing import Any
 import numpy as np
 
 from encircle.config.scenario import Scenario
+from encircle.coordination.messages import PathUpdate, decode
+from encircle.distributed import camera, telemetry
 from encircle.distributed import protocol as p
-from encircle.distributed import telemetry
 from encircle.distributed.world import check_distributable, in_memory
 from encircle.errors import MessageError
+from encircle.missions.boundary_follower import BoundaryFollower
+from encircle.missions.reported_planner import ReportedPlanner
 from encircle.sim.context import TickContext
 from encircle.sim.engine import Simulation
 from encircle.transport.base import Transport
@@ -62,6 +65,16 @@ class OnboardProcess:
         transport.advertise(topic_name(vehicle, "odom"), telemetry.ODOMETRY)
         transport.advertise(topic_name(vehicle, "path"), telemetry.PATH, durable=True)
         self._shown_path: object = None  # the path last published on /<vehicle>/path
+        mission: Any = sim.mission
+        self.mission = mission
+        #: the drone of an encircling mission plans here: frames in, plan reports out
+        self.follower = getattr(mission, "follower", None)
+        self.plans_here = sim.scenario.mission.kind == "encircle" and self.agent.kind == "quadrotor"
+        if self.plans_here:
+            self.frames = transport.subscribe(topic_name(vehicle, "camera"), camera.FRAME)
+            transport.advertise(topic_name(vehicle, "plan"), camera.PLAN)
+        self._frames_taken = 0
+        self._frame_queue: list[camera.Frame] = []
         self.rejected = 0  # world messages that failed the checks
         self.state = "initial"  # -> radio (matching the neighbours) -> running -> finished
         self.ticks = 0
@@ -120,9 +133,16 @@ class OnboardProcess:
             return
         k, t = msg.tick, msg.time
         ctx = TickContext(k, t, sim.dt, net)
+        if not self.plans_here and isinstance(self.follower, ReportedPlanner):
+            self.follower.first_sight_t = msg.first_sight  # faults are timed from it
         self._await_radio(msg.radio_expected)
+        taken: list[tuple[str, bytes]] = []
         for src, dst, data in net.deliver(t):
+            if self._new_path_update(data):
+                taken.append((src, data))
             sim._deliver(src, dst, data, ctx)
+        if self.plans_here:
+            self._plan(ctx, msg.frames)
         sent = len(agent.broadcast_times)
         command = None
         if msg.available:
@@ -135,8 +155,68 @@ class OnboardProcess:
         own = net.topics_of(self.name)
         published = tuple(net.published.get(topic, 0) for topic in own)
         step = p.step_of(agent, k, command, agent.broadcast_times[sent:], published)  # type: ignore[arg-type]
+        step.path_updates = tuple(taken)
         self._reply(step)
         self.ticks += 1
+
+    def _new_path_update(self, data: bytes) -> bool:
+        """A path update this vehicle has not seen (the world's copy of it takes the same
+        ones, to follow the same path in the records)."""
+        sharing = self.agent.path_sharing
+        if sharing is None:
+            return False
+        try:
+            message = decode(data)
+        except MessageError:
+            return False  # dropped and counted by the delivery
+        return isinstance(message, PathUpdate) and message.seq > sharing.seen_seq
+
+    def _plan(self, ctx: TickContext, frames: int, timeout_s: float = 10.0) -> None:
+        """The frames due at the planner this tick (lock-step: all the world has sent so far),
+        each handled as in one process; a report on each to the world."""
+        deadline = time.monotonic() + timeout_s
+        while self._frames_taken < frames:
+            for payload in self.frames.take():
+                try:
+                    frame = camera.decode_frame(payload)
+                except MessageError as exc:
+                    self.rejected += 1
+                    log.debug("%s: camera frame dropped (%s)", self.name, exc)
+                    continue
+                self._frames_taken += 1
+                self._frame_queue.append(frame)
+            if self._frames_taken >= frames:
+                break
+            if time.monotonic() > deadline:
+                log.warning(
+                    "%s: %d camera frames never came", self.name, frames - self._frames_taken
+                )
+                self._frames_taken = frames
+                break
+            self.transport.wait(0.01)
+        due = [f for f in self._frame_queue if f.tick <= ctx.k]
+        self._frame_queue = [f for f in self._frame_queue if f.tick > ctx.k]
+        for frame in due:
+            self._handle_frame(frame, ctx)
+
+    def _handle_frame(self, frame: camera.Frame, ctx: TickContext) -> None:
+        """``EncirclingMission._handle_frame``'s onboard half: the follower plans with its own
+        position estimate and the world's AHRS reading."""
+        drone: Any = self.agent
+        follower = self.follower
+        assert isinstance(follower, BoundaryFollower)
+        drone.keep_pose_log = frame.late
+        drone.attitude_reading = frame.attitude
+        stamp = frame.stamp if frame.late else None
+        try:
+            if isinstance(frame.content, np.ndarray):
+                outcome = follower.on_frame(frame.content, ctx.t, ctx.network, stamp)
+            else:
+                outcome = follower.on_detection(frame.content, ctx.t, ctx.network, 0.0, stamp)
+        finally:
+            drone.attitude_reading = None
+        report = camera.encode_plan(ctx.k, frame.seq, ctx.t, outcome, follower)
+        self.transport.publish(topic_name(self.name, "plan"), camera.PLAN, report)
 
     def _show(self, t: float) -> None:
         """The vehicle's estimate (Odometry) and, when it changed, its path, for rviz2."""
@@ -181,8 +261,12 @@ class OnboardProcess:
             for (src, dst), link in self.net.links.items()
             if dst == self.name
         }
-        rejected = sum(self.net.rejected.values())
-        report = p.Report(self.name, links, rejected)
+        rejected = sum(self.net.rejected.values()) + self.rejected
+        sharing = self.agent.path_sharing
+        counts = (0, 0, 0)
+        if sharing is not None:
+            counts = (sharing.messages_sent, sharing.bytes_sent, sharing.gaps)
+        report = p.Report(self.name, links, rejected, *counts)
         self.transport.publish(
             topic_name(self.name, "report"), p.REPORT, p.encode_report(report, t)
         )

@@ -26,7 +26,7 @@ SENSORS = f"{PACKAGE}/msg/VehicleSensors"
 STEP = f"{PACKAGE}/msg/VehicleStep"
 REPORT = f"{PACKAGE}/msg/AgentReport"
 READY = 2**32 - 1  # the tick of a vehicle's "ready" step
-MAX_BYTES = 1 << 16
+MAX_BYTES = 1 << 20  # a step carries the path updates of its tick
 
 #: reading name -> (size for a vessel, size for a drone); 0: never for that kind
 _SIZES = {
@@ -53,6 +53,8 @@ class Sensors:
     available: bool = True
     finish: bool = False
     radio_expected: tuple[int, ...] = ()
+    first_sight: float | None = None  # the drone's first sight of the spill [s]
+    frames: int = 0  # camera frames sent to this vehicle so far
 
 
 def encode_sensors(s: Sensors) -> bytes:
@@ -68,6 +70,8 @@ def encode_sensors(s: Sensors) -> bytes:
         "finish": s.finish,
         "fix_withheld": "fix" in r and fix is None,
         "radio_expected": np.asarray(s.radio_expected, dtype=np.uint32),
+        "first_sight": math.nan if s.first_sight is None else float(s.first_sight),
+        "frames": int(s.frames),
     }
     for name in _SIZES:
         value = r.get(name)
@@ -95,8 +99,19 @@ def decode_sensors(data: bytes, kind: str) -> Sensors:
     if not math.isfinite(msg.time):
         raise MessageError(f"{SENSORS}: time is not finite")
     expected = tuple(int(n) for n in msg.radio_expected)
+    first_sight = None if math.isnan(msg.first_sight) else float(msg.first_sight)
+    if first_sight is not None and not math.isfinite(first_sight):
+        raise MessageError(f"{SENSORS}: first_sight is not finite")
     return Sensors(
-        int(msg.tick), float(msg.time), readings, msg.initial, msg.available, msg.finish, expected
+        int(msg.tick),
+        float(msg.time),
+        readings,
+        msg.initial,
+        msg.available,
+        msg.finish,
+        expected,
+        first_sight,
+        int(msg.frames),
     )
 
 
@@ -117,6 +132,8 @@ class Step:
     broadcasts: tuple[float, ...] = ()
     dropped_messages: int = 0
     radio_published: tuple[int, int, int] = (0, 0, 0)
+    #: the path updates delivered this tick that were new to the vehicle: (sender, bytes)
+    path_updates: tuple[tuple[str, bytes], ...] = ()
 
 
 _STEP_FLOATS = ("gamma", "gamma_dot", "gamma_time", "e_gamma", "v_coord", "v_coord_dot")
@@ -133,6 +150,9 @@ def encode_step(s: Step) -> bytes:
         "broadcasts": np.asarray(s.broadcasts, dtype=np.float64),
         "dropped_messages": int(s.dropped_messages),
         "radio_published": np.asarray(s.radio_published, dtype=np.uint32),
+        "path_updates": np.frombuffer(b"".join(d for _, d in s.path_updates), dtype=np.uint8),
+        "path_update_sizes": np.array([len(d) for _, d in s.path_updates], dtype=np.uint32),
+        "path_update_senders": [src for src, _ in s.path_updates],
     }
     fields.update({name: float(getattr(s, name)) for name in _STEP_FLOATS})
     return bytes(store.serialize_cdr(store.types[STEP](**fields), STEP))
@@ -150,6 +170,15 @@ def decode_step(data: bytes, kind: str) -> Step:
     if not all(math.isfinite(v) for v in values.values()) or not np.all(np.isfinite(command)):
         raise MessageError(f"{STEP}: numbers that are not finite")
     summary = (float(msg.command_summary[0]), float(msg.command_summary[1]))
+    sizes_ = [int(n) for n in msg.path_update_sizes]
+    data = bytes(msg.path_updates)
+    if len(sizes_) != len(msg.path_update_senders) or sum(sizes_) != len(data):
+        raise MessageError(f"{STEP}: path updates that do not add up to their sizes")
+    ends = np.cumsum([0, *sizes_])
+    updates = tuple(
+        (src, data[a:b])
+        for src, a, b in zip(msg.path_update_senders, ends[:-1], ends[1:], strict=True)
+    )
     return Step(
         int(msg.tick),
         command or None,
@@ -158,6 +187,7 @@ def decode_step(data: bytes, kind: str) -> Step:
         broadcasts=tuple(float(b) for b in msg.broadcasts),
         dropped_messages=int(msg.dropped_messages),
         radio_published=tuple(int(n) for n in msg.radio_published),  # type: ignore[arg-type]
+        path_updates=updates,
         **values,
     )
 
@@ -170,6 +200,9 @@ class Report:
     vehicle: str
     links: dict[str, dict[str, int]]  # "src->dst" -> the LinkStats fields
     rejected: int = 0
+    path_messages: int = 0
+    path_bytes: int = 0
+    path_gaps: int = 0
 
 
 def encode_report(r: Report, t: float) -> bytes:
@@ -180,6 +213,9 @@ def encode_report(r: Report, t: float) -> bytes:
         "vehicle": r.vehicle,
         "links": names,
         "rejected": int(r.rejected),
+        "path_messages": int(r.path_messages),
+        "path_bytes": int(r.path_bytes),
+        "path_gaps": int(r.path_gaps),
     }
     for f in LINK_FIELDS:
         fields[f] = np.array([r.links[n][f] for n in names], dtype=np.uint64)
@@ -198,7 +234,14 @@ def decode_report(data: bytes, vehicle: str, expected: Sequence[str]) -> Report:
         name: {f: int(c[i]) for f, c in zip(LINK_FIELDS, columns, strict=True)}
         for i, name in enumerate(msg.links)
     }
-    return Report(vehicle, links, int(msg.rejected))
+    return Report(
+        vehicle,
+        links,
+        int(msg.rejected),
+        int(msg.path_messages),
+        int(msg.path_bytes),
+        int(msg.path_gaps),
+    )
 
 
 # -- a vehicle's onboard state for the records: read onboard, written into the world's copy --

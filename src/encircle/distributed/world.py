@@ -22,21 +22,26 @@ import time
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
+
 from encircle.analysis.series import SeriesRecorder
 from encircle.config.scenario import Scenario
 from encircle.contracts import Recorder
+from encircle.coordination.messages import decode
 from encircle.coordination.network import LinkStats
+from encircle.distributed import camera, telemetry
 from encircle.distributed import protocol as p
-from encircle.distributed import telemetry
 from encircle.errors import MessageError, ScenarioError
-from encircle.sim.context import TickContext
+from encircle.missions.reported_planner import ReportedPlanner
+from encircle.sim.agents import QuadrotorAgent
+from encircle.sim.context import NullNetwork, TickContext
 from encircle.sim.engine import Simulation
 from encircle.transport.base import Transport
 from encircle.transport.ros_types import topic_name
 
 log = logging.getLogger(__name__)
 
-DISTRIBUTED_MISSIONS = ("follow",)
+DISTRIBUTED_MISSIONS = ("follow", "encircle")
 
 
 def in_memory(scenario: Scenario) -> Scenario:
@@ -47,12 +52,27 @@ def in_memory(scenario: Scenario) -> Scenario:
 
 
 def check_distributable(scenario: Scenario) -> None:
-    if scenario.mission.kind not in DISTRIBUTED_MISSIONS:
+    kind = scenario.mission.kind
+    if kind not in DISTRIBUTED_MISSIONS:
         raise ScenarioError(
-            f"mission.kind: {scenario.mission.kind!r} does not run distributed yet (the drone's"
-            f" camera and planner still run in the world's process); expected one of"
+            f"mission.kind: {kind!r} does not run distributed yet; expected one of"
             f" {', '.join(DISTRIBUTED_MISSIONS)}, or use `encircle run`"
         )
+    if kind != "encircle":
+        return
+    if scenario.mission.team.spread:
+        raise ScenarioError(
+            "mission.team.spread: the perimeter team does not run distributed yet (its closed"
+            " map acts on every vessel from one object); set it to false, or use `encircle run`"
+        )
+    for v in scenario.vehicles:
+        control = getattr(v, "altitude_control", None)
+        if control is not None and control.mode != "fixed":
+            raise ScenarioError(
+                f"vehicles.{v.name}.altitude_control.mode: {control.mode!r} does not run"
+                " distributed yet (the altitude profile is not reported); expected fixed, or"
+                " use `encircle run`"
+            )
 
 
 class WorldSimulation(Simulation):
@@ -86,6 +106,10 @@ class WorldSimulation(Simulation):
         self.idle: Callable[[], None] | None = None
         self._heard: dict[str, float] = {}  # vehicle -> when its last answer came (wall)
         self._published: dict[str, tuple[int, ...]] = {}  # vehicle -> its radio's counts
+        self._camera: _CameraLink | None = None
+        self._no_radio = NullNetwork()  # the copies' radio: they pass nothing on
+        if scenario.mission.kind == "encircle":
+            self._camera = _CameraLink(self, transport)
 
     def extra_metrics(self) -> dict:
         """For metrics.json: how the run was split, and what was lost."""
@@ -224,17 +248,32 @@ class WorldSimulation(Simulation):
             readings = agent.sense(k) if up else {}
             counts = self._radio_expected(agent.name) if self.lockstep else ()
             sensors = p.Sensors(k, t, readings, available=up, radio_expected=counts)
+            if self._camera is not None:
+                self._camera.annotate(agent.name, sensors)
             self._publish(agent.name, sensors)
             expected.add(agent.name)
         steps = self._gather(k, expected)
+        if self._camera is not None:
+            self._camera.take_plans(k)
         t4 = clock()
+        replay = TickContext(k, t, self.dt, self._no_radio)
         for agent in self.agents:
             step = steps.get(agent.name)
+            for src, data in () if step is None else step.path_updates:
+                # the path updates the vehicle took this tick, on the world's copy of it (its
+                # path for the records); the copy passes nothing on
+                try:
+                    agent.receive(decode(data), src, replay)
+                except MessageError as exc:
+                    self.rejected += 1
+                    log.debug("%s: path update in its step dropped (%s)", agent.name, exc)
             # real time: a late answer's command still goes in (the vehicle holds the last
             # setpoint until then)
             command = None if step is None else p.apply_step(agent, step)
             if agent in active and agent.name not in self.lost:
                 agent.actuate(k, command)
+                if command is not None and isinstance(agent, QuadrotorAgent):
+                    agent.log_pose(t)  # the true attitude, for frames stamped in the past
         t5 = clock()
         if k % self.record_period == 0:
             self.environment.advance(self.record_period * self.dt)
@@ -283,6 +322,89 @@ class WorldSimulation(Simulation):
                     for link, fields in report.links.items():
                         src, dst = link.split("->")
                         self.network.links[(src, dst)].stats = LinkStats(**fields)
+                    sharing = self.by_name[name].path_sharing
+                    if sharing is not None:  # what it sent and could not join, onboard
+                        sharing.messages_sent = report.path_messages
+                        sharing.bytes_sent = report.path_bytes
+                        sharing.gaps = report.path_gaps
                     pending.discard(name)
         for name in pending:
             log.warning("%s sent no account of its radio: its links show no traffic", name)
+
+
+class _CameraLink:
+    """The encircling mission's camera split from the drone's planner: each frame, with the
+    drone's AHRS reading for its stamp, to the drone's process; each plan report back into
+    the mission's records (``EncirclingMission.take_plan``)."""
+
+    def __init__(self, world: WorldSimulation, transport: Transport) -> None:
+        mission: Any = world.mission
+        self.world, self.mission = world, mission
+        self.drone = mission.drone
+        self.topic = topic_name(self.drone.name, "camera")
+        transport.advertise(self.topic, camera.FRAME)
+        self.plans = transport.subscribe(topic_name(self.drone.name, "plan"), camera.PLAN)
+        self.sent = 0
+        self.taken = 0
+        #: frames sent, not yet reported on: seq -> (image or None, render ms, capture time)
+        self.pending: dict[int, tuple[np.ndarray | None, float, float]] = {}
+        mission.follower = ReportedPlanner()
+        mission.remote = self.send
+
+    def send(
+        self,
+        ctx: TickContext,
+        taken: float,
+        frame: Any,
+        render_ms: float,
+        late: bool,
+        stamp: float | None,
+    ) -> None:
+        """A frame due at the planner this tick: read the AHRS as the planner would (at the
+        stamp, or now), before this tick's sensors (the same draws as in one process)."""
+        if self.drone.name in self.world.lost:
+            return
+        drone = self.drone
+        _, attitude = (
+            drone.estimated_pose(ctx.t) if stamp is None else drone.estimated_pose_at(stamp)
+        )
+        self.sent += 1
+        message = camera.Frame(
+            ctx.k, self.sent, taken, late, ctx.t if stamp is None else stamp, attitude, frame
+        )
+        self.world.transport.publish(self.topic, camera.FRAME, camera.encode_frame(message))
+        image = frame if isinstance(frame, np.ndarray) else None
+        self.pending[self.sent] = (image, render_ms, taken)
+
+    def annotate(self, name: str, sensors: p.Sensors) -> None:
+        sensors.first_sight = self.mission.follower.first_sight_t
+        if name == self.drone.name:
+            sensors.frames = self.sent
+
+    def take_plans(self, k: int, timeout_s: float = 10.0) -> None:
+        """The drone's reports (lock-step: on every frame sent so far, before the tick goes
+        on, as the planner's work is part of the tick in one process)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            for payload in self.plans.take():
+                try:
+                    plan = camera.decode_plan(payload)
+                except MessageError as exc:
+                    self.world.rejected += 1
+                    log.debug("%s: plan report dropped (%s)", self.drone.name, exc)
+                    continue
+                entry = self.pending.pop(plan.seq, None)
+                if entry is None:
+                    self.world.rejected += 1
+                    continue
+                image, render_ms, taken = entry
+                self.taken += 1
+                self.mission.take_plan(plan, image, render_ms, taken, plan.tick * self.world.dt)
+            done = not self.pending or self.drone.name in self.world.lost
+            if not self.world.lockstep or done:
+                return
+            if time.monotonic() > deadline:
+                log.warning("t=%.2f s: no plan report from %s", k * self.world.dt, self.drone.name)
+                self.pending.clear()
+                return
+            self.world._wait(0.01)

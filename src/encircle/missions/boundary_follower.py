@@ -29,6 +29,7 @@ from encircle.perception.detection import Detection
 from encircle.planning.altitude import AltitudeGovernor
 from encircle.planning.continuation import join_line, search_spiral, turn_towards
 from encircle.planning.drift import DriftEstimator, drift_prior, wind_at_10m, wind_from_disturbance
+from encircle.planning.growing import GrowingSpline
 from encircle.planning.planner import BoundaryPlanner, PlanResult
 
 if TYPE_CHECKING:
@@ -405,12 +406,16 @@ class BoundaryFollower:
 
     def path_samples(self, per_point: int) -> np.ndarray | None:
         """The planned path sampled ``per_point`` times per control point (for logs)."""
-        spline = self.planner.spline
-        if spline is None:
-            return None
-        path = spline.path()
-        g = np.linspace(path.gamma_min, path.gamma_max, per_point * len(spline.control_points))
-        return path.position(g)
+        return spline_samples(self.planner.spline, per_point)
+
+
+def spline_samples(spline: GrowingSpline | None, per_point: int) -> np.ndarray | None:
+    """A growing spline sampled ``per_point`` times per control point (None: no spline)."""
+    if spline is None:
+        return None
+    path = spline.path()
+    g = np.linspace(path.gamma_min, path.gamma_max, per_point * len(spline.control_points))
+    return path.position(g)
 
 
 def _widest_cluster(points: np.ndarray, link_m: float = 3.0) -> np.ndarray:

@@ -14,6 +14,7 @@ import logging
 import math
 import time
 from collections import deque
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -27,6 +28,7 @@ from encircle.coordination.path_sharing import PathSharing
 from encircle.geometry.paths import Path
 from encircle.missions.boundary_follower import BoundaryFollower, PlanOutcome
 from encircle.missions.perimeter import PerimeterTeam
+from encircle.missions.reported_planner import ReportedPlanner
 from encircle.missions.search import OperatingArea, Report, search_pattern
 from encircle.perception.camera import Camera, CameraPose, drone_camera
 from encircle.perception.rendering import CameraSensor
@@ -102,6 +104,10 @@ class EncirclingMission:
         self.last_frame: CameraFrame | None = None
         self._outside: set[str] = set()  # vehicles outside the operating area now
         self.team: PerimeterTeam | None = None
+        #: set when the drone plans in its own process (``distributed/world.py``): the frame
+        #: goes to it, ``(ctx, taken, frame, render_ms, late, stamp)``, and its report comes
+        #: back through :meth:`take_plan`
+        self.remote: Callable[..., None] | None = None
         #: the charted obstacles (the world's, for the metrics: clearance, keep-out breaches)
         shapes = obstacle_shapes(sc)
         self.chart = union(shapes)
@@ -146,8 +152,16 @@ class EncirclingMission:
             )
             self.record.signed_distance[agent.name] = []
             self.record.desired_offset_m[agent.name] = side * float(agent.spec.mu[1])
-        self.drone = next(a for a in agents if a.spec is self.drone_spec)
-        spec = self.drone.spec
+        self.vessels = [a for a in agents if a.kind == "asv"]
+        drone = next((a for a in agents if a.spec is self.drone_spec), None)
+        #: the drone's detector and planner, or (in another process than the drone's) what
+        #: the drone reports of them
+        self.follower: BoundaryFollower | ReportedPlanner
+        if drone is None:  # a vessel's own process: the drone plans elsewhere
+            self.follower = ReportedPlanner()
+            return
+        self.drone = drone
+        spec = drone.spec
         detector = registry.build("detector", spec.detector, f"vehicles.{spec.name}.detector")
         planner = BoundaryPlanner(
             self.scenario.planner,
@@ -168,7 +182,6 @@ class EncirclingMission:
                 self.scenario.planner.rho_m,
                 self.scenario.mission.speed_mps,
             )
-        self.vessels = [a for a in agents if a.kind == "asv"]
 
     # -- the world -------------------------------------------------------------------------
     def _update_boundary(self, t: float) -> None:
@@ -237,15 +250,20 @@ class EncirclingMission:
         late = self.latency_ticks > 0 or self.time_offset_s != 0.0
         stamp = taken + self.time_offset_s if late else None
         self.drone.keep_pose_log = late
+        if self.remote is not None:
+            self.remote(ctx, taken, frame, render_ms, late, stamp)
+            return
         t0 = time.perf_counter()
         team = self.team
+        follower = self.follower
+        assert isinstance(follower, BoundaryFollower)
         if isinstance(frame, np.ndarray):
             image: np.ndarray | None = frame
-            outcome = self.follower.on_frame(frame, t, ctx.network, stamp)
+            outcome = follower.on_frame(frame, t, ctx.network, stamp)
             self.last_frame = CameraFrame(taken, frame, outcome.detection.pixels)
         else:
             image = None
-            outcome = self.follower.on_detection(frame, t, ctx.network, 0.0, stamp)
+            outcome = follower.on_detection(frame, t, ctx.network, 0.0, stamp)
         spent = time.perf_counter() - t0
         # the camera: rendering (or its geometric stand-in) and detection; the rest is planning
         self.spent_s["camera"] += 1e-3 * outcome.detection_ms
@@ -256,12 +274,32 @@ class EncirclingMission:
             self._team_frame(ctx, outcome)
             self.spent_s["planner"] += time.perf_counter() - t1
 
+    def take_plan(
+        self, plan: Any, image: np.ndarray | None, render_ms: float, taken: float, t: float
+    ) -> None:
+        """The drone's report on a frame handled at ``t`` in its own process
+        (``distributed.camera.Plan``): what ``_handle_frame`` does after the follower, with
+        the drone's path set on the world's copy of it as the follower set it onboard."""
+        follower = self.follower
+        assert isinstance(follower, ReportedPlanner)
+        follower.take(plan)
+        self.area.offset = plan.area_offset.copy()
+        outcome = plan.outcome
+        if image is not None:
+            self.last_frame = CameraFrame(taken, image, outcome.detection.pixels)
+        self.spent_s["camera"] += 1e-3 * outcome.detection_ms
+        self.spent_s["planner"] += 1e-3 * outcome.planner_ms
+        if outcome.result.updated:
+            self.drone.set_reference(outcome.result.path, plan.rebase)
+        self._note(outcome, image, render_ms, t)
+
     def _team_frame(self, ctx: TickContext, outcome: PlanOutcome) -> None:
         """The closed boundary's part of a frame: the drone keeps following the boundary with
         its planner (the live path is the best near it); before closing, its target point
         joins the lap; after, the frame's boundary points refit the closed spline."""
         team, t = self.team, ctx.t
         assert team is not None
+        assert isinstance(self.follower, BoundaryFollower)
         drift = self.follower.map_drift
         team.drift = (float(drift[0]), float(drift[1]))
         team.advect(drift, t)

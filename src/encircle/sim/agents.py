@@ -617,6 +617,9 @@ class QuadrotorAgent(VehicleAgent):
         #: kept when the camera's frames arrive late (the AHRS reads the attitude at lookup)
         self.keep_pose_log = False
         self._last_attitude_t: float | None = None
+        #: the AHRS's reading for the frame being planned, when the world read it (the
+        #: drone's onboard process in a distributed run); None: read the AHRS here
+        self.attitude_reading: tuple[float, ...] | None = None
         self._now = 0.0  # the time of the last tick
         self._pose_log: deque[tuple[float, tuple[float, ...], tuple[float, ...]]] = deque(
             maxlen=max(2, round(spec.rates.control_hz))
@@ -721,6 +724,8 @@ class QuadrotorAgent(VehicleAgent):
     def _read_attitude(self, attitude: tuple[float, ...], t: float) -> tuple[float, ...]:
         """The AHRS's reading of ``attitude`` at ``t`` (its heading bias moves on by the time
         since the last reading: the planner reads it once a frame, not at the AHRS's rate)."""
+        if self.attitude_reading is not None:  # the world read the AHRS (another process)
+            return self.attitude_reading
         elapsed = None if self._last_attitude_t is None else t - self._last_attitude_t
         self._last_attitude_t = t
         return tuple(float(a) for a in self.ahrs.angles(attitude, elapsed))
@@ -779,13 +784,19 @@ class QuadrotorAgent(VehicleAgent):
         )
         self.command = (float(np.linalg.norm(cmd.accel_mps2)), cmd.yaw_rad)
         self._gamma_time = t + self.dt_ctrl
-        if self.keep_pose_log:  # for frames stamped in the past (camera latency)
-            # the true attitude, which the AHRS reads when the planner looks the pose up:
-            # the camera pipeline is not split from the world yet (issue 18)
+        self.log_pose(t)
+        return (cmd.accel_mps2, cmd.yaw_rad)
+
+    def log_pose(self, t: float) -> None:
+        """At a control tick, for frames stamped in the past (camera latency): the estimated
+        position and the true attitude, which the AHRS reads when the planner looks the pose
+        up. Split into processes, the drone's process uses the positions (its own estimate)
+        and the world the attitudes (it reads the AHRS): each logs both, and each half is
+        read where it is true."""
+        if self.keep_pose_log:
             s = self.model.state
             position = tuple(float(v) for v in self.nav.position)
             self._pose_log.append((t, position, (s.roll, s.pitch, s.yaw)))
-        return (cmd.accel_mps2, cmd.yaw_rad)
 
     def physics(self, dt: float, env: Environment) -> None:
         """The air pushes the drone (drag in the wind at its height, eq. 10's d), then it moves."""

@@ -24,6 +24,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from encircle.transport import require_dds
 from encircle.transport.ros_types import dds_type_name, typestore
 
 LOCALHOST_CONFIG = Path(__file__).parent / "cyclonedds-localhost.xml"
@@ -104,6 +105,7 @@ class CycloneTransport:
     """One DDS participant for the topics of one process (a vehicle, or a team in one)."""
 
     def __init__(self, domain_id: int = 0, config: str | None = None) -> None:
+        require_dds()
         from cyclonedds.domain import Domain, DomainParticipant
 
         if config is None and not os.environ.get("CYCLONEDDS_URI"):

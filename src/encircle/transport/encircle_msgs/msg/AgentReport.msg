@@ -11,3 +11,6 @@ uint64[] dropped_rate
 uint64[] bytes_sent
 uint64[] bytes_delivered
 uint64 rejected          # payloads that failed the length and schema checks
+uint64 path_messages     # path updates this vehicle sent (its own and the ones it passed on)
+uint64 path_bytes
+uint64 path_gaps         # updates it could not join

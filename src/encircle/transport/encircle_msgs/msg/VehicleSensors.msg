@@ -16,3 +16,5 @@ float64[] heading        # AHRS heading [rad] (a vessel; one value)
 float64[] accel          # IMU acceleration, ENU [m/s^2] (a drone)
 float64[] baro           # barometric altitude [m] (a drone; one value)
 uint32[] radio_expected  # lock-step: per radio neighbour (the scenario's order) and topic (gamma, path_update, closed_path), the samples it had published before this tick; take them all first
+float64 first_sight      # [s] the drone's first sight of the spill (NaN: not yet; faults timed from it)
+uint32 frames            # camera frames sent to this vehicle so far (a drone): take them all first

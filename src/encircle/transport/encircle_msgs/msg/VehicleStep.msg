@@ -15,3 +15,6 @@ float64[] estimate       # the observer's estimate: eq. 19's current [m/s], or e
 float64[] broadcasts     # [s] this tick's gamma broadcasts (Algorithm 1's trigger)
 uint32 dropped_messages  # radio messages dropped so far (malformed, or no handler)
 uint32[3] radio_published  # samples published so far on this vehicle's gamma, path_update and closed_path topics
+uint8[] path_updates     # the path updates (the project's encoding) delivered this tick that were new to it, concatenated
+uint32[] path_update_sizes  # their sizes [bytes]
+string[] path_update_senders  # the neighbour each came from
