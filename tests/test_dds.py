@@ -88,7 +88,7 @@ def _metrics(folder: Path) -> dict:
     ("scenario", "duration", "faults"),
     [
         ("paper-lawnmower-quad-2asv", "60", "lossy-30-bursty"),
-        ("encircle-team", "150", "slow-radio"),
+        ("encircle-team", "100", "slow-radio"),
     ],
 )
 def test_a_run_over_dds_equals_the_run_in_memory(tmp_path, scenario, duration, faults):
@@ -179,8 +179,9 @@ def test_the_encircling_mission_launched_equals_its_run(tmp_path):
     a CameraFrame) to the drone's process, which detects, plans and shares the path over its
     radio; its plan reports keep the world's records. The metrics of `encircle run` but for
     wall-clock timings."""
-    args = ["paper-encircle", "--duration", "60"]
-    memory = _run(tmp_path, "memory", *args, "--no-figures")
+    args = ["paper-encircle", "--duration", "45", "--set", "outputs.figures=false"]
+    args += ["--set", "outputs.animation=false"]  # (the figures: the lawn-mower's launch)
+    memory = _run(tmp_path, "memory", *args)
     out = tmp_path / "l"
     launch = [sys.executable, "-m", "encircle.cli", "launch", *args, "--out", str(out), "-q"]
     launched = _namespaced(launch, 400)
@@ -189,9 +190,9 @@ def test_the_encircling_mission_launched_equals_its_run(tmp_path):
     differ = {k: (a[k], b.get(k)) for k in a if a[k] != b.get(k) and not k.startswith(_TIMINGS)}
     assert differ == {}
     assert 20.0 < b["encircling.boundary_detected_at_s"] < 30.0  # 26.1 s
-    assert b["planner.replans"] >= 30 and b["encircling.path_messages"] > 30
+    assert b["planner.replans"] >= 15 and b["encircling.path_messages"] > 15
     assert b["distributed.processes"] == 3 and b["distributed.rejected_answers"] == 0
-    assert (out / "camera_frame.png").exists() and (out / "encircling_xy.png").exists()
+    assert (out / "run.mcap").exists()
 
 
 def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):

@@ -167,7 +167,8 @@ def test_the_quadrotor_law_follows_a_commanded_climb_within_the_rate(seed):
     assert t[after][np.argmax(z[after] > 39.9)] == pytest.approx(60.0 + 18.75 * 0.8944, abs=0.5)
 
 
-@pytest.mark.parametrize("seed", [0, 1])
+# the second seed runs with `make test-slow` (26-53 s each; CI's time, NOTES.md session 14)
+@pytest.mark.parametrize("seed", [0, pytest.param(1, marks=pytest.mark.slow)])
 def test_a_dynamic_altitude_mission_stays_within_its_limits_and_on_the_edge(seed):
     """encircle-dynamic-altitude (the deep crescent), 400 s: the drone's true altitude moves
     (measured 15.4-45.6 m and 19.1-49.9 m on seeds 0 and 1) within 15-60 m but for its
