@@ -106,8 +106,8 @@ def test_an_obstacle_is_one_shape_or_refused_naming_the_field():
 def test_the_harbour_vessels_keep_clear_of_the_quay_the_ship_and_the_buoy():
     """encircle-harbour, seed 2, 450 s (the boundary closes at about 255 s; both vessels are
     then on the closed path, one past the quay): no record tick with a vessel inside its
-    3 m keep-out. Over 20 full missions (scripts/team_seeds.py harbour) 19 kept clear, the
-    least clearance 2.67 m on seed 1 (docs/results.md, session 12)."""
+    3 m keep-out. Over 20 full missions (scripts/team_seeds.py harbour) all 20 keep clear, the
+    least clearance 3.23 m on seed 0 (docs/results.md, session 14)."""
     from encircle.runner import run_scenario
 
     metrics = run_scenario(load_scenario("encircle-harbour", seed=2, duration_s=450.0))[1]
@@ -115,6 +115,10 @@ def test_the_harbour_vessels_keep_clear_of_the_quay_the_ship_and_the_buoy():
     assert enc["team"]["closed_at_s"] is not None
     assert enc["keep_out_violations"] == 0
     assert min(enc["obstacle_clearance_m"].values()) > 3.0
+
+
+def _least(obstacle, path) -> float:
+    return float(shapely.distance(obstacle, shapely.points(_samples(path))).min())
 
 
 def test_a_vessel_refuses_a_closed_path_whose_offset_enters_its_keep_out_zone():
@@ -139,6 +143,21 @@ def test_a_vessel_refuses_a_closed_path_whose_offset_enters_its_keep_out_zone():
     vessel.path_maker = lambda ref: folded if ref is folded else make(ref)
     assert PerimeterTeam._enters_keep_out(team, vessel, folded)
     assert team.refused_updates == {"v": 1}
+    # clear of the keep-out zone (3 m) but 3.5 m from the quay, short of the zone and half the
+    # margin (4.25 m), and closer than the path followed (7 m): refused too
+    top = _least(quay, circle)  # the reference circle's own distance (12 m)
+    near = PeriodicBSplinePath(circle.closed_points + np.array([0.0, top - 3.5]))
+    vessel.path_maker = lambda ref: ref if ref is near else make(ref)
+    assert _least(quay, near) == pytest.approx(3.5, abs=0.05)
+    assert PerimeterTeam._enters_keep_out(team, vessel, near)
+    assert team.refused_updates == {"v": 2}
+    # ... but taken by a vessel whose own path is as near: no worse than what it follows
+    followed, vessel.path = vessel.path, near
+    nearer = PeriodicBSplinePath(circle.closed_points + np.array([0.0, top - 3.2]))
+    vessel.path_maker = lambda ref: ref if ref is nearer else make(ref)
+    assert not PerimeterTeam._enters_keep_out(team, vessel, near)
+    assert PerimeterTeam._enters_keep_out(team, vessel, nearer)  # 3.2 m: worse, refused
+    vessel.path = followed
     # the map where it was: taken, and the offset set_reference asks for is the one checked
     vessel.path_maker = make
     assert not PerimeterTeam._enters_keep_out(team, vessel, circle)

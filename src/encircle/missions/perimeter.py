@@ -364,11 +364,13 @@ class PerimeterTeam:
         return path.position(np.linspace(0.0, path.period, per_point * path.n_control + 1))
 
     def _enters_keep_out(self, agent: VehicleAgent, reference: PeriodicBSplinePath) -> bool:
-        """Whether the vessel's offset of a new closed path would still run inside its
-        keep-out zone after the refit (a map that folds near a quay turns the offset's
-        normals: encircle-harbour seed 15, 3 m margin, a path 9 m onto the quay) while the
-        path it follows does not: then it keeps that one (as the planner refuses a plan) and
-        takes the next epoch; counted in the summary."""
+        """Whether the vessel's offset of a new closed path would still run closer to the
+        obstacles than its keep-out zone and half its margin after the refit (a map that
+        folds near a quay turns the offset's normals: encircle-harbour seed 15, 3 m margin,
+        a path 9 m onto the quay) and closer than the path it follows: then it keeps that one
+        (as the planner refuses a plan) and takes the next epoch; counted in the summary.
+        Refusing only what entered the keep-out zone itself kept a path 3.6 m from the quay
+        (3 m zone), which the vessel, 0.3-0.85 m off its path, came within 2.88 m of."""
         keep_out, maker = agent.keep_out, agent.path_maker
         if keep_out is None or maker is None or agent.kind != "asv":
             return False
@@ -377,9 +379,12 @@ class PerimeterTeam:
         current = agent.path
         if not (isinstance(own, PeriodicBSplinePath) and isinstance(current, PeriodicBSplinePath)):
             return False
-        limit = keep_out.keep_out_m
-        if _least_clearance(keep_out, own) >= limit or _least_clearance(keep_out, current) < limit:
-            return False  # clear, or no better path to keep
+        # clear: the keep-out zone and half the margin (the refit's target is the whole
+        # margin); a path short of that is taken only if it is no worse than the one followed
+        limit = keep_out.keep_out_m + 0.5 * keep_out.margin_m
+        clearance = _least_clearance(keep_out, own)
+        if clearance >= limit or clearance >= _least_clearance(keep_out, current):
+            return False
         self.refused_updates[agent.name] = self.refused_updates.get(agent.name, 0) + 1
         log.debug("%s: closed path refused, its offset enters the keep-out zone", agent.name)
         return True

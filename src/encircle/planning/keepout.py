@@ -34,7 +34,7 @@ class KeepOut:
         self,
         obstacles: BaseGeometry,
         keep_out_m: float,
-        margin_m: float = 2.5,
+        margin_m: float = 3.0,
         max_slope: float = 0.5,
     ):
         self.obstacles = obstacles

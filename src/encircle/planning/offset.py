@@ -66,12 +66,13 @@ class FormationConfig(Settings):
         8, ge=2, le=64, description="offset points per spline segment of the reference"
     )
     keep_out_margin_m: float = Field(
-        2.5,
+        3.0,
         ge=0,
         le=100,
         description="a vessel's path keeps this much more than its keep_out_m from charted "
-        "obstacles, for its navigation and tracking errors [m] (3.5 sigma of the realistic "
-        "profile's 0.7 m GNSS bias per axis)",
+        "obstacles, for its navigation and tracking errors [m] (4.3 sigma of the realistic "
+        "profile's 0.7 m GNSS bias per axis; with 2.5 m one encircle-harbour seed of 20 came "
+        "within 2.67 m of a 3 m keep-out, docs/results.md)",
     )
 
 
