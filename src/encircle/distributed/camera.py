@@ -206,21 +206,24 @@ def _time(value: float, what: str) -> float | None:
     return float(value)
 
 
+def _control(values: Any, what: str) -> np.ndarray:
+    """A cubic B-spline's control points: at least 4 finite (x, y) pairs."""
+    points = _xy(values, what, PLAN)
+    if len(points) < 4:
+        raise MessageError(f"{PLAN}: {what} needs at least 4 control points, got {len(points)}")
+    return points
+
+
 def decode_plan(data: bytes) -> Plan:
     msg = checked_decode(PLAN, data, MAX_PLAN_BYTES)
     if msg.kind not in ("boundary", "approach", "search"):
         raise MessageError(f"{PLAN}: kind {msg.kind!r}, expected boundary, approach or search")
     path = None
     if msg.updated:
-        points = _xy(msg.path_points, "path_points", PLAN)
-        if len(points) < 4:
-            raise MessageError(f"{PLAN}: an accepted path needs at least 4 control points")
-        path = BSplinePath(points, int(msg.path_gamma_offset))
+        path = BSplinePath(_control(msg.path_points, "path_points"), int(msg.path_gamma_offset))
     spline = None
     if len(msg.spline_points):
-        points = _xy(msg.spline_points, "spline_points", PLAN)
-        if len(points) < 4:
-            raise MessageError(f"{PLAN}: the planner's spline needs at least 4 control points")
+        points = _control(msg.spline_points, "spline_points")
         spline = GrowingSpline(points, int(msg.spline_gamma_offset))
     rebase = None
     if len(msg.rebase):
