@@ -190,10 +190,6 @@ def test_no_figures_and_no_gif(tmp_path):
     ("args", "says"),
     [
         (["launch", "encircle-team"], "mission.team.spread: the perimeter team does not run"),
-        (
-            ["world", "encircle-dynamic-altitude"],
-            "vehicles.iris.altitude_control.mode: 'dynamic' does not run distributed yet",
-        ),
         (["agent", "paper-pf-asv", "--vehicle", "nobody"], "--vehicle: no vehicle 'nobody'"),
         (["launch", "paper-pf-asv", "--clock", "sundial"], "--clock: expected lockstep"),
         (["world", "paper-pf-asv", "--speed", "0"], "--speed: expected a positive"),

@@ -250,6 +250,8 @@ _TIMINGS += ("planner.detection_ms.", "planner.render_ms.")
             ["detection-dropout-20s", "lossy-30-bursty"],
             ["vehicles.0.camera.render.mode=geometry"],
         ),
+        # the drone changes altitude (the plan reports carry its decisions); first sight 16 s
+        ("encircle-dynamic-altitude", 120.0, [], ["vehicles.0.camera.render.mode=geometry"]),
     ],
 )
 def test_the_team_split_into_processes_runs_as_in_one(scenario, duration, faults, sets):
@@ -277,10 +279,13 @@ def test_the_team_split_into_processes_runs_as_in_one(scenario, duration, faults
     same = {k for k in a if k.startswith(_TIMINGS) or a[k] == b.get(k)}
     assert {k: (a[k], b.get(k)) for k in set(a) - same} == {}
     if sc.mission.kind == "encircle":  # it planned: the frames reached the drone's planner
-        assert 20.0 < a["encircling.boundary_detected_at_s"] < 30.0  # 26.1 s, 24.1 s seen
+        assert 10.0 < a["encircling.boundary_detected_at_s"] < 30.0  # 26.1, 24.1, 16.1 s seen
         link = world._camera
         assert link.sent == link.taken == duration * sc.planner.rate_hz  # one a second
         assert world.rejected == 0
+    if scenario == "encircle-dynamic-altitude":  # it moved (24.8-34.9 m in 150 s, measured)
+        z = b["encircling.drone_altitude_m.min"], b["encircling.drone_altitude_m.max"]
+        assert z[0] < 28.0 or z[1] > 32.0
 
 
 def test_world_and_vehicle_messages_are_checked():

@@ -194,11 +194,15 @@ def encode_plan(tick: int, seq: int, t: float, outcome: PlanOutcome, follower: A
         "lost_episodes": np.asarray(lost, dtype=np.float64),
         "continuations": int(follower.continuations),
         "area_offset": np.zeros(2) if follower.area is None else flat(follower.area.offset),
+        "altitude_target": math.nan
+        if outcome.altitude_target is None
+        else float(outcome.altitude_target),
     }
     return bytes(store.serialize_cdr(store.types[PLAN](**fields), PLAN))
 
 
 def _time(value: float, what: str) -> float | None:
+    """A time (or another number) that may be NaN for "none", but not infinite."""
     if math.isnan(value):
         return None
     if not math.isfinite(value):
@@ -243,7 +247,8 @@ def decode_plan(data: bytes) -> Plan:
     timings = (float(msg.detection_ms), float(msg.planner_ms))
     if not all(math.isfinite(v) and v >= 0 for v in timings):
         raise MessageError(f"{PLAN}: timings must be finite and not negative")
-    outcome = PlanOutcome(detection, result, bool(msg.first), *timings, str(msg.kind))
+    altitude = _time(msg.altitude_target, "altitude_target")
+    outcome = PlanOutcome(detection, result, bool(msg.first), *timings, str(msg.kind), altitude)
     lost = np.asarray(msg.lost_episodes, dtype=float)
     if lost.size % 2 or not np.all(np.isfinite(lost)):
         raise MessageError(f"{PLAN}: lost_episodes must be finite (start, end) pairs")

@@ -65,14 +65,6 @@ def check_distributable(scenario: Scenario) -> None:
             "mission.team.spread: the perimeter team does not run distributed yet (its closed"
             " map acts on every vessel from one object); set it to false, or use `encircle run`"
         )
-    for v in scenario.vehicles:
-        control = getattr(v, "altitude_control", None)
-        if control is not None and control.mode != "fixed":
-            raise ScenarioError(
-                f"vehicles.{v.name}.altitude_control.mode: {control.mode!r} does not run"
-                " distributed yet (the altitude profile is not reported); expected fixed, or"
-                " use `encircle run`"
-            )
 
 
 class WorldSimulation(Simulation):

@@ -62,6 +62,8 @@ class PlanOutcome:
     #: what the accepted plan is: "boundary" (from the frame), "approach" (towards a spill
     #: seen far ahead), "search" (a turn while the boundary is out of view)
     kind: str = "boundary"
+    #: the altitude decided on for this frame [m] (dynamic altitude; None: not asked)
+    altitude_target: float | None = None
 
 
 MAX_DRIFT_MPS = 2.0  # faster than any slick drifts (about 4 knots) [m/s]
@@ -166,6 +168,7 @@ class BoundaryFollower:
         if self.altitude.active and self.first_sight_t is not None:
             target = self.altitude.decide(t, seen.points, position, self.lost_since is not None)
             drone.set_altitude(target, self.altitude.config.climb_rate_mps)
+            outcome.altitude_target = float(target)
         return outcome
 
     # -- the spill's drift --------------------------------------------------------------------

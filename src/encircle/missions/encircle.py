@@ -291,6 +291,9 @@ class EncirclingMission:
         self.spent_s["planner"] += 1e-3 * outcome.planner_ms
         if outcome.result.updated:
             self.drone.set_reference(outcome.result.path, plan.rebase)
+        if outcome.altitude_target is not None:  # as the follower ramps it onboard
+            climb = self.drone_spec.altitude_control.climb_rate_mps
+            self.drone.set_altitude(outcome.altitude_target, climb)
         self._note(outcome, image, render_ms, t)
 
     def _team_frame(self, ctx: TickContext, outcome: PlanOutcome) -> None:
