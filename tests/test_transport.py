@@ -288,6 +288,40 @@ def test_the_team_split_into_processes_runs_as_in_one(scenario, duration, faults
         assert z[0] < 28.0 or z[1] > 32.0
 
 
+def test_faults_timed_from_first_sight_act_alike_split(tmp_path):
+    """A link cut and a GNSS outage timed from the drone's first sight: the link's end is in
+    the vessel's process (which learns first sight from the world's readings), the outage in
+    the world's; the same metrics as in one process, and the cut cut."""
+    from encircle.analysis.metrics import mission_metrics
+    from encircle.config.loading import load_scenario
+    from encircle.distributed.agent import OnboardProcess
+    from encircle.distributed.world import WorldSimulation
+    from encircle.sim.engine import Simulation
+
+    faults = tmp_path / "faults.yaml"
+    faults.write_text(
+        "- {kind: partition, between: [drone, vessel], after: first_sight, start_s: 5,"
+        " duration_s: 10}\n"
+        "- {kind: gnss_outage, vehicle: vessel, after: first_sight, start_s: 8, duration_s: 6}\n"
+    )
+    sets = ["vehicles.0.camera.render.mode=geometry"]
+    sc = load_scenario("paper-encircle", sets, duration_s=60.0, faults=[str(faults)])
+    reference = mission_metrics(Simulation(sc).run(), 1.0)
+    bus = LoopbackTransport(depth=1000)
+    world = WorldSimulation(sc, bus)
+    onboard = [OnboardProcess(sc, v.name, bus) for v in sc.vehicles]
+    world.idle = lambda: [o.poll() for o in onboard]
+    world.connect_agents(10.0)
+    a, b = _flat(reference), _flat(mission_metrics(world.run(), 1.0))
+    assert {k: (a[k], b.get(k)) for k in a if not k.startswith(_TIMINGS) and a[k] != b.get(k)} == {}
+    cut = next(f for f in reference["faults"]["injected"] if f["kind"] == "partition")
+    assert cut["start_s"] == pytest.approx(a["encircling.boundary_detected_at_s"] + 5.0)
+    # no loss but the cut's on these links: 11 and 19 messages measured
+    assert 8 <= b["coordination.links.iris->medusa.dropped_loss"] <= 14
+    assert 15 <= b["coordination.links.medusa->iris.dropped_loss"] <= 23
+    assert b["faults.effects.gnss_fixes_withheld"] == 60  # 6 s at 10 Hz
+
+
 def test_world_and_vehicle_messages_are_checked():
     from encircle.distributed import protocol as p
 
