@@ -230,6 +230,23 @@ def _flat(d: dict, prefix: str = "") -> dict:
     return out
 
 
+def _in_one_and_split(sc):
+    """The scenario's metrics in one process, and split into the world and one onboard stack
+    per vehicle over an in-memory transport; with the world and the stacks."""
+    from encircle.analysis.metrics import mission_metrics
+    from encircle.distributed.agent import OnboardProcess
+    from encircle.distributed.world import WorldSimulation
+    from encircle.sim.engine import Simulation
+
+    reference = mission_metrics(Simulation(sc).run(), 1.0)
+    bus = LoopbackTransport(depth=1000)
+    world = WorldSimulation(sc, bus)
+    onboard = [OnboardProcess(sc, v.name, bus) for v in sc.vehicles]
+    world.idle = lambda: [o.poll() for o in onboard]
+    world.connect_agents(10.0)
+    return reference, mission_metrics(world.run(), 1.0), world, onboard
+
+
 #: wall-clock figures, which no two runs share
 _TIMINGS = ("wall_time_s", "real_time_factor", "timing_s.", "planner.latency_ms.")
 _TIMINGS += ("planner.detection_ms.", "planner.render_ms.")
@@ -258,20 +275,10 @@ def test_the_team_split_into_processes_runs_as_in_one(scenario, duration, faults
     """The world and one onboard stack per vehicle, each with its own objects, exchanging
     only messages (sensor readings, commands, the radio; camera frames and plan reports) over
     an in-memory transport: the same metrics as the run in one process, faults included."""
-    from encircle.analysis.metrics import mission_metrics
     from encircle.config.loading import load_scenario
-    from encircle.distributed.agent import OnboardProcess
-    from encircle.distributed.world import WorldSimulation
-    from encircle.sim.engine import Simulation
 
     sc = load_scenario(scenario, sets, duration_s=duration, faults=faults)
-    reference = mission_metrics(Simulation(sc).run(), 1.0)
-    bus = LoopbackTransport(depth=1000)
-    world = WorldSimulation(sc, bus)
-    onboard = [OnboardProcess(sc, v.name, bus) for v in sc.vehicles]
-    world.idle = lambda: [o.poll() for o in onboard]
-    world.connect_agents(10.0)
-    split = mission_metrics(world.run(), 1.0)
+    reference, split, world, onboard = _in_one_and_split(sc)
     ticks = round(duration * sc.simulation.physics_hz)
     assert all(o.state == "finished" and o.ticks == ticks for o in onboard)
     a, b = _flat(reference), _flat(split)
@@ -292,11 +299,7 @@ def test_faults_timed_from_first_sight_act_alike_split(tmp_path):
     """A link cut and a GNSS outage timed from the drone's first sight: the link's end is in
     the vessel's process (which learns first sight from the world's readings), the outage in
     the world's; the same metrics as in one process, and the cut cut."""
-    from encircle.analysis.metrics import mission_metrics
     from encircle.config.loading import load_scenario
-    from encircle.distributed.agent import OnboardProcess
-    from encircle.distributed.world import WorldSimulation
-    from encircle.sim.engine import Simulation
 
     faults = tmp_path / "faults.yaml"
     faults.write_text(
@@ -306,13 +309,8 @@ def test_faults_timed_from_first_sight_act_alike_split(tmp_path):
     )
     sets = ["vehicles.0.camera.render.mode=geometry"]
     sc = load_scenario("paper-encircle", sets, duration_s=60.0, faults=[str(faults)])
-    reference = mission_metrics(Simulation(sc).run(), 1.0)
-    bus = LoopbackTransport(depth=1000)
-    world = WorldSimulation(sc, bus)
-    onboard = [OnboardProcess(sc, v.name, bus) for v in sc.vehicles]
-    world.idle = lambda: [o.poll() for o in onboard]
-    world.connect_agents(10.0)
-    a, b = _flat(reference), _flat(mission_metrics(world.run(), 1.0))
+    reference, split, _, _ = _in_one_and_split(sc)
+    a, b = _flat(reference), _flat(split)
     assert {k: (a[k], b.get(k)) for k in a if not k.startswith(_TIMINGS) and a[k] != b.get(k)} == {}
     cut = next(f for f in reference["faults"]["injected"] if f["kind"] == "partition")
     assert cut["start_s"] == pytest.approx(a["encircling.boundary_detected_at_s"] + 5.0)

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from encircle.config.scenario import Scenario
-from encircle.coordination.messages import PathUpdate, decode
+from encircle.coordination.messages import PathUpdate
 from encircle.distributed import camera, telemetry
 from encircle.distributed import protocol as p
 from encircle.distributed.world import check_distributable, in_memory
@@ -65,10 +65,8 @@ class OnboardProcess:
         transport.advertise(topic_name(vehicle, "odom"), telemetry.ODOMETRY)
         transport.advertise(topic_name(vehicle, "path"), telemetry.PATH, durable=True)
         self._shown_path: object = None  # the path last published on /<vehicle>/path
-        mission: Any = sim.mission
-        self.mission = mission
         #: the drone of an encircling mission plans here: frames in, plan reports out
-        self.follower = getattr(mission, "follower", None)
+        self.follower = getattr(sim.mission, "follower", None)
         self.plans_here = sim.scenario.mission.kind == "encircle" and self.agent.kind == "quadrotor"
         if self.plans_here:
             self.frames = transport.subscribe(topic_name(vehicle, "camera"), camera.FRAME)
@@ -137,10 +135,15 @@ class OnboardProcess:
             self.follower.first_sight_t = msg.first_sight  # faults are timed from it
         self._await_radio(msg.radio_expected)
         taken: list[tuple[str, bytes]] = []
+        sharing = agent.path_sharing
         for src, dst, data in net.deliver(t):
-            if self._new_path_update(data):
-                taken.append((src, data))
-            sim._deliver(src, dst, data, ctx)
+            message = sim.decoded(src, dst, data, t)
+            if message is None:
+                continue
+            if sharing is not None and isinstance(message, PathUpdate):
+                if message.seq > sharing.seen_seq:  # new to it: the world's copy takes it too
+                    taken.append((src, data))
+            sim.by_name[dst].receive(message, src, ctx)
         if self.plans_here:
             self._plan(ctx, msg.frames)
         sent = len(agent.broadcast_times)
@@ -158,18 +161,6 @@ class OnboardProcess:
         step.path_updates = tuple(taken)
         self._reply(step)
         self.ticks += 1
-
-    def _new_path_update(self, data: bytes) -> bool:
-        """A path update this vehicle has not seen (the world's copy of it takes the same
-        ones, to follow the same path in the records)."""
-        sharing = self.agent.path_sharing
-        if sharing is None:
-            return False
-        try:
-            message = decode(data)
-        except MessageError:
-            return False  # dropped and counted by the delivery
-        return isinstance(message, PathUpdate) and message.seq > sharing.seen_seq
 
     def _plan(self, ctx: TickContext, frames: int, timeout_s: float = 10.0) -> None:
         """The frames due at the planner this tick (lock-step: all the world has sent so far),

@@ -20,6 +20,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -274,14 +275,19 @@ class Simulation:
         spent["physics"] += t6 - t5
 
     def _deliver(self, src: str, dst: str, data: bytes, ctx: TickContext) -> None:
-        receiver = self.by_name[dst]
+        message = self.decoded(src, dst, data, ctx.t)
+        if message is not None:
+            self.by_name[dst].receive(message, src, ctx)
+
+    def decoded(self, src: str, dst: str, data: bytes, t: float) -> Any:
+        """The message in ``data``, or None: malformed bytes are dropped and counted at the
+        receiver, never acted on."""
         try:
-            message = decode(data)
-        except MessageError as exc:  # malformed bytes are dropped and counted, never acted on
-            receiver.dropped_messages += 1
-            log.debug("t=%.2f s %s -> %s: malformed message dropped (%s)", ctx.t, src, dst, exc)
-            return
-        receiver.receive(message, src, ctx)
+            return decode(data)
+        except MessageError as exc:
+            self.by_name[dst].dropped_messages += 1
+            log.debug("t=%.2f s %s -> %s: malformed message dropped (%s)", t, src, dst, exc)
+            return None
 
     def _result(self, series: SeriesRecorder, sim_time_s: float) -> SimulationResult:
         g = np.linspace(self.reference.gamma_min, self.reference.gamma_max, 2000)
