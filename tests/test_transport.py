@@ -451,6 +451,7 @@ def test_plan_reports_carry_what_the_records_need_and_are_checked():
         (lambda m: setattr(m, "lost_episodes", np.array([1.0, np.inf])), "lost_episodes"),
         (lambda m: setattr(m, "first_sight", np.inf), "first_sight"),
         (lambda m: setattr(m, "planner_ms", -1.0), "timings"),
+        (lambda m: setattr(m, "fit_rms_m", np.inf), "fit_rms_m"),
     ]:
         bad = store.deserialize_cdr(raw, camera.PLAN)
         change(bad)

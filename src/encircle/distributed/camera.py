@@ -234,6 +234,8 @@ def decode_plan(data: bytes) -> Plan:
         if len(msg.rebase) != 3 or not np.all(np.isfinite(msg.rebase)):
             raise MessageError(f"{PLAN}: rebase must be three finite numbers or empty")
         rebase = (float(msg.rebase[0]), float(msg.rebase[1]), float(msg.rebase[2]))
+    if any(math.isinf(v) for v in (msg.fit_rms_m, *msg.seen_span)):
+        raise MessageError(f"{PLAN}: fit_rms_m and seen_span must be finite (or NaN: none)")
     span = (float(msg.seen_span[0]), float(msg.seen_span[1]))
     result = PlanResult(
         path,
