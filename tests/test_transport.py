@@ -416,6 +416,7 @@ def _a_plan_report() -> bytes:
         BSplinePath(points, 3), "updated", 5, points=points, ordered=points[:5], fit_rms_m=0.1
     )
     outcome = PlanOutcome(Detection(np.ones((6, 2)), None, 0), result, True, 3.0, 9.0, "boundary")
+    outcome.gimbal_tilt_deg = -30.0
     follower = SimpleNamespace(
         planner=SimpleNamespace(spline=GrowingSpline(points[2:], 5)),
         drone=SimpleNamespace(rebases=[(1.5, 5.0, 0.8)]),
@@ -440,6 +441,7 @@ def test_plan_reports_carry_what_the_records_need_and_are_checked():
     assert path.gamma_min == 3.0 and path.control_points.shape == (8, 2)
     assert plan.spline.gamma_offset == 5 and len(plan.spline.control_points) == 6
     np.testing.assert_array_equal(plan.area_offset, [0.3, -0.1])
+    assert plan.outcome.gimbal_tilt_deg == -30.0 and plan.outcome.altitude_target is None
     for n in range(len(raw)):
         with pytest.raises(MessageError):
             camera.decode_plan(raw[:n])
@@ -452,6 +454,8 @@ def test_plan_reports_carry_what_the_records_need_and_are_checked():
         (lambda m: setattr(m, "first_sight", np.inf), "first_sight"),
         (lambda m: setattr(m, "planner_ms", -1.0), "timings"),
         (lambda m: setattr(m, "fit_rms_m", np.inf), "fit_rms_m"),
+        (lambda m: setattr(m, "gimbal_tilt_deg", -120.0), "expected -90 to 0"),
+        (lambda m: setattr(m, "gimbal_tilt_deg", -np.inf), "gimbal_tilt_deg"),
     ]:
         bad = store.deserialize_cdr(raw, camera.PLAN)
         change(bad)

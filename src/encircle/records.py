@@ -101,6 +101,7 @@ class WorldSample:
     path: np.ndarray | None  # the planned path, sampled (K, 2) [m]
     path_version: int
     frame: CameraFrame | None  # the latest camera frame
+    camera_tilt_deg: float = 0.0  # the camera's gimbal tilt below its mount [deg]
 
 
 @dataclass(frozen=True)
@@ -149,6 +150,8 @@ class EncirclingRecord:
     out_of_view_s: float = 0.0
     #: (t, true altitude [m]) of the drone at each frame (truth-side, for the metrics)
     altitudes: list[tuple[float, float]] = field(default_factory=list)
+    #: (t, the camera's gimbal tilt [deg]) at each frame, when it has a gimbal (else None)
+    camera_tilts: list[tuple[float, float]] | None = None
     operating_area_excursions: int = 0  # record ticks with a vehicle outside the area
     #: the drone's planned path as it grew: (t, points), at most one every PATH_HISTORY_S
     path_history: list[tuple[float, np.ndarray]] = field(default_factory=list)

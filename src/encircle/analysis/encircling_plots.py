@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import bisect
 from pathlib import Path as FsPath
 from typing import Any
 
@@ -80,16 +81,23 @@ def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
 
 
 def plot_altitude(result: SimulationResult, path: FsPath) -> FsPath | None:
-    """The drone's altitude at each frame (issue 16's dynamic altitude), with the frames in
-    which the boundary was out of view; None when the altitude stayed within a metre."""
+    """The drone's altitude at each frame (issue 16's dynamic altitude) and its camera's tilt
+    (a gimbal), with the frames in which the boundary was out of view; None when the altitude
+    stayed within a metre and the camera never tilted."""
     rec = result.encircling
     if rec is None or not rec.altitudes:
         return None
     t, z = np.array(rec.altitudes).T
-    if np.ptp(z) < 1.0:
+    tilts = np.array(rec.camera_tilts or [(0.0, 0.0)])
+    if np.ptp(z) < 1.0 and not np.any(tilts[:, 1]):
         return None
     fig, ax = plt.subplots(figsize=(8, 3.6))
     ax.plot(t, z, color="tab:blue", lw=1.2, label="drone altitude (true)")
+    if rec.camera_tilts:
+        tilt_ax = ax.twinx()
+        tilt_ax.step(*tilts.T, where="post", color="tab:green", lw=1.0)
+        tilt_ax.set_ylabel("camera tilt below the mount [deg]", color="tab:green", fontsize=8)
+        ax.plot([], [], color="tab:green", lw=1.0, label="camera tilt (gimbal)")
     if rec.detected_at_s is not None:
         ax.axvline(rec.detected_at_s, color="0.4", ls=":", lw=1.0, label="first sight")
     for a, b in rec.lost_episodes:
@@ -204,9 +212,12 @@ def save_camera_frame(result: SimulationResult, path: FsPath) -> FsPath | None:
     return path
 
 
-def _footprint(scenario: Any, x: float, y: float, z: float, yaw: float) -> np.ndarray | None:
+def _footprint(
+    scenario: Any, x: float, y: float, z: float, yaw: float, tilt: float = 0.0
+) -> np.ndarray | None:
     """The camera's view on the sea from a recorded pose (level attitude: the series holds
-    position and yaw only), as a polygon of the image border's ground points."""
+    position and yaw only) and the gimbal's tilt, as a polygon of the image border's ground
+    points."""
     from encircle.config.scenario import QuadrotorSpec
     from encircle.perception.camera import CameraPose, drone_camera
 
@@ -214,8 +225,16 @@ def _footprint(scenario: Any, x: float, y: float, z: float, yaw: float) -> np.nd
     if drone is None:
         return None
     camera = drone_camera(drone.camera, scenario.simulation.navigation)
-    pts = camera.ground_footprint(CameraPose((x, y, z), 0.0, 0.0, yaw))
+    pts = camera.ground_footprint(CameraPose((x, y, z), 0.0, 0.0, yaw, tilt))
     return pts if len(pts) >= 3 else None
+
+
+def _tilt_at(tilts: list[tuple[float, float]] | None, t: float) -> float:
+    """The camera's tilt at the last frame by ``t`` (0 without a gimbal or before)."""
+    if not tilts:
+        return 0.0
+    k = bisect.bisect_right([a for a, _ in tilts], t) - 1
+    return tilts[k][1] if k >= 0 else 0.0
 
 
 def save_animation(
@@ -279,7 +298,8 @@ def save_animation(
         planned.set_data(pts[:, 0], pts[:, 1])
         if drone is not None:
             s = result.series[drone]
-            fp = _footprint(result.scenario, s["x"][j], s["y"][j], s["z"][j], s["yaw"][j])
+            tilt = _tilt_at(rec.camera_tilts, t[j])
+            fp = _footprint(result.scenario, s["x"][j], s["y"][j], s["z"][j], s["yaw"][j], tilt)
             view.set_xy(fp if fp is not None else np.zeros((1, 2)))
         for line, head, n in zip(tracks, heads, names, strict=True):
             s = result.series[n]

@@ -170,6 +170,15 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
             "mean": float(z.mean()),
             "max": float(z.max()),
         }
+    if rec.camera_tilts:
+        t_frames, tilt = np.array(rec.camera_tilts).T
+        encircling["camera_tilt_deg"] = {
+            "min": float(tilt.min()),
+            "mean": float(tilt.mean()),
+            "max": float(tilt.max()),
+            # from each frame taken tilted to the next
+            "tilted_s": float(np.sum(np.diff(t_frames)[tilt[:-1] != 0.0])),
+        }
     if rec.path_curvature_ratio:
         encircling["vessel_path_curvature_over_limit"] = dict(rec.path_curvature_ratio)
     if rec.obstacles:

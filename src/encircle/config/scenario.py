@@ -32,6 +32,7 @@ from encircle.missions.search import SearchConfig
 from encircle.perception.camera import CameraConfig
 from encircle.perception.rendering import RenderConfig
 from encircle.planning.altitude import AltitudeConfig
+from encircle.planning.gimbal import GimbalConfig
 from encircle.planning.offset import FormationConfig
 from encircle.planning.planner import PlannerConfig
 from encircle.registry import PluginSpec
@@ -272,6 +273,10 @@ class CameraSpec(CameraConfig):
     """The drone's fixed camera (paper sec. 7, eq. 71) and how the simulation renders it."""
 
     render: RenderConfig = Field(default_factory=RenderConfig)
+    gimbal: GimbalConfig = Field(
+        default_factory=GimbalConfig,
+        description="a tilt joint on the mount (issue 16; fixed: the paper's camera)",
+    )
     misalignment_deg: float | None = Field(
         None,
         ge=0,

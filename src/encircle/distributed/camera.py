@@ -197,6 +197,9 @@ def encode_plan(tick: int, seq: int, t: float, outcome: PlanOutcome, follower: A
         "altitude_target": math.nan
         if outcome.altitude_target is None
         else float(outcome.altitude_target),
+        "gimbal_tilt_deg": math.nan
+        if outcome.gimbal_tilt_deg is None
+        else float(outcome.gimbal_tilt_deg),
     }
     return bytes(store.serialize_cdr(store.types[PLAN](**fields), PLAN))
 
@@ -250,7 +253,12 @@ def decode_plan(data: bytes) -> Plan:
     if not all(math.isfinite(v) and v >= 0 for v in timings):
         raise MessageError(f"{PLAN}: timings must be finite and not negative")
     altitude = _time(msg.altitude_target, "altitude_target")
-    outcome = PlanOutcome(detection, result, bool(msg.first), *timings, str(msg.kind), altitude)
+    tilt = _time(msg.gimbal_tilt_deg, "gimbal_tilt_deg")
+    if tilt is not None and not -90.0 <= tilt <= 0.0:
+        raise MessageError(f"{PLAN}: gimbal_tilt_deg {tilt:g}, expected -90 to 0")
+    outcome = PlanOutcome(
+        detection, result, bool(msg.first), *timings, str(msg.kind), altitude, tilt
+    )
     lost = np.asarray(msg.lost_episodes, dtype=float)
     if lost.size % 2 or not np.all(np.isfinite(lost)):
         raise MessageError(f"{PLAN}: lost_episodes must be finite (start, end) pairs")

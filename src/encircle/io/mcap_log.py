@@ -181,7 +181,7 @@ class McapLog:
         self.detections = fc.ImageAnnotationsChannel("/camera/detections", context=ctx)
         self.calibration = fc.CameraCalibrationChannel("/camera/calibration", context=ctx)
         self.camera = camera
-        self._mount_quat: tuple[float, ...] | None = None
+        self._mount_quat: tuple[float, tuple[float, ...]] | None = None  # (tilt, quaternion)
         self.origin = origin
         if origin is not None:
             self.locations = {
@@ -227,7 +227,8 @@ class McapLog:
             if self.origin is not None:
                 self._log_location(v.name, pos, t, ns)
         if self.camera is not None:
-            transforms.append(self._camera_transform(t))
+            tilt = 0.0 if event.world is None else event.world.camera_tilt_deg
+            transforms.append(self._camera_transform(t, tilt))
         self.tf.log(fm.FrameTransforms(transforms=transforms), log_time=ns)
         self.messages += 1
         for name, tb in event.broadcasts:
@@ -236,15 +237,15 @@ class McapLog:
         if event.world is not None:
             self._log_world(event.world, t, ns)
 
-    def _camera_transform(self, t: float) -> fm.FrameTransform:
-        """``drone -> camera`` from the mount (eq. 50): optical frame, x right, y down, z out."""
+    def _camera_transform(self, t: float, tilt_deg: float = 0.0) -> fm.FrameTransform:
+        """``drone -> camera`` from the mount (eq. 50) and the gimbal's tilt: optical frame, x
+        right, y down, z out."""
         assert self.camera is not None
         mount = self.camera.mount
-        if self._mount_quat is None:  # the mount is fixed: one conversion per log
-            self._mount_quat = tuple(
-                float(q) for q in Rotation.from_matrix(mount.body_from_camera()).as_quat()
-            )
-        x, y, z, w = self._mount_quat
+        if self._mount_quat is None or self._mount_quat[0] != tilt_deg:  # one per tilt
+            rotation = Rotation.from_matrix(mount.body_from_camera(tilt_deg))
+            self._mount_quat = (tilt_deg, tuple(float(q) for q in rotation.as_quat()))
+        x, y, z, w = self._mount_quat[1]
         off = mount.offset_m
         return fm.FrameTransform(
             timestamp=self._ts(t),

@@ -29,6 +29,7 @@ from encircle.perception.detection import Detection
 from encircle.planning.altitude import AltitudeGovernor
 from encircle.planning.continuation import join_line, search_spiral, turn_towards
 from encircle.planning.drift import DriftEstimator, drift_prior, wind_at_10m, wind_from_disturbance
+from encircle.planning.gimbal import GimbalGovernor
 from encircle.planning.growing import GrowingSpline
 from encircle.planning.planner import BoundaryPlanner, PlanResult
 
@@ -64,6 +65,8 @@ class PlanOutcome:
     kind: str = "boundary"
     #: the altitude decided on for this frame [m] (dynamic altitude; None: not asked)
     altitude_target: float | None = None
+    #: the camera's tilt decided on for this frame [deg] (its gimbal; None: not asked)
+    gimbal_tilt_deg: float | None = None
 
 
 MAX_DRIFT_MPS = 2.0  # faster than any slick drifts (about 4 knots) [m/s]
@@ -105,6 +108,8 @@ class BoundaryFollower:
         camera = planner.camera  # the calibrated camera
         #: the drone's altitude from what it sees (issue 16; inactive when fixed)
         self.altitude = AltitudeGovernor(spec.altitude_control, spec.altitude_m, camera)
+        #: the camera's tilt from what it sees (issue 16; inactive when fixed)
+        self.gimbal = GimbalGovernor(spec.camera.gimbal, camera)
         self.drift = np.full(2, np.nan)  # the spill's drift [m/s] as the drone estimates it
         #: the same, unbiased and noisier (DriftEstimator.unbiased): for long averages
         self.drift_unbiased = np.full(2, np.nan)
@@ -134,7 +139,9 @@ class BoundaryFollower:
             position, attitude = drone.estimated_pose(t)
         else:
             position, attitude = drone.estimated_pose_at(stamp)
-        pose = CameraPose((position[0], position[1], position[2]), *attitude)
+        tilt = drone.gimbal_tilt_at(t if stamp is None else stamp)
+        roll, pitch, yaw = attitude
+        pose = CameraPose((position[0], position[1], position[2]), roll, pitch, yaw, tilt)
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None
         drift = self._drift_now()
@@ -169,6 +176,10 @@ class BoundaryFollower:
             target = self.altitude.decide(t, seen.points, position, self.lost_since is not None)
             drone.set_altitude(target, self.altitude.config.climb_rate_mps)
             outcome.altitude_target = float(target)
+        if self.gimbal.active and self.first_sight_t is not None:
+            tilt = self.gimbal.decide(t, len(detection.pixels) > 0, seen.points, pose)
+            drone.set_gimbal(tilt, t)
+            outcome.gimbal_tilt_deg = tilt
         return outcome
 
     # -- the spill's drift --------------------------------------------------------------------

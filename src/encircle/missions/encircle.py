@@ -97,6 +97,8 @@ class EncirclingMission:
         self.p_field = period(hz, spill.update_hz)
         self.p_plan = period(hz, sc.planner.rate_hz)
         self.record = EncirclingRecord()
+        if self.drone_spec.camera.gimbal.mode != "fixed":
+            self.record.camera_tilts = []
         self.laps = LapCounter(sc.mission.spill_side)
         self.boundary_version = 0
         self.path_version = 0
@@ -232,7 +234,8 @@ class EncirclingMission:
         ``latency_ticks`` later (at once without latency)."""
         t = ctx.t
         s = self.drone.state
-        true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
+        tilt = self.drone.gimbal_tilt_deg  # the gimbal holds its tilt exactly (its own loop)
+        true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw, tilt)
         sensor = self.camera_sensor
         t0 = time.perf_counter()
         if sensor.geometric:
@@ -294,6 +297,8 @@ class EncirclingMission:
         if outcome.altitude_target is not None:  # as the follower ramps it onboard
             climb = self.drone_spec.altitude_control.climb_rate_mps
             self.drone.set_altitude(outcome.altitude_target, climb)
+        if outcome.gimbal_tilt_deg is not None:
+            self.drone.set_gimbal(outcome.gimbal_tilt_deg, t)
         self._note(outcome, image, render_ms, t)
 
     def _team_frame(self, ctx: TickContext, outcome: PlanOutcome) -> None:
@@ -325,6 +330,8 @@ class EncirclingMission:
         rec, result = self.record, outcome.result
         encircling = self.follower.first_sight_t is not None
         rec.altitudes.append((t, float(self.drone.state.position[2])))
+        if rec.camera_tilts is not None:
+            rec.camera_tilts.append((t, float(self.drone.gimbal_tilt_deg)))
         if encircling and len(outcome.detection.pixels) == 0:
             rec.out_of_view_s += 1.0 / self.scenario.planner.rate_hz
         if not result.updated:
@@ -369,7 +376,8 @@ class EncirclingMission:
         if rec.frame is None and since >= 20.0:
             if image is None:  # geometry mode: one rendered frame for the figure
                 s = self.drone.state
-                pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw)
+                tilt = self.drone.gimbal_tilt_deg
+                pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw, tilt)
                 image = self.camera_sensor.renderer.render_polygons(pose, self.boundaries)
             rec.frame = {"t": t, "image": image, "pixels": outcome.detection.pixels.copy()}
 
@@ -432,7 +440,12 @@ class EncirclingMission:
         if path is not None and (not history or t - history[-1][0] >= PATH_HISTORY_S):
             history.append((t, path))
         return WorldSample(
-            self.boundary, self.boundary_version, path, self.path_version, self.last_frame
+            self.boundary,
+            self.boundary_version,
+            path,
+            self.path_version,
+            self.last_frame,
+            self.drone.gimbal_tilt_deg if hasattr(self, "drone") else 0.0,
         )
 
     def _path(self) -> np.ndarray | None:

@@ -49,9 +49,10 @@ class Mount(Settings):
         ge=-90, le=90, description="optical-axis pitch [deg] (negative: down, looking ahead)"
     )
 
-    def body_from_camera(self) -> np.ndarray:
-        """Rotation ``{}^B_C R``: its columns are the camera axes expressed in {B}."""
-        p = math.radians(self.pitch_deg)
+    def body_from_camera(self, tilt_deg: float = 0.0) -> np.ndarray:
+        """Rotation ``{}^B_C R``: its columns are the camera axes expressed in {B}; ``tilt_deg``
+        is a gimbal's tilt added to the mount's pitch (negative: further down)."""
+        p = math.radians(self.pitch_deg + tilt_deg)
         z_c = np.array([math.cos(p), 0.0, math.sin(p)])  # optical axis
         x_c = np.array([0.0, -1.0, 0.0])  # image right = body right
         y_c = np.cross(z_c, x_c)  # image down
@@ -103,6 +104,9 @@ class CameraPose:
     roll: float = 0.0
     pitch: float = 0.0
     yaw: float = 0.0
+    #: the camera's gimbal tilt on its mount [deg] (negative: further down; 0: the mount's
+    #: pitch, as the paper's fixed camera): the gimbal's own reading, as the drone knows it
+    gimbal_tilt_deg: float = 0.0
 
 
 def drone_camera(config: CameraConfig, navigation: str = "ideal") -> Camera:
@@ -208,7 +212,7 @@ class Camera:
     def extrinsics(self, pose: CameraPose) -> tuple[np.ndarray, np.ndarray]:
         """``(R_CU, T_CU)``: world to camera, ``x_C = R_CU x_U + T_CU`` (eq. 50)."""
         r_ub = rot_zyx(pose.roll, pose.pitch, pose.yaw)
-        r_bc = self.mount.body_from_camera()
+        r_bc = self.mount.body_from_camera(pose.gimbal_tilt_deg)
         r_uc = r_ub @ r_bc
         cam_u = np.asarray(pose.position, dtype=float) + r_ub @ np.asarray(self.mount.offset_m)
         r_cu = r_uc.T
@@ -300,10 +304,14 @@ class Camera:
         return self.pixel_to_plane(border, pose, 1e4)[0]
 
     def nearest_visible_m(self, pose: CameraPose) -> float | None:
-        """How far ahead (horizontally) the view of the sea begins: the bottom row's centre;
-        None when it does not meet the sea."""
+        """How far ahead (horizontally) the view of the sea begins: the bottom row's centre,
+        0 when that lies behind the drone (a camera tilted past the vertical's field of view
+        sees the sea under it); None when it does not meet the sea."""
         intr = self.intrinsics
         pts, ok = self.pixel_to_plane([[intr.cx, intr.height_px - 1.0]], pose, 1e4)
         if not ok.all():
             return None
-        return float(np.hypot(*(pts[0] - np.asarray(pose.position[:2], dtype=float))))
+        d = pts[0] - np.asarray(pose.position[:2], dtype=float)
+        if d[0] * math.cos(pose.yaw) + d[1] * math.sin(pose.yaw) < 0.0:
+            return 0.0
+        return float(np.hypot(*d))

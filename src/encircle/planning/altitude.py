@@ -196,7 +196,7 @@ class AltitudeGovernor:
         cfg = self.config
         pts = np.asarray(points, dtype=float).reshape(-1, 2)
         pts = pts[np.isfinite(pts).all(axis=1)]
-        extent = _extent(pts)
+        extent = ground_extent(pts)
         if lost or len(pts) < 2 or extent < cfg.min_visible_m:
             self._in_view_since = None
             return self._move(+cfg.step_m)
@@ -223,7 +223,7 @@ class AltitudeGovernor:
         return self.target_m
 
 
-def _extent(points: np.ndarray) -> float:
+def ground_extent(points: np.ndarray) -> float:
     """The ground extent of a point cloud [m]: twice its largest distance from its mean (a
     straight stretch's length; a tight bend's few metres)."""
     if len(points) < 2:

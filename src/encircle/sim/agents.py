@@ -625,6 +625,10 @@ class QuadrotorAgent(VehicleAgent):
             maxlen=max(2, round(spec.rates.control_hz))
         )
         self.dt = dt
+        #: the camera's gimbal tilt [deg] (0: the mount's pitch) and since when each held, for
+        #: a frame stamped in the past (its tilt is the one that held when it was taken)
+        self.gimbal_tilt_deg = 0.0
+        self._tilts: deque[tuple[float, float]] = deque([(-math.inf, 0.0)], maxlen=8)
         self.init_navigation(self.sense_initial())
 
     # -- the vehicle's side (world): sensors from the true state, the inner loop ------------
@@ -720,6 +724,24 @@ class QuadrotorAgent(VehicleAgent):
             climb_rate_mps,
         )
         self._rebuild_path()
+
+    def set_gimbal(self, tilt_deg: float, t: float) -> None:
+        """Tilt the camera to ``tilt_deg`` from time ``t`` on (its gimbal slews within a
+        fraction of the frame period: planning/gimbal.py)."""
+        tilt = float(tilt_deg)
+        if tilt != self.gimbal_tilt_deg:
+            self._tilts.append((float(t), tilt))
+            self.gimbal_tilt_deg = tilt
+
+    def gimbal_tilt_at(self, t: float) -> float:
+        """The tilt the gimbal read at time ``t`` (a frame's stamp): the last one set by then
+        (clamped to the oldest kept)."""
+        tilt = self._tilts[0][1]
+        for t_set, value in self._tilts:
+            if t_set > t:
+                break
+            tilt = value
+        return tilt
 
     def _read_attitude(self, attitude: tuple[float, ...], t: float) -> tuple[float, ...]:
         """The AHRS's reading of ``attitude`` at ``t`` (its heading bias moves on by the time
