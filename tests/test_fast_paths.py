@@ -101,6 +101,8 @@ def test_engine_accounts_for_its_wall_time_by_component(tmp_path):
     wall = time.perf_counter() - t0
     timing = dict(metrics["timing_s"])
     post = timing.pop("post_run")
+    beside = timing.pop("post_run_beside")  # the animation, drawn beside the figures
+    assert set(beside) == {"animation"} and beside["animation"] > 0
     assert set(timing) == {
         "metrics",
         "logging",

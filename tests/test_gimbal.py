@@ -161,3 +161,19 @@ def test_frames_taken_straight_down_place_the_boundary_where_it_is(
     assert len(medians) >= 50
     assert np.median(medians) < median_m
     assert np.percentile(medians, 90) < p90_m
+
+
+@pytest.mark.parametrize(
+    "sets, says",
+    [
+        (["vehicles[0].camera.gimbal.max_tilt_deg=60"], "would look behind the drone; at most 45"),
+        (["vehicles[0].camera.gimbal.step_deg=0"], "step_deg: must be > 0"),
+        (["vehicles[0].camera.gimbal.mode=pan"], "gimbal.mode: must be one of"),
+    ],
+)
+def test_a_gimbal_that_would_look_behind_or_a_bad_value_is_refused_naming_the_field(sets, says):
+    from encircle.config.loading import load_scenario
+    from encircle.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=says):
+        load_scenario("encircle-dynamic-altitude", ["vehicles[0].camera.gimbal.mode=tilt", *sets])

@@ -194,6 +194,25 @@ def test_a_signal_mid_run_says_where_the_log_is(tmp_path, sig):
         assert sum(1 for _ in SeekingReader(fh).iter_messages()) > 0
 
 
+def test_a_signal_while_the_animation_is_drawn_ends_it_and_leaves_no_half_file(tmp_path):
+    """The animation is drawn in a child beside the figures (encircle/background.py): a
+    SIGTERM once the figures are written ends the run and the child, and neither the GIF nor
+    its temporary file is left (400 frames: the child is still drawing)."""
+    out = tmp_path / "r"
+    proc = start(
+        "run", "paper-encircle", "--duration", "30", "--out", str(out), "-q",
+        "--set", "outputs.animation_frames=400", "--set", "outputs.video=false",
+    )  # fmt: skip
+    deadline = time.monotonic() + 240
+    while not (out / "point_clouds.png").exists() and time.monotonic() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=120) == 128 + signal.SIGTERM
+    time.sleep(2.0)  # a child left running would write the GIF by now
+    assert not (out / "metrics.json").exists()
+    assert not (out / "mission.gif").exists() and not list(out.glob("*.tmp"))
+
+
 def test_a_run_started_under_nohup_is_not_stopped_by_a_hang_up(tmp_path):
     """Started ignoring SIGHUP (as ``nohup`` starts it), a hang-up mid-run leaves it running
     to its end; the signals it was not told to ignore still stop it (until session 11 every

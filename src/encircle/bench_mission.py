@@ -54,6 +54,7 @@ def bench_mission_modes(scenario: str = "paper-encircle", duration_s: float | No
             total = time.perf_counter() - t0
         timing = dict(metrics["timing_s"])
         post = timing.pop("post_run")
+        beside = timing.pop("post_run_beside", {})  # drawn beside the figures: not in the sum
         sim_wall = sum(timing.values())
         sim_time = float(result.sim_time_s)
         out[mode] = {
@@ -63,6 +64,7 @@ def bench_mission_modes(scenario: str = "paper-encircle", duration_s: float | No
             "real_time_factor_without_log": sim_time / (sim_wall - timing.get("logging", 0.0)),
             "components_ms_per_sim_s": {k: 1e3 * timing.get(k, 0.0) / sim_time for k in COMPONENTS},
             "post_run_s": post,
+            "post_run_beside_s": beside,
             "post_run_share": sum(post.values()) / sim_wall,
             "total_wall_s": total,
         }

@@ -20,6 +20,7 @@ from encircle import signals
 from encircle.analysis.coordination_plots import plot_coordination
 from encircle.analysis.metrics import mission_metrics
 from encircle.analysis.plots import plot_errors, plot_xy
+from encircle.background import Background
 from encircle.config.feasibility import check_feasibility
 from encircle.config.loading import scenario_to_yaml
 from encircle.config.scenario import Scenario
@@ -107,6 +108,36 @@ def write_outputs(
             step(what)
 
     out.mkdir(parents=True, exist_ok=True)
+    outputs = result.scenario.outputs
+    animation = None
+    if result.encircling is not None and outputs.animation:
+        from encircle.analysis import encircling_plots as ep
+
+        # drawn in a child beside the tables and figures (it needs only the result)
+        animation = Background(
+            ep.save_animation,
+            result,
+            out / "mission.gif",
+            outputs.animation_frames,
+            out / "mission.mp4" if outputs.video else None,
+            leftovers=[out / "mission.gif.tmp", out / "mission.tmp.mp4"],
+        )
+    try:
+        return _write_files(result, metrics, out, run_id, say, post, animation)
+    finally:
+        if animation is not None:
+            animation.cancel()  # only if it is still running (an error, a signal)
+
+
+def _write_files(
+    result: SimulationResult,
+    metrics: dict,
+    out: FsPath,
+    run_id: str | None,
+    say: Callable[[str], None],
+    post: dict,
+    animation: Background | None,
+) -> list[FsPath]:
     written = []
     scenario_file = out / "scenario.yaml"
     header = f"# encircle run {run_id}\n" if run_id else ""
@@ -125,16 +156,12 @@ def write_outputs(
     if outputs.figures:
         say("figures")
         written += _figures(result, out)
-    if result.encircling is not None and outputs.animation:
-        from encircle.analysis import encircling_plots as ep
-
-        say("animation")
-        written += ep.save_animation(
-            result,
-            out / "mission.gif",
-            outputs.animation_frames,
-            out / "mission.mp4" if outputs.video else None,
-        )
+    if animation is not None:
+        say("animation")  # the wait for it, after the figures
+        paths, took = animation.result()
+        written += paths
+        if "timing_s" in metrics:  # what drawing it took, beside the rest (not in the sum)
+            metrics["timing_s"]["post_run_beside"] = {"animation": took}
     say("metrics")  # an interrupted run leaves no metrics
     metrics_file = out / "metrics.json"
     _atomic_write(metrics_file, json.dumps(metrics, indent=2, allow_nan=False) + "\n")

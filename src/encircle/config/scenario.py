@@ -435,6 +435,14 @@ class Scenario(Section):
                         f"vehicles[{i}].altitude_control: altitude_m {v.altitude_m:g} m must lie "
                         f"within [min_m, max_m] = [{a.min_m:g}, {a.max_m:g}] m"
                     )
+            if isinstance(v, QuadrotorSpec) and v.camera.gimbal.mode == "tilt":
+                pitch, tilt = v.camera.mount.pitch_deg, v.camera.gimbal.max_tilt_deg
+                if pitch - tilt < -90.0:
+                    raise ValueError(
+                        f"vehicles[{i}].camera.gimbal.max_tilt_deg: {tilt:g} deg below the "
+                        f"mount's {pitch:g} deg would look behind the drone; at most "
+                        f"{pitch + 90.0:g}"
+                    )
         from encircle.config.faults import resolve_faults
 
         self.faults = resolve_faults(self.faults, self)
