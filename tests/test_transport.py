@@ -295,6 +295,26 @@ def test_the_team_split_into_processes_runs_as_in_one(scenario, duration, faults
         assert z[0] < 28.0 or z[1] > 32.0
 
 
+def test_a_tilting_camera_split_into_processes_runs_as_in_one(monkeypatch):
+    """The drone's process decides the camera's tilt; the world takes each frame with the
+    tilt its plan report carried (here forced: 15 deg down from first sight, 45 from 40 s)."""
+    from encircle.config.loading import load_scenario
+    from encircle.planning.gimbal import GimbalGovernor
+
+    monkeypatch.setattr(
+        GimbalGovernor, "decide", lambda self, t, in_view, pts, pose: -15.0 if t < 40 else -45.0
+    )
+    sets = ["vehicles.0.camera.render.mode=geometry", "vehicles.0.camera.gimbal.mode=tilt"]
+    sc = load_scenario("encircle-dynamic-altitude", sets, duration_s=75.0)
+    reference, split, _, _ = _in_one_and_split(sc)
+    a, b = _flat(reference), _flat(split)
+    same = {k for k in a if k.startswith(_TIMINGS) or a[k] == b.get(k)}
+    assert {k: (a[k], b.get(k)) for k in set(a) - same} == {}
+    first = a["encircling.boundary_detected_at_s"]
+    assert a["encircling.camera_tilt_deg.min"] == -45.0
+    assert a["encircling.camera_tilt_deg.tilted_s"] == pytest.approx(75.0 - first, abs=1.5)
+
+
 def test_faults_timed_from_first_sight_act_alike_split(tmp_path):
     """A link cut and a GNSS outage timed from the drone's first sight: the link's end is in
     the vessel's process (which learns first sight from the world's readings), the outage in
