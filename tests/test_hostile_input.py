@@ -316,3 +316,19 @@ def test_a_scenario_file_with_warnings_still_validates(tmp_path):
     proc = cli("validate", str(path))
     assert proc.returncode == 0
     assert "warning: world.current 0.65 m/s is over 60 %" in proc.stderr
+
+
+@pytest.mark.parametrize("gamma", [1e308, -1e308])
+def test_a_huge_gamma_before_the_first_plan_is_refused_without_an_overflow(gamma):
+    """The search path evaluated there overflows: refused as not finite, and quietly (the
+    planner fuzz once printed numpy's overflow warning from ``Line.evaluate``)."""
+    import warnings
+
+    from encircle.geometry.paths import Line
+    from encircle.planning.planner import BoundaryPlanner
+
+    pts = np.column_stack((np.linspace(0.0, 50.0, 100), np.full(100, 3.0)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        res = BoundaryPlanner().update_from_points(pts, Line((0.0, 0.0), (10.0, 0.0)), gamma)
+    assert not res.updated and res.reason == "the re-planning point is not finite"

@@ -381,7 +381,8 @@ class BoundaryPlanner:
         cfg = self.config
         if self.spline is None:
             assert current_path is not None
-            p, d1 = current_path.derivatives(gamma_drone, 1)
+            with np.errstate(over="ignore", invalid="ignore"):  # a huge gamma: checked below
+                p, d1 = current_path.derivatives(gamma_drone, 1)
             p_s, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
             tangent = unit(heading)
             fixed = np.vstack((p_s - cfg.rho_m * tangent, p_s, p_s + cfg.rho_m * tangent))
