@@ -10,6 +10,9 @@ import json
 import subprocess
 import sys
 
+import numpy as np
+import pytest
+
 
 def test_a_small_evaluation_completes_its_laps_within_bounds(tmp_path):
     proc = subprocess.run(
@@ -43,3 +46,22 @@ def test_a_small_evaluation_completes_its_laps_within_bounds(tmp_path):
     assert summary["vessel_offset_error_p95_m"]["median"] < 1.3
     rows = list(csv.DictReader((tmp_path / "evaluation.csv").open()))
     assert [r["status"] for r in rows] == ["ok"] * 3
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_medians_bootstrap_interval_matches_the_distribution_free_one(seed):
+    """Over 120 missions, the median's 95 % interval from order statistics: the k-th and
+    (n - k + 1)-th smallest, k the binomial(120, 1/2) 2.5 % point (49). The percentile
+    bootstrap lands within two ranks of each end (measured: 0-2 over six samples)."""
+    from scipy.stats import binom
+
+    from encircle.evaluate import _stats
+
+    x = np.random.default_rng(seed).normal(0.0, 1.0, 120)
+    s = _stats(list(x))
+    xs, n = np.sort(x), len(x)
+    k = int(binom.ppf(0.025, n, 0.5))
+    low, high = (int(np.searchsorted(xs, v)) for v in s["median_ci95"])
+    assert abs(low - k) <= 2 and abs(high - (n - k + 1)) <= 2
+    lo90, hi90 = s["p90_ci95"]
+    assert lo90 < s["p90"] < hi90 and s["median_ci95"][1] < lo90

@@ -553,6 +553,10 @@ def _worst_figures(ev, rows, summary, evaluation, out: FsPath, n: int) -> None:
             log.warning("worst case %s: %s", folder.name, exc)
 
 
+def _ci(interval: list[float] | None) -> str:
+    return "" if not interval else f" [{_fmt(interval[0])}, {_fmt(interval[1])}]"
+
+
 def _evaluation_table(summary: dict) -> Table:
     table = Table(title=f"evaluation: {summary['missions']} missions")
     for col in ("measure", "median", "p90", "max"):
@@ -569,10 +573,16 @@ def _evaluation_table(summary: dict) -> Table:
         ("real_time_factor", "real-time factor"),
     ):
         s = summary[key]
-        table.add_row(Text(label), _fmt(s["median"]), _fmt(s["p90"]), _fmt(s["max"]))
+        table.add_row(
+            Text(label),
+            _fmt(s["median"]) + _ci(s.get("median_ci95")),
+            _fmt(s["p90"]) + _ci(s.get("p90_ci95")),
+            _fmt(s["max"]),
+        )
     table.caption = (
         f"{summary['failed_to_run']} failed to run; "
-        f"{summary['operating_area_excursions']} operating-area excursions"
+        f"{summary['operating_area_excursions']} operating-area excursions; [95 % bootstrap "
+        "intervals over missions]"
     )
     return table
 

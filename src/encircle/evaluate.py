@@ -170,15 +170,58 @@ def _names(rows: list[dict]) -> tuple[str, str]:
     return (sorted(drones) or ["iris"])[0], (sorted(vessels) or ["medusa"])[0]
 
 
-def _stats(values: list[float]) -> dict[str, float | None]:
+#: resamples of the bootstrap intervals (a fixed seed: the same rows give the same summary)
+BOOTSTRAP_RESAMPLES = 2000
+
+
+def _interval(x: np.ndarray, statistic: Callable[..., np.ndarray]) -> list[float] | None:
+    """The 95 % percentile-bootstrap interval of ``statistic`` over missions (how far the
+    figure could move with another draw of as many missions); None with fewer than 5."""
+    if x.size < 5 or np.ptp(x) == 0.0:
+        return None if x.size < 5 else [float(x[0]), float(x[0])]
+    from scipy.stats import bootstrap
+
+    res = bootstrap(
+        (x,),
+        statistic,
+        n_resamples=BOOTSTRAP_RESAMPLES,
+        confidence_level=0.95,
+        method="percentile",
+        rng=np.random.default_rng(0),
+    )
+    ci = res.confidence_interval
+    return [float(ci.low), float(ci.high)]
+
+
+def _median(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.median(x, axis=axis)
+
+
+def _p90(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.percentile(x, 90, axis=axis)
+
+
+def _stats(values: list[float]) -> dict[str, float | list[float] | None]:
+    """Median, 90th percentile and largest over missions, with the median's and the 90th
+    percentile's 95 % bootstrap intervals (the 90th percentile of 120 missions moves by
+    several metres with another draw: compare two evaluations by their intervals)."""
     x = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
     if x.size == 0:
-        return {"median": None, "p90": None, "max": None, "n": 0}
+        return {
+            "median": None,
+            "p90": None,
+            "max": None,
+            "n": 0,
+            "median_ci95": None,
+            "p90_ci95": None,
+        }
     return {
         "median": float(np.median(x)),
         "p90": float(np.percentile(x, 90)),
         "max": float(np.max(x)),
         "n": int(x.size),
+        "median_ci95": _interval(x, _median),
+        "p90_ci95": _interval(x, _p90),
     }
 
 
