@@ -65,3 +65,78 @@ def test_the_medians_bootstrap_interval_matches_the_distribution_free_one(seed):
     assert abs(low - k) <= 2 and abs(high - (n - k + 1)) <= 2
     lo90, hi90 = s["p90_ci95"]
     assert lo90 < s["p90"] < hi90 and s["median_ci95"][1] < lo90
+
+
+def _rows(values_drone, values_lost, outlines=None):
+    outlines = outlines or [f"{i:03d}-blob" for i in range(len(values_drone))]
+    return [
+        {
+            "status": "ok",
+            "param.outline": o,
+            "seed": 0.0,
+            "vehicles.iris.kind": "quadrotor",
+            "vehicles.medusa.kind": "asv",
+            "vehicles.iris.boundary_distance_m.p95": d,
+            "encircling.lost_boundary_s": lost,
+        }
+        for o, d, lost in zip(outlines, values_drone, values_lost, strict=True)
+    ]
+
+
+def test_a_shift_on_every_mission_is_the_change_with_no_spread():
+    """B = A + 0.5 m on every mission: the median change and the p90's change are 0.5 m, and
+    every paired resample says so (the interval is the point). A mission only B ran is not
+    paired."""
+    from encircle.evaluate import compare_evaluations
+
+    x = np.random.default_rng(1).gamma(2.0, 1.0, 40)
+    a = _rows(x, np.zeros(40))
+    b = _rows(x + 0.5, np.zeros(40)) + _rows([9.0], [0.0], ["999-extra"])
+    e = compare_evaluations(a, b)
+    assert (e["missions"], e["only_a"], e["only_b"]) == (40, 0, 1)
+    d = e["drone_boundary_distance_p95_m"]
+    assert d["median_change"] == pytest.approx(0.5) and d["p90_change"] == pytest.approx(0.5)
+    assert d["median_change_ci95"] == pytest.approx([0.5, 0.5])
+    assert d["p90_change_ci95"] == pytest.approx([0.5, 0.5], abs=1e-12)
+    assert e["lost_boundary_s"]["median_change_ci95"] == [0.0, 0.0]
+
+
+def test_pairing_is_tighter_than_two_evaluations_intervals():
+    """Missions of very different difficulty, B better by about 10 % each: the paired interval
+    of the median change excludes 0 (measured [-0.23, -0.13] m), while the two evaluations'
+    own median intervals overlap ([1.25, 2.29] and [1.14, 2.11] m)."""
+    from encircle.evaluate import _stats, compare_evaluations
+
+    rng = np.random.default_rng(2)
+    x = rng.lognormal(0.5, 1.0, 60)
+    y = x * rng.normal(0.9, 0.02, 60)
+    e = compare_evaluations(_rows(x, np.zeros(60)), _rows(y, np.zeros(60)))
+    lo, hi = e["drone_boundary_distance_p95_m"]["median_change_ci95"]
+    assert lo < hi < 0.0
+    a_ci, b_ci = _stats(list(x))["median_ci95"], _stats(list(y))["median_ci95"]
+    assert b_ci[1] > a_ci[0]  # overlapping
+
+
+def test_compare_tabulates_two_evaluations_and_refuses_a_mix(tmp_path):
+    import csv as csv_module
+
+    from typer.testing import CliRunner
+
+    from encircle.cli import app
+
+    x = np.linspace(1.0, 5.0, 10)
+    for name, values in (("a", x), ("b", x + 1.0)):
+        (tmp_path / name).mkdir()
+        rows = _rows(values, np.zeros(10))
+        with (tmp_path / name / "evaluation.csv").open("w", newline="") as fh:
+            w = csv_module.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+    runner = CliRunner()
+    res = runner.invoke(app, ["compare", str(tmp_path / "a"), str(tmp_path / "b")])
+    assert res.exit_code == 0, res.output
+    assert "10 missions in common" in res.output
+    assert res.output.count("[1.00,") == 2  # the drone's median and p90 change, both 1 m
+    (tmp_path / "run").mkdir()
+    res = runner.invoke(app, ["compare", str(tmp_path / "a"), str(tmp_path / "run")])
+    assert res.exit_code == 2 and "two evaluation folders" in res.output

@@ -349,11 +349,22 @@ def compare(
     ] = None,
 ) -> None:
     """Tabulate the metrics of several runs side by side: the headline first, differences in
-    yellow."""
+    yellow. Two evaluation folders (``encircle evaluate``): B against A on the missions both
+    ran, each change with its 95 % paired bootstrap interval."""
     import csv
 
     from encircle.analysis.report import ReportError
     from encircle.analysis.report import compare as compare_runs
+
+    evaluations = [(f / "evaluation.csv").is_file() for f in folders]
+    if any(evaluations):
+        if len(folders) != 2 or not all(evaluations):
+            _fail(
+                "compare: two evaluation folders (each with evaluation.csv), or run folders; "
+                f"got {', '.join(str(f) for f in folders)}"
+            )
+        _compare_evaluations(*folders)
+        return
 
     if csv_file is not None and (csv_file.is_dir() or not csv_file.parent.is_dir()):
         _fail(f"--csv {csv_file}: expected a file in an existing folder")
@@ -551,6 +562,37 @@ def _worst_figures(ev, rows, summary, evaluation, out: FsPath, n: int) -> None:
             run_scenario(sc, folder)
         except EncircleError as exc:
             log.warning("worst case %s: %s", folder.name, exc)
+
+
+def _compare_evaluations(a: FsPath, b: FsPath) -> None:
+    from encircle.errors import SweepError
+    from encircle.evaluate import PAIRED, compare_evaluations, read_evaluation
+
+    try:
+        cmp = compare_evaluations(read_evaluation(a), read_evaluation(b))
+    except (SweepError, OSError) as exc:
+        _fail(str(exc))
+    if cmp["missions"] < 5:
+        _fail(f"{a} and {b}: {cmp['missions']} missions in common, at least 5 needed")
+    table = Table(title=f"{b.name} against {a.name}: {cmp['missions']} missions in common")
+    for col in ("measure", "median A / B", "median change", "p90 A / B", "p90 change"):
+        table.add_column(col, justify="left" if col == "measure" else "right")
+    for key, label, _ in PAIRED:
+        e = cmp[key]
+        if "median_change" not in e:
+            continue
+        table.add_row(
+            Text(label),
+            f"{_fmt(e['median_a'])} / {_fmt(e['median_b'])}",
+            _fmt(e["median_change"]) + _ci(e["median_change_ci95"]),
+            f"{_fmt(e['p90_a'])} / {_fmt(e['p90_b'])}",
+            _fmt(e["p90_change"]) + _ci(e["p90_change_ci95"]),
+        )
+    table.caption = (
+        "median change: the median over missions of B - A; p90 change: p90(B) - p90(A); "
+        f"[95 % paired bootstrap intervals]; only in A {cmp['only_a']}, only in B {cmp['only_b']}"
+    )
+    out_console.print(table)
 
 
 def _ci(interval: list[float] | None) -> str:

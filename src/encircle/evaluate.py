@@ -312,3 +312,101 @@ def plot_distributions(rows: list[dict], summary: dict, path: Path) -> Path:
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
+
+
+#: what ``compare_evaluations`` compares: (summary key, label, the column's name pattern)
+PAIRED = (
+    ("drone_boundary_distance_p95_m", "drone boundary distance p95 [m]", DRONE_P95),
+    ("vessel_offset_error_p95_m", "vessel offset error p95 [m]", VESSEL_P95),
+    ("time_to_first_sight_s", "time to first sight [s]", "encircling.boundary_detected_at_s"),
+    ("lost_boundary_s", "time without the boundary [s]", "encircling.lost_boundary_s"),
+    (
+        "boundary_out_of_view_s",
+        "time with the boundary out of view [s]",
+        "encircling.boundary_out_of_view_s",
+    ),
+    ("refused_plans", "refused plans", "planner.refused"),
+)
+
+
+def read_evaluation(folder: Path) -> list[dict]:
+    """The rows of an evaluation folder's ``evaluation.csv``, numbers as floats."""
+    import csv
+
+    table = Path(folder) / "evaluation.csv"
+    if not table.is_file():
+        raise SweepError(f"{folder}: no evaluation.csv (not an evaluation folder)")
+    rows = []
+    with table.open(newline="") as fh:
+        for raw in csv.DictReader(fh):
+            row: dict = {}
+            for k, v in raw.items():
+                try:
+                    row[k] = float(v)
+                except (TypeError, ValueError):
+                    row[k] = None if v in ("", None) else v
+            rows.append(row)
+    return rows
+
+
+def _mission(row: dict) -> tuple:
+    return (row.get("param.outline"), row.get("seed"))
+
+
+def _p90_difference(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.percentile(b, 90, axis=axis) - np.percentile(a, 90, axis=axis)
+
+
+def _median_difference(a: np.ndarray, b: np.ndarray, axis: int = -1) -> np.ndarray:
+    return np.median(b - a, axis=axis)
+
+
+def compare_evaluations(a_rows: list[dict], b_rows: list[dict]) -> dict:
+    """Evaluation B against A on the missions both ran (the same outline and seed; the same
+    drawn conditions when both came from the same corpus and seeds): for each figure of
+    merit, the median over missions of B - A and the change of the 90th percentile, each with
+    its 95 % paired bootstrap interval (missions resampled together: far tighter than two
+    evaluations' own intervals, as a mission's difficulty cancels)."""
+    from scipy.stats import bootstrap
+
+    a_by = {_mission(r): r for r in a_rows if r.get("status") == "ok"}
+    b_by = {_mission(r): r for r in b_rows if r.get("status") == "ok"}
+    both = [m for m in a_by if m in b_by]
+    out: dict = {"missions": len(both), "only_a": len(a_by) - len(both)}
+    out["only_b"] = len(b_by) - len(both)
+    drone, vessel = _names(a_rows + b_rows)
+    for key, label, column in PAIRED:
+        col = column.format(drone=drone, vessel=vessel)
+        pairs = [(a_by[m].get(col), b_by[m].get(col)) for m in both]
+        pairs = [(x, y) for x, y in pairs if _finite(x) and _finite(y)]
+        a = np.array([x for x, _ in pairs], dtype=float)
+        b = np.array([y for _, y in pairs], dtype=float)
+        entry: dict = {"label": label, "n": len(pairs)}
+        if len(pairs) >= 5:
+            entry["median_a"], entry["median_b"] = float(np.median(a)), float(np.median(b))
+            entry["p90_a"], entry["p90_b"] = (float(np.percentile(v, 90)) for v in (a, b))
+            for name, statistic in (
+                ("median_change", _median_difference),
+                ("p90_change", _p90_difference),
+            ):
+                value = float(statistic(a, b))
+                if np.array_equal(a, b) or np.ptp(b - a) == 0.0:
+                    ci = [value, value]
+                else:
+                    res = bootstrap(
+                        (a, b),
+                        statistic,
+                        paired=True,
+                        n_resamples=BOOTSTRAP_RESAMPLES,
+                        method="percentile",
+                        rng=np.random.default_rng(0),
+                    )
+                    ci = [float(res.confidence_interval.low), float(res.confidence_interval.high)]
+                entry[name] = value
+                entry[f"{name}_ci95"] = ci
+        out[key] = entry
+    return out
+
+
+def _finite(v) -> bool:
+    return isinstance(v, int | float) and math.isfinite(v)
