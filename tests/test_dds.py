@@ -15,6 +15,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 pytest.importorskip("cyclonedds")
@@ -220,7 +221,23 @@ def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
     lost = m["distributed"]["lost_vehicles"]
     assert list(lost) == ["medusa2"] and 0 < lost["medusa2"] < 30
     v = m["vehicles"]
-    assert v["medusa2"]["final_gamma"] < v["medusa1"]["final_gamma"] - 0.1  # it stopped
+
+    # its thrusters off from the loss on, wherever the kill landed in the run (under load the
+    # 1 s of wall time before it is more of the 30 s simulated: medusa2, which starts ahead,
+    # once ended ahead of medusa1): it coasts to a stop while medusa1 goes on (measured, lost
+    # at 5.1 s: 3.3 m against 15.7 m, speed 0.42 -> 0.017 m/s)
+    def after_loss(name: str) -> np.ndarray:
+        track = np.genfromtxt(tmp_path / "k" / f"timeseries_{name}.csv", delimiter=",", names=True)
+        return track[track["t"] >= lost["medusa2"]]
+
+    def travelled(a: np.ndarray) -> float:
+        return float(np.sum(np.hypot(np.diff(a["x"]), np.diff(a["y"]))))
+
+    stopped, going = after_loss("medusa2"), after_loss("medusa1")
+    assert len(stopped) > 10 and stopped["speed"][-1] < 0.5 * stopped["speed"][0]
+    assert travelled(stopped) < 0.4 * travelled(going)
+    assert np.ptp(stopped["gamma"][stopped["t"] > lost["medusa2"] + 1.0]) == 0.0  # held
+    assert v["medusa2"]["final_gamma"] < whole["vehicles.medusa2.final_gamma"] - 0.02
     assert v["iris"]["final_gamma"] >= whole["vehicles.iris.final_gamma"] - 0.01
     p95 = v["medusa1"]["path_following_error_m"]["p95"]
     assert abs(p95 - whole["vehicles.medusa1.path_following_error_m.p95"]) < 0.1

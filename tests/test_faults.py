@@ -66,10 +66,13 @@ def test_the_team_carries_on_when_a_vessel_drops_out():
     res, _ = _metrics("paper-lawnmower-quad-2asv", 120.0, faults=["dropout"])
     sep = res.coordination.separation_m
     assert abs(sep["iris-medusa1"][-1]) < 1.0  # the others stay coordinated
-    left = res.series["medusa2"]
-    assert left["pf_error"][-1] > 10.0  # the one that dropped out stopped and was left behind
+    left, s = res.series["medusa2"], res.series["medusa1"]
+    # the one that dropped out (at 12 s) stopped and was left behind: its virtual target holds
+    # where it was (measured: gamma 0.085 from 20 s on, medusa1 0.98), it stays by it
+    after = left["t"] > 20.0
+    assert np.ptp(left["gamma"][after]) == 0.0
+    assert left["gamma"][-1] < s["gamma"][-1] - 0.8 and left["pf_error"][-1] < 0.5
     assert left["speed"][-1] < 0.3
-    s = res.series["medusa1"]
     assert np.max(s["pf_error"][s["t"] > 60.0]) < 1.0
 
 

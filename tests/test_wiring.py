@@ -112,6 +112,7 @@ SPECIAL: dict[tuple, list] = {
     ("planner", "curvature_limit"): ["constrain"],
     ("mission", "team", "deploy"): ["stations"],
     ("vehicles", 0, "altitude_control", "mode"): ["dynamic"],
+    ("vehicles", 0, "camera", "gimbal", "mode"): ["tilt"],
     ("world", "obstacles"): [[{"name": "quay", "points": [[250, 250], [400, 250], [400, 260]]}]],
     # wider than the formation's 4 m, so that it binds
     ("vehicles", 1, "limits", "turning_radius_m"): [9.0],
@@ -203,6 +204,7 @@ SECTIONS = {
     ("vehicles", 0, "camera", "render"): lambda sim: sim.mission.camera_sensor.renderer.config,
     ("vehicles", 0, "detector"): lambda sim: sim.mission.follower.detector,
     ("vehicles", 0, "altitude_control"): lambda sim: sim.mission.follower.altitude.config,
+    ("vehicles", 0, "camera", "gimbal"): lambda sim: sim.mission.follower.gimbal.config,
     ("vehicles", 1, "gains", "kp"): lambda sim: _asv(sim).law.gains.kp,
     ("vehicles", 1, "gains"): lambda sim: _asv(sim).law.gains,
     ("vehicles", 1, "observer"): lambda sim: _asv(sim).observer.gains,

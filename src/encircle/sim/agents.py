@@ -310,7 +310,12 @@ class VehicleAgent:
         return float(values[:, 0].mean()), float(values[:, 1].mean())
 
     def gamma_at(self, t: float) -> float:
-        """The virtual target's gamma at time ``t`` (the law holds it for its next step)."""
+        """The virtual target's gamma at time ``t`` (the law holds it for its next step);
+        beyond that step, the law's gamma: a vehicle whose law no longer steps (dropped out,
+        or its process lost) holds its virtual target, it does not run on at its last rate
+        (a killed vessel's gamma once ran on for 24 s, past the live one's)."""
+        if t > self._gamma_time + 0.5 * self.dt_ctrl:  # the step it was held for is past
+            return self.law.gamma
         return self.law.gamma - self.law.gamma_dot * (self._gamma_time - t)
 
     def coordinate(self, ctx: TickContext) -> None:
