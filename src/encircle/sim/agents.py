@@ -130,6 +130,7 @@ class VehicleAgent:
         self.broadcast_times: list[float] = []
         self.dropped_messages = 0
         self._gamma_time = 0.0
+        self.dt_ctrl = math.inf  # the law's period [s] (each kind sets its own)
         self.v_coord = 0.0
         self.v_coord_dot = 0.0
         self.command = (0.0, 0.0)
