@@ -445,6 +445,7 @@ class EncirclingMission:
             path,
             self.path_version,
             self.last_frame,
+            # a vessel's own process has no drone (attach: the drone plans elsewhere)
             self.drone.gimbal_tilt_deg if hasattr(self, "drone") else 0.0,
         )
 
