@@ -174,23 +174,33 @@ def _names(rows: list[dict]) -> tuple[str, str]:
 BOOTSTRAP_RESAMPLES = 2000
 
 
-def _interval(x: np.ndarray, statistic: Callable[..., np.ndarray]) -> list[float] | None:
+def _bootstrap(samples: tuple[np.ndarray, ...], statistic: Callable[..., np.ndarray]) -> list:
     """The 95 % percentile-bootstrap interval of ``statistic`` over missions (how far the
-    figure could move with another draw of as many missions); None with fewer than 5."""
-    if x.size < 5 or np.ptp(x) == 0.0:
-        return None if x.size < 5 else [float(x[0]), float(x[0])]
+    figure could move with another draw of as many missions); two samples are paired (their
+    missions resampled together). A statistic that no resample can move is its own interval
+    (scipy refuses degenerate data)."""
+    value = float(statistic(*samples))
+    if all(np.ptp(s) == 0.0 for s in samples) or (
+        len(samples) == 2 and np.ptp(samples[1] - samples[0]) == 0.0
+    ):
+        return [value, value]
     from scipy.stats import bootstrap
 
     res = bootstrap(
-        (x,),
+        samples,
         statistic,
+        paired=len(samples) > 1,
         n_resamples=BOOTSTRAP_RESAMPLES,
         confidence_level=0.95,
         method="percentile",
         rng=np.random.default_rng(0),
     )
-    ci = res.confidence_interval
-    return [float(ci.low), float(ci.high)]
+    return [float(res.confidence_interval.low), float(res.confidence_interval.high)]
+
+
+def _interval(x: np.ndarray, statistic: Callable[..., np.ndarray]) -> list[float] | None:
+    """The bootstrap interval of one evaluation's ``statistic``; None with fewer than 5."""
+    return None if x.size < 5 else _bootstrap((x,), statistic)
 
 
 def _median(x: np.ndarray, axis: int = -1) -> np.ndarray:
@@ -205,7 +215,7 @@ def _stats(values: list[float]) -> dict[str, float | list[float] | None]:
     """Median, 90th percentile and largest over missions, with the median's and the 90th
     percentile's 95 % bootstrap intervals (the 90th percentile of 120 missions moves by
     several metres with another draw: compare two evaluations by their intervals)."""
-    x = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    x = np.array([v for v in values if _finite(v)], dtype=float)
     if x.size == 0:
         return {
             "median": None,
@@ -367,8 +377,6 @@ def compare_evaluations(a_rows: list[dict], b_rows: list[dict]) -> dict:
     merit, the median over missions of B - A and the change of the 90th percentile, each with
     its 95 % paired bootstrap interval (missions resampled together: far tighter than two
     evaluations' own intervals, as a mission's difficulty cancels)."""
-    from scipy.stats import bootstrap
-
     a_by = {_mission(r): r for r in a_rows if r.get("status") == "ok"}
     b_by = {_mission(r): r for r in b_rows if r.get("status") == "ok"}
     both = [m for m in a_by if m in b_by]
@@ -389,21 +397,8 @@ def compare_evaluations(a_rows: list[dict], b_rows: list[dict]) -> dict:
                 ("median_change", _median_difference),
                 ("p90_change", _p90_difference),
             ):
-                value = float(statistic(a, b))
-                if np.array_equal(a, b) or np.ptp(b - a) == 0.0:
-                    ci = [value, value]
-                else:
-                    res = bootstrap(
-                        (a, b),
-                        statistic,
-                        paired=True,
-                        n_resamples=BOOTSTRAP_RESAMPLES,
-                        method="percentile",
-                        rng=np.random.default_rng(0),
-                    )
-                    ci = [float(res.confidence_interval.low), float(res.confidence_interval.high)]
-                entry[name] = value
-                entry[f"{name}_ci95"] = ci
+                entry[name] = float(statistic(a, b))
+                entry[f"{name}_ci95"] = _bootstrap((a, b), statistic)
         out[key] = entry
     return out
 

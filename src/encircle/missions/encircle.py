@@ -229,13 +229,17 @@ class EncirclingMission:
         while self._in_flight and self._in_flight[0][0] <= k:
             self._handle_frame(ctx, *self._in_flight.popleft()[1:])
 
+    def _true_pose(self) -> CameraPose:
+        """The camera's true pose: the drone's, with the gimbal's tilt (which it holds exactly:
+        its own loop)."""
+        s = self.drone.state
+        return CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw, self.drone.gimbal_tilt_deg)
+
     def _take_frame(self, ctx: TickContext) -> None:
         """The camera exposes a frame from the drone's true pose; it reaches the planner
         ``latency_ticks`` later (at once without latency)."""
         t = ctx.t
-        s = self.drone.state
-        tilt = self.drone.gimbal_tilt_deg  # the gimbal holds its tilt exactly (its own loop)
-        true_pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw, tilt)
+        true_pose = self._true_pose()
         sensor = self.camera_sensor
         t0 = time.perf_counter()
         if sensor.geometric:
@@ -375,10 +379,9 @@ class EncirclingMission:
             )
         if rec.frame is None and since >= 20.0:
             if image is None:  # geometry mode: one rendered frame for the figure
-                s = self.drone.state
-                tilt = self.drone.gimbal_tilt_deg
-                pose = CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw, tilt)
-                image = self.camera_sensor.renderer.render_polygons(pose, self.boundaries)
+                image = self.camera_sensor.renderer.render_polygons(
+                    self._true_pose(), self.boundaries
+                )
             rec.frame = {"t": t, "image": image, "pixels": outcome.detection.pixels.copy()}
 
     # -- records ---------------------------------------------------------------------------

@@ -38,6 +38,7 @@ from typing import Literal
 import numpy as np
 from pydantic import Field
 
+from encircle.planning.pointcloud import finite_points
 from encircle.schema import Settings
 
 #: the quintic smoothstep's peak slope over its mean (15/8): its steepest point climbs 1.875
@@ -194,8 +195,7 @@ class AltitudeGovernor:
         planner placed them, the camera's position by the navigation ``(x, y, z)``, and whether
         the follower has lost the boundary."""
         cfg = self.config
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        pts = pts[np.isfinite(pts).all(axis=1)]
+        pts = finite_points(points)
         extent = ground_extent(pts)
         if lost or len(pts) < 2 or extent < cfg.min_visible_m:
             self._in_view_since = None

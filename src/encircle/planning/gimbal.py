@@ -36,6 +36,7 @@ from pydantic import Field
 
 from encircle.perception.camera import Camera, CameraPose
 from encircle.planning.altitude import ground_extent
+from encircle.planning.pointcloud import finite_points
 from encircle.schema import Settings
 
 
@@ -90,8 +91,7 @@ class GimbalGovernor:
             self._in_view_since = None
             self.tilt_deg = max(self.tilt_deg - cfg.step_deg, -cfg.max_tilt_deg)
             return self.tilt_deg
-        pts = np.asarray(points, dtype=float).reshape(-1, 2)
-        pts = pts[np.isfinite(pts).all(axis=1)]
+        pts = finite_points(points)
         if len(pts) < 2:
             return self.tilt_deg
         up = min(self.tilt_deg + cfg.step_deg, 0.0)

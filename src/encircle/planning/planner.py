@@ -31,7 +31,7 @@ from encircle.planning.fitting import (
     number_of_control_points,
 )
 from encircle.planning.growing import GrowingSpline
-from encircle.planning.pointcloud import bounded_join, order_points, remove_behind
+from encircle.planning.pointcloud import bounded_join, finite_points, order_points, remove_behind
 from encircle.schema import Settings
 
 
@@ -323,7 +323,7 @@ class BoundaryPlanner:
         cfg = self.config
         if t is not None and self._last_t is not None and t - self._last_t < 1.0 / cfg.rate_hz:
             return PlanResult(None, "rate: too soon since the last re-plan")
-        pts = _finite_points(points)
+        pts = finite_points(points)
         try:
             if not math.isfinite(gamma_drone):
                 raise _Refused("gamma of the drone is not finite")
@@ -539,8 +539,3 @@ class _Refused(Exception):
         super().__init__(reason)
         self.reason = reason
         self.ordered = np.zeros((0, 2)) if ordered is None else ordered
-
-
-def _finite_points(points) -> np.ndarray:
-    pts = np.asarray(points, dtype=float).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
-    return pts[np.isfinite(pts).all(axis=1)]

@@ -160,3 +160,9 @@ def bounded_join(
     if len(ok) == 0 or chord_n[ok[0]] > reach:
         return pts
     return np.vstack((p_s, chain[int(ok[0]) :]))
+
+
+def finite_points(points) -> np.ndarray:
+    """``points`` as ``(N, 2)`` floats without the rows holding NaN or an infinity."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
+    return pts[np.isfinite(pts).all(axis=1)]
