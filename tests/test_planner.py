@@ -10,7 +10,7 @@ from encircle.geometry.paths import Line
 from encircle.perception.camera import Camera, CameraPose
 from encircle.perception.detection import Detection, MaskDetector, RedThresholdCanny
 from encircle.perception.rendering import render_polygons
-from encircle.planning.planner import BoundaryPlanner, PlannerConfig
+from encircle.planning.planner import BoundaryPlanner, PlannerConfig, refusal_kind
 from encircle.world.shapes import irregular_spill
 
 SPILL = irregular_spill(60.0, 45.0)
@@ -129,3 +129,45 @@ def test_mask_detector_and_config_validation():
         PlannerConfig(rho_m=-1)
     with pytest.raises(ValueError, match="BGR"):
         RedThresholdCanny().detect(mask)
+
+
+def test_each_stage_refuses_with_its_own_kind():
+    """Synthetic clouds that each stage must refuse, east-bound from (0, 0); the kinds are the
+    metrics' refusal columns."""
+    current = Line((0, 0), (10, 0))
+    x = np.linspace(1.0, 30.0, 60)
+    along = lambda y: np.column_stack((x, np.full_like(x, y)))  # noqa: E731
+    cases = {
+        "no_edge": (along(2.0)[:5], None),
+        "behind": (np.column_stack((-x, np.full_like(x, 2.0))), None),
+        # the spill lies north of an east-bound edge: on the left, the planner wants it right
+        "wrong_side": (along(2.0), (10.0, 40.0)),
+        "too_far_to_start": (along(30.0), (10.0, 60.0)),
+    }
+    for kind, (points, inside) in cases.items():
+        res = BoundaryPlanner(spill_side="right").update_from_points(
+            points, current, 0.0, inside_point=inside
+        )
+        assert not res.updated and refusal_kind(res.reason) == kind, (kind, res.reason)
+    # the same edge with the spill south of it (on the right) is accepted
+    ok = BoundaryPlanner(spill_side="right").update_from_points(
+        along(2.0), current, 0.0, inside_point=(10.0, -40.0)
+    )
+    assert ok.updated, ok.reason
+    assert refusal_kind("kink: curvature 1.20 1/m > 1") == "kink"
+    assert refusal_kind("boundary 3.2 m from the last plan: not the same region") == "off_path"
+    assert refusal_kind("something new") == "other"
+
+
+def test_refusals_count_frames_after_first_sight_only():
+    from encircle.analysis.metrics import refused_by_kind
+
+    replans = [
+        {"updated": True, "kind": "approach", "refused": ""},  # before first sight
+        {"updated": True, "kind": "boundary", "refused": ""},
+        {"updated": False, "refused": "ordered chain too short (0 points)"},
+        {"updated": True, "kind": "search", "refused": "too few boundary points (0)"},
+    ]
+    kinds = refused_by_kind(replans)
+    assert kinds["wrong_side"] == 1 and kinds["no_edge"] == 1
+    assert sum(kinds.values()) == 2

@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from encircle.planning.planner import REFUSAL_KINDS, refusal_kind
 from encircle.records import SimulationResult
 
 
@@ -120,6 +121,15 @@ def coordination_metrics(result: SimulationResult, pf_threshold: float) -> dict:
     }
 
 
+def refused_by_kind(replans: list[dict]) -> dict[str, int]:
+    """How many plans each stage refused (every kind present, so the columns are stable)."""
+    kinds = dict.fromkeys([k for _, k in REFUSAL_KINDS] + ["other"], 0)
+    for r in replans:
+        if r.get("refused"):
+            kinds[refusal_kind(str(r["refused"]))] += 1
+    return kinds
+
+
 def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tuple[dict, dict, dict]:
     """``(encircling, planner, per-vehicle boundary figures)`` of an encircling run.
 
@@ -193,7 +203,10 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         encircling["dispersant"] = {k: v for k, v in rec.dispersant.items() if k not in keep}
     planner = {
         "replans": len(done),
-        "refused": len(rec.replans) - len(done),
+        # frames after first sight whose own plan was refused (an approach or a search plan
+        # flown instead counts too; approach plans before first sight do not)
+        "refused": sum(1 for r in rec.replans if r.get("refused")),
+        "refused_by_kind": refused_by_kind(rec.replans),
         "latency_ms": stat("latency_ms"),
         "detection_ms": stat("detection_ms"),
         "render_ms": stat("render_ms"),

@@ -197,6 +197,7 @@ def encode_plan(tick: int, seq: int, t: float, outcome: PlanOutcome, follower: A
         "altitude_target": math.nan
         if outcome.altitude_target is None
         else float(outcome.altitude_target),
+        "boundary_refused": str(outcome.boundary_refused),
         "gimbal_tilt_deg": math.nan
         if outcome.gimbal_tilt_deg is None
         else float(outcome.gimbal_tilt_deg),
@@ -259,6 +260,7 @@ def decode_plan(data: bytes) -> Plan:
     outcome = PlanOutcome(
         detection, result, bool(msg.first), *timings, str(msg.kind), altitude, tilt
     )
+    outcome.boundary_refused = str(msg.boundary_refused)
     lost = np.asarray(msg.lost_episodes, dtype=float)
     if lost.size % 2 or not np.all(np.isfinite(lost)):
         raise MessageError(f"{PLAN}: lost_episodes must be finite (start, end) pairs")

@@ -67,6 +67,9 @@ class PlanOutcome:
     altitude_target: float | None = None
     #: the camera's tilt decided on for this frame [deg] (its gimbal; None: not asked)
     gimbal_tilt_deg: float | None = None
+    #: why the plan from the frame itself was refused ("" when it was accepted): an approach
+    #: or a search plan accepted in its place still counts as a refusal of the frame
+    boundary_refused: str = ""
 
 
 MAX_DRIFT_MPS = 2.0  # faster than any slick drifts (about 4 knots) [m/s]
@@ -170,6 +173,7 @@ class BoundaryFollower:
                 result, kind = refused, "boundary"
         t3 = time.perf_counter()
         outcome = PlanOutcome(detection, result, first, detection_ms, 1e3 * (t3 - t2), kind)
+        outcome.boundary_refused = "" if seen.updated else seen.reason
         if result.updated:
             self._follow_and_share(result, gamma_d, first, t, network)
         if self.altitude.active and self.first_sight_t is not None:

@@ -340,7 +340,7 @@ class EncirclingMission:
             rec.out_of_view_s += 1.0 / self.scenario.planner.rate_hz
         if not result.updated:
             if encircling:
-                rec.replans.append({"t": t, "updated": False, "reason": result.reason})
+                rec.replans.append({"t": t, "updated": False, "refused": result.reason})
             log.debug("t=%.1f s: plan refused: %s", t, result.reason)
             return
         spline = self.follower.planner.spline
@@ -360,6 +360,8 @@ class EncirclingMission:
                 "points": len(result.points),
                 "control_points": len(spline.control_points),
                 "gamma_offset": spline.gamma_offset,
+                # after first sight, an approach or search flown instead of the frame's plan
+                "refused": outcome.boundary_refused if encircling else "",
             }
         )
         since = t - (t if rec.detected_at_s is None else rec.detected_at_s)

@@ -35,6 +35,27 @@ from encircle.planning.pointcloud import bounded_join, finite_points, order_poin
 from encircle.schema import Settings
 
 
+#: the kind of each refusal, by how its reason begins (for the metrics: which stage refuses)
+REFUSAL_KINDS = (
+    ("too few boundary points", "no_edge"),  # the frame shows (almost) no edge
+    ("too few points ahead", "behind"),  # the edge seen lies behind the re-planning point
+    ("ordered chain too short", "wrong_side"),  # no arm with the spill on the chosen side
+    ("boundary seen", "too_far_to_start"),  # (re)acquiring: the edge is not close enough
+    ("region of", "small_region"),  # (re)acquiring: a patch too small to be the spill
+    ("boundary", "off_path"),  # "boundary X m from the path" / "from the last plan"
+    ("kink", "kink"),
+    ("rate", "rate"),
+)
+
+
+def refusal_kind(reason: str) -> str:
+    """``reason`` of a refused plan as one of :data:`REFUSAL_KINDS`'s kinds, or ``other``."""
+    for prefix, kind in REFUSAL_KINDS:
+        if reason.startswith(prefix):
+            return kind
+    return "other"
+
+
 class PlannerConfig(Settings):
     """The online planner's settings (sec. 6; Table A1), the scenario's ``planner`` section."""
 

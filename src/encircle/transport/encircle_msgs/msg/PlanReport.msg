@@ -27,4 +27,5 @@ float64[] lost_episodes  # [s] (start, end) pairs of the closed lost-boundary ep
 uint32 continuations     # search plans flown so far while the boundary was lost
 float64[2] area_offset   # [m] how far the operating area has drifted (the drone drifts it)
 float64 altitude_target  # [m] the altitude the drone decided on with this frame (dynamic altitude; NaN: none)
+string boundary_refused  # why the plan from the frame itself was refused ("" when accepted; an approach or search may replace it)
 float64 gimbal_tilt_deg  # [deg] the camera tilt the drone decided on with this frame (its gimbal; NaN: none)
