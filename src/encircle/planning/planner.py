@@ -34,7 +34,6 @@ from encircle.planning.growing import GrowingSpline
 from encircle.planning.pointcloud import bounded_join, finite_points, order_points, remove_behind
 from encircle.schema import Settings
 
-
 #: the kind of each refusal, by how its reason begins (for the metrics: which stage refuses)
 REFUSAL_KINDS = (
     ("too few boundary points", "no_edge"),  # the frame shows (almost) no edge
