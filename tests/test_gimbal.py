@@ -130,7 +130,7 @@ def _nadir_mission(duration_s: float, seed: int):
     )
     mission = sim.mission
     follower = mission.follower
-    follower.gimbal.decide = lambda t, in_view, points, pose: -45.0
+    follower.gimbal.decide = lambda t, in_view, points, pose, lost_since=None: -45.0
     handle, seen = follower.on_detection, []
 
     def on_detection(detection, t, *args, **kw):
@@ -177,3 +177,18 @@ def test_a_gimbal_that_would_look_behind_or_a_bad_value_is_refused_naming_the_fi
 
     with pytest.raises(ScenarioError, match=says):
         load_scenario("encircle-dynamic-altitude", ["vehicles[0].camera.gimbal.mode=tilt", *sets])
+
+
+def test_a_drone_lost_long_enough_searches_with_the_camera_looking_ahead():
+    """Lost since t = 100 s: out of view, the camera tilts down as ever for the first 20 s
+    (the edge may be under the drone), then goes back to the mount's pitch to search."""
+    g = _governor(step_deg=15.0, search_after_s=20.0)
+    nothing = np.zeros((0, 2))
+    assert [g.decide(t, False, nothing, POSE, 100.0) for t in (100.0, 101.0, 119.0)] == [
+        -15.0,
+        -30.0,
+        -45.0,
+    ]
+    assert g.decide(120.0, False, nothing, POSE, 100.0) == 0.0
+    assert g.decide(121.0, False, nothing, POSE, 100.0) == 0.0  # it stays up while searching
+    assert g.decide(122.0, False, nothing, POSE, None) == -15.0  # not lost: down again

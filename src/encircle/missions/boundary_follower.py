@@ -23,6 +23,7 @@ from encircle.contracts import Detector
 from encircle.coordination.messages import PathUpdate
 from encircle.coordination.network import Network
 from encircle.coordination.path_sharing import KEEP_BEHIND_SEGMENTS, PathSharing
+from encircle.geometry.frames import unit
 from encircle.geometry.paths import Path
 from encircle.perception.camera import CameraPose
 from encircle.perception.detection import Detection
@@ -31,7 +32,7 @@ from encircle.planning.continuation import join_line, search_spiral, turn_toward
 from encircle.planning.drift import DriftEstimator, drift_prior, wind_at_10m, wind_from_disturbance
 from encircle.planning.gimbal import GimbalGovernor
 from encircle.planning.growing import GrowingSpline
-from encircle.planning.planner import BoundaryPlanner, PlanResult
+from encircle.planning.planner import BoundaryPlanner, PlanResult, refusal_kind
 
 if TYPE_CHECKING:
     from encircle.missions.search import OperatingArea
@@ -41,6 +42,8 @@ log = logging.getLogger(__name__)
 
 APPROACH_HOLD_M = 3.0  # an approach plan is kept while the edge seen stays this near its line
 APPROACH_HOLD_DEG = 15.0  # ... and this near its direction
+#: refusals of a near edge that a lost drone answers by joining it (see ``_approach``)
+REJOIN_NEAR = ("wrong_side",)
 
 
 def _length(path: Path, lo: float, hi: float) -> float:
@@ -167,8 +170,12 @@ class BoundaryFollower:
                     # operating area: turn back into it as a lost drone does
                     result, kind = self._continue(refused, gamma_d, t, turn_back=True), "search"
             else:
-                result = self._continue(result, gamma_d, t)
-                kind = "search"
+                if self.lost_since is not None and not self._near_area_edge(gamma_d):
+                    # lost, and the frame shows the edge: fly onto it the way the encircling
+                    # goes, as before first sight, rather than search on past it
+                    result, kind = self._approach(refused, gamma_d, t, rejoin=True), "approach"
+                if not result.updated:
+                    result, kind = self._continue(refused, gamma_d, t), "search"
             if not result.updated:
                 result, kind = refused, "boundary"
         t3 = time.perf_counter()
@@ -181,7 +188,9 @@ class BoundaryFollower:
             drone.set_altitude(target, self.altitude.config.climb_rate_mps)
             outcome.altitude_target = float(target)
         if self.gimbal.active and self.first_sight_t is not None:
-            tilt = self.gimbal.decide(t, len(detection.pixels) > 0, seen.points, pose)
+            tilt = self.gimbal.decide(
+                t, len(detection.pixels) > 0, seen.points, pose, self.lost_since
+            )
             drone.set_gimbal(tilt, t)
             outcome.gimbal_tilt_deg = tilt
         return outcome
@@ -247,11 +256,18 @@ class BoundaryFollower:
             self.area.drift(velocity, t - self._last_frame_t)
         self._last_frame_t = t
 
-    def _approach(self, refused: PlanResult, gamma_d: float, t: float) -> PlanResult:
+    def _approach(
+        self, refused: PlanResult, gamma_d: float, t: float, rejoin: bool = False
+    ) -> PlanResult:
         """Before first sight: the spill is in view but too far to start on its edge. Fly onto
         the edge seen ahead, along it the way the encircling goes (the spill on its side), so
         that the first plan on the edge is not a right-angle turn; first sight then comes when
-        the edge is close ahead of the re-planning start."""
+        the edge is close ahead of the re-planning start.
+
+        ``rejoin``: the boundary was lost after first sight and the frame shows it again. The
+        same, and also when the edge is near but the planner could not take it: every arm
+        it sees has the spill on the wrong side (the drone ran on past a tight bend), or
+        the chain's fit kinked (it starts abeam); the join turns onto the right arm."""
         cfg = self.planner.config
         if refused.inside is None or len(refused.points) < cfg.min_points:
             return refused
@@ -274,7 +290,7 @@ class BoundaryFollower:
         d = np.hypot(*(ahead - p).T)
         target = ahead[int(np.argmin(d))]
         distance, limit = float(d.min()), self.planner.acquisition_limit_m()
-        if distance < limit:
+        if distance < limit and not (rejoin and refusal_kind(refused.reason) in REJOIN_NEAR):
             return refused  # close enough: first sight is the planner's to decide
         direction = _edge_direction(edge, target, refused.inside, self.planner.spill_side)
         if distance > 2.0 * limit and self._holds_approach(path, gamma_d, target, direction):
@@ -282,9 +298,14 @@ class BoundaryFollower:
         if direction is None:
             guide = turn_towards(p, heading, target, cfg.reacquire_radius_m, distance)
         else:
-            guide = join_line(
-                p, heading, target, direction, cfg.reacquire_radius_m, distance + cfg.min_ahead_m
-            )
+            length = distance + cfg.min_ahead_m
+            if rejoin:
+                # the edge may run back past the drone (it overshot a bend): the join must
+                # take in the whole turn (R times its angle) and the way back onto the line
+                # from up to 2R beyond it at 45 degrees (2.8 R), or the plan ends mid-turn
+                turn = math.acos(max(-1.0, min(1.0, float(direction @ unit(heading)))))
+                length += cfg.reacquire_radius_m * (turn + 3.0)
+            guide = join_line(p, heading, target, direction, cfg.reacquire_radius_m, length)
         result = self.planner.plan_through(guide, gamma_d, t, current_path=path)
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules

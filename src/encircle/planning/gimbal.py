@@ -18,6 +18,10 @@ planner placed them; never the truth), after first sight:
   (its points projected into that view) has had a ground extent of at least ``min_visible_m``
   for ``hold_s``: tilt one step back up (towards the mount's pitch, whose view ahead the
   planner's look-ahead wants);
+* the boundary has been lost (the follower's declaration) for ``search_after_s`` and is
+  out of view: back to the mount's pitch. A lost drone then searches, and a camera looking
+  ahead sees far more sea than one looking down (two corpus missions lost far from the
+  spill spent 1.4x and 1.7x as long out of view with the camera tilted);
 * otherwise hold.
 
 The tilt a frame was taken with is the gimbal's own reading (its encoder), which the pose
@@ -66,6 +70,13 @@ class GimbalConfig(Settings):
     hold_s: float = Field(
         5.0, ge=0, le=600, description="the boundary well in view this long before tilting up [s]"
     )
+    search_after_s: float = Field(
+        20.0,
+        gt=0,
+        le=3600,
+        description="the boundary lost this long and out of view: back to the mount's pitch, "
+        "whose view ahead searches more sea [s]",
+    )
 
 
 class GimbalGovernor:
@@ -81,14 +92,25 @@ class GimbalGovernor:
     def active(self) -> bool:
         return self.config.mode == "tilt"
 
-    def decide(self, t: float, in_view: bool, points: np.ndarray, pose: CameraPose) -> float:
+    def decide(
+        self,
+        t: float,
+        in_view: bool,
+        points: np.ndarray,
+        pose: CameraPose,
+        lost_since: float | None = None,
+    ) -> float:
         """The new tilt [deg] from whether the frame showed any boundary pixel, the boundary
         points ``(N, 2)`` the planner placed on the sea from it (none when it did not place
-        them, e.g. a frame too soon after the last re-plan: then hold) and the pose it
-        placed them from (with the tilt the frame was taken with)."""
+        them, e.g. a frame too soon after the last re-plan: then hold), the pose it placed
+        them from (with the tilt the frame was taken with) and since when the boundary has
+        been lost (None: it is not)."""
         cfg = self.config
         if not in_view:
             self._in_view_since = None
+            if lost_since is not None and t - lost_since >= cfg.search_after_s:
+                self.tilt_deg = 0.0
+                return self.tilt_deg
             self.tilt_deg = max(self.tilt_deg - cfg.step_deg, -cfg.max_tilt_deg)
             return self.tilt_deg
         pts = finite_points(points)
