@@ -108,3 +108,20 @@ def test_an_edge_too_far_to_start_on_is_flown_onto(lost_drone):
     assert float(_heading(path, end - 1.0) @ -right) > math.cos(math.radians(3.0))
     tail = path.position(np.linspace(end - 3.0, end, 20))[:, :2]
     assert _line_distance(tail, origin, right).max() < 0.8
+
+
+def test_a_join_whose_edge_leaves_the_view_gives_way_to_the_search(lost_drone):
+    """The lost drone flies onto an edge seen 25 m ahead; the next frame shows nothing (a
+    sliver that was glimpsed, or the turn took the edge out of view): it turns back to search
+    at once instead of flying the rest of the join into empty sea."""
+    from encircle.perception.detection import Detection
+
+    sim, follower, t = lost_drone
+    spline = follower.planner.spline
+    gamma_s, _ = spline.replanning_start(follower.drone.gamma_at(t))
+    p_s = spline.path().position(float(gamma_s))[:2]
+    h = _heading(spline.path(), float(gamma_s))
+    square = _square(p_s + 25.0 * h, np.array([h[1], -h[0]]), h)
+    assert follower.on_detection(_frame(follower, t, square), t, sim.network).kind == "approach"
+    outcome = follower.on_detection(Detection.empty(), t + 1.0, sim.network)
+    assert outcome.kind == "search" and outcome.result.updated

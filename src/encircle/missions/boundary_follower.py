@@ -44,6 +44,8 @@ APPROACH_HOLD_M = 3.0  # an approach plan is kept while the edge seen stays this
 APPROACH_HOLD_DEG = 15.0  # ... and this near its direction
 #: refusals of a near edge that a lost drone answers by joining it (see ``_approach``)
 REJOIN_NEAR = ("wrong_side",)
+REJOIN_MAX_M = 30.0  # a lost drone joins an edge seen at most this far ahead [m]
+REJOIN_DEG = 70.0  # the angle at which a lost drone joins the edge it sees again [deg]
 
 
 def _length(path: Path, lo: float, hi: float) -> float:
@@ -101,6 +103,7 @@ class BoundaryFollower:
         self.lost_episodes: list[tuple[float, float]] = []
         self.continuations = 0
         self._approached = False  # an approach plan was made before first sight
+        self._rejoining = False  # a lost drone is flying onto an edge it saw (see _approach)
         self._approach_line: tuple[np.ndarray, np.ndarray] | None = None  # the edge it joins
         self.last_inside: np.ndarray | None = None  # where the spill was last seen
         self._last_frame_t: float | None = None
@@ -243,6 +246,7 @@ class BoundaryFollower:
             self.lost_episodes.append((self.lost_since, t))
             self.lost_since = None
         self.planner.reacquiring = False
+        self._rejoining = False
         self.last_seen_t = t
 
     def _drift_area(self, drift: tuple[float, float], t: float) -> None:
@@ -292,6 +296,11 @@ class BoundaryFollower:
         distance, limit = float(d.min()), self.planner.acquisition_limit_m()
         if distance < limit and not (rejoin and refusal_kind(refused.reason) in REJOIN_NEAR):
             return refused  # close enough: first sight is the planner's to decide
+        if rejoin and distance > REJOIN_MAX_M:
+            # farther, it is another part of the spill across a bay or past a tip (a 431 m
+            # crescent: chasing the far horn across the bay, 118 s lost against 25 s for the
+            # search turn back to where the spill was last seen)
+            return refused
         direction = _edge_direction(edge, target, refused.inside, self.planner.spill_side)
         if distance > 2.0 * limit and self._holds_approach(path, gamma_d, target, direction):
             return refused  # the plan flown already leads onto this edge
@@ -305,11 +314,18 @@ class BoundaryFollower:
                 # from up to 2R beyond it at 45 degrees (2.8 R), or the plan ends mid-turn
                 turn = math.acos(max(-1.0, min(1.0, float(direction @ unit(heading)))))
                 length += cfg.reacquire_radius_m * (turn + 3.0)
-            guide = join_line(p, heading, target, direction, cfg.reacquire_radius_m, length)
+            radius, join_deg = cfg.reacquire_radius_m, 45.0
+            if rejoin:
+                # at 0.5 m/s a 45-degree join from 20 m off takes a minute; the planner takes
+                # the edge once it is near (a chain abeam is joined by bounded_join), so a
+                # lost drone heads for it more directly, as the search turn does
+                radius, join_deg = max(4.0, min(radius, 0.4 * distance)), REJOIN_DEG
+            guide = join_line(p, heading, target, direction, radius, length, join_deg)
         result = self.planner.plan_through(guide, gamma_d, t, current_path=path)
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules
             self._approached = True
+            self._rejoining = rejoin
             self._approach_line = None if direction is None else (target, direction)
             log.debug("t=%.0f s: approaching the spill seen %.0f m ahead", t, distance)
         return result
@@ -348,6 +364,12 @@ class BoundaryFollower:
         ahead_m = _length(path, gamma_d, path.gamma_max)
         since = t - (self.last_seen_t if self.last_seen_t is not None else t)
         just_lost = turn_back  # at the operating area's edge: replace the plan now
+        if self._rejoining and len(refused.points) < cfg.min_points:
+            # the edge a lost drone was flying onto has left the view (a sliver seen far
+            # ahead, or the turn onto it): search again now rather than fly the rest of a
+            # long join into empty sea (a 242 m crescent: 160 s out of view that way)
+            self._rejoining = False
+            just_lost = True
         if self.lost_since is None and (
             turn_back or since >= cfg.lost_after_s or ahead_m < cfg.min_ahead_m
         ):
