@@ -234,7 +234,9 @@ def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
         return float(np.sum(np.hypot(np.diff(a["x"]), np.diff(a["y"]))))
 
     stopped, going = after_loss("medusa2"), after_loss("medusa1")
-    assert len(stopped) > 10 and stopped["speed"][-1] < 0.5 * stopped["speed"][0]
+    # still at the end, however fast it was when lost (measured 0.017 m/s lost at 5.1 s,
+    # 0.024 m/s lost at 1.2 s under load, before it had picked up speed; cruise is 0.5 m/s)
+    assert len(stopped) > 10 and stopped["speed"][-1] < 0.05
     assert travelled(stopped) < 0.4 * travelled(going)
     assert np.ptp(stopped["gamma"][stopped["t"] > lost["medusa2"] + 1.0]) == 0.0  # held
     assert v["medusa2"]["final_gamma"] < whole["vehicles.medusa2.final_gamma"] - 0.02
