@@ -302,7 +302,9 @@ def test_a_tilting_camera_split_into_processes_runs_as_in_one(monkeypatch):
     from encircle.planning.gimbal import GimbalGovernor
 
     monkeypatch.setattr(
-        GimbalGovernor, "decide", lambda self, t, in_view, pts, pose: -15.0 if t < 40 else -45.0
+        GimbalGovernor,
+        "decide",
+        lambda self, t, in_view, pts, pose, lost_since=None: -15.0 if t < 40 else -45.0,
     )
     sets = ["vehicles.0.camera.render.mode=geometry", "vehicles.0.camera.gimbal.mode=tilt"]
     sc = load_scenario("encircle-dynamic-altitude", sets, duration_s=75.0)
