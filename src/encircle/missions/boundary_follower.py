@@ -270,8 +270,8 @@ class BoundaryFollower:
 
         ``rejoin``: the boundary was lost after first sight and the frame shows it again. The
         same, and also when the edge is near but the planner could not take it: every arm
-        it sees has the spill on the wrong side (the drone ran on past a tight bend), or
-        the chain's fit kinked (it starts abeam); the join turns onto the right arm."""
+        it sees has the spill on the wrong side (the drone ran on past a tight bend): the
+        join turns onto the right arm. Only an edge within ``REJOIN_MAX_M``."""
         cfg = self.planner.config
         if refused.inside is None or len(refused.points) < cfg.min_points:
             return refused
@@ -308,14 +308,13 @@ class BoundaryFollower:
             guide = turn_towards(p, heading, target, cfg.reacquire_radius_m, distance)
         else:
             length = distance + cfg.min_ahead_m
+            radius, join_deg = cfg.reacquire_radius_m, 45.0
             if rejoin:
                 # the edge may run back past the drone (it overshot a bend): the join must
                 # take in the whole turn (R times its angle) and the way back onto the line
                 # from up to 2R beyond it at 45 degrees (2.8 R), or the plan ends mid-turn
                 turn = math.acos(max(-1.0, min(1.0, float(direction @ unit(heading)))))
                 length += cfg.reacquire_radius_m * (turn + 3.0)
-            radius, join_deg = cfg.reacquire_radius_m, 45.0
-            if rejoin:
                 # at 0.5 m/s a 45-degree join from 20 m off takes a minute; the planner takes
                 # the edge once it is near (a chain abeam is joined by bounded_join), so a
                 # lost drone heads for it more directly, as the search turn does
