@@ -13,6 +13,7 @@ only when that cannot meet the bound).
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -181,6 +182,22 @@ class PlannerConfig(Settings):
         description="move each boundary point by the given drift times the time until the "
         "drone gets there (beyond the paper; false: the paper's planner)",
     )
+    gap_from_plan: bool = Field(
+        True,
+        description="fill the stretch between the re-planning point p_s and the first point "
+        "in view (the camera sees nothing nearer) with what earlier frames saw there, moved "
+        "by the drift since, instead of a chord (beyond the paper: a chord cuts inside a curving "
+        "edge, and a drone tilted back by a tail wind sees 10 m or more ahead of it)",
+    )
+    gap_max_off_m: float = Field(
+        1.5,
+        gt=0,
+        description="an earlier frame's chain fills the gap only if it passes this close to "
+        "p_s and to the first point in view [m]",
+    )
+    gap_memory_s: float = Field(
+        40.0, gt=0, description="how long the chains seen are kept to fill the gap [s]"
+    )
 
 
 @dataclass
@@ -236,6 +253,8 @@ class BoundaryPlanner:
         self.reacquiring = False
         self._near_view_m = 0.0  # where the last frame's view of the sea began [m]
         self.constrained_fits = 0  # fits that bent too tight and were refitted under the bound
+        #: the chains of earlier frames, as seen (time, points): what fills the gap ahead
+        self._seen: deque[tuple[float, np.ndarray]] = deque()
 
     @property
     def path(self) -> BSplinePath | None:
@@ -356,20 +375,25 @@ class BoundaryPlanner:
                 self._check_consistency(ordered, start)
             if len(ordered) - 1 < cfg.min_points:
                 raise _Refused(f"ordered chain too short ({len(ordered) - 1} points)", ordered)
-            ordered = self._predict_drift(ordered, drift_mps)
-            fit = self._fit(ordered, start)
+            self._remember(ordered, t)
+            ordered, filled = self._fill_gap(ordered, start, t, drift_mps)
+            ordered = self._predict_drift(
+                ordered, drift_mps, self._behind_p_s_m(gamma_drone, start)
+            )
+            head = self._gammas_on_plan(ordered[1 : 1 + filled], start) if filled else None
+            fit = self._fit(ordered, start, head=head)
             try:
                 self._check_curvature(fit.control_points, ordered)
             except _Refused:
                 if cfg.curvature_limit == "constrain":
-                    limited = self._fit_limited(ordered, start)
+                    limited = self._fit_limited(ordered, start, head)
                     if limited is not None:
                         return self._grow(limited, start, pts, ordered, t)
                 if cfg.kink_smoothing <= 1.0:
                     raise
                 # a crease a little sharper than the limit is smoothed, not refused frame
                 # after frame (the drone then flies the old plan's end and loses the edge)
-                fit = self._fit(ordered, start, cfg.kink_smoothing)
+                fit = self._fit(ordered, start, cfg.kink_smoothing, head)
                 self._check_curvature(fit.control_points, ordered)
         except _Refused as refusal:
             return PlanResult(None, refusal.reason, points=pts, ordered=refusal.ordered)
@@ -457,20 +481,106 @@ class BoundaryPlanner:
                 f"boundary {jump:.1f} m from the last plan: not the same region", ordered
             )
 
-    def _predict_drift(self, ordered: np.ndarray, drift_mps) -> np.ndarray:
+    def _predict_drift(self, ordered: np.ndarray, drift_mps, behind_m: float = 0.0) -> np.ndarray:
         """Beyond the paper: each point moved to where the drift will have taken it when the
-        drone gets there (``s`` metres ahead at the travel speed)."""
+        drone gets there. The drone is ``behind_m`` short of ``p_s`` and flies the moved
+        points at the travel speed ``v``: the time ``dL`` to the next point solves
+        ``|dp + d dL| = v dL`` (``dp``: the step along the chain seen, ``d``: the drift), so
+        a drone running with the drift takes ``|dp| / (v - |d|)``, not ``|dp| / v``."""
         if not (
             self.config.drift_compensation
             and drift_mps is not None
             and np.all(np.isfinite(drift_mps))
         ):
             return ordered
-        ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
-        lead_s = ahead_m / self.travel_speed_mps
+        v = self.travel_speed_mps
+        d = np.asarray(drift_mps, dtype=float)
+        size = float(np.hypot(*d))
+        if size > 0.8 * v:  # a drift near the drone's speed: the lead would diverge
+            d = d * (0.8 * v / size)
+        step = np.diff(ordered, axis=0)
+        along = step @ d
+        a = v * v - float(d @ d)
+        dl = (along + np.sqrt(along * along + a * np.einsum("ij,ij->i", step, step))) / a
+        lead_s = np.concatenate(([0.0], np.cumsum(dl))) + behind_m / v
         ordered = ordered.copy()
         ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
         return ordered
+
+    def _behind_p_s_m(self, gamma_drone: float, start: _Start) -> float:
+        """How far the drone's virtual target is short of ``p_s`` along the last plan [m]
+        (0 at first sight, when the spline starts at the drone)."""
+        if self.spline is None or not math.isfinite(gamma_drone):
+            return 0.0
+        path = self.spline.path()
+        g = min(max(gamma_drone, path.gamma_min), float(start.gamma_s))
+        here = path.position(g)[:2]
+        return float(np.hypot(*(start.p_s - here)))
+
+    def _fill_gap(
+        self, ordered: np.ndarray, start: _Start, t: float | None, drift_mps
+    ) -> tuple[np.ndarray, int]:
+        """Beyond the paper (``gap_from_plan``): the stretch between ``p_s`` and the chain's
+        first point, which this frame could not see (its view begins metres ahead), filled
+        with what an earlier frame saw there, moved by the drift since. The newest frame
+        whose chain passed within ``gap_max_off_m`` of both ends gives its points between
+        them, bent to meet both. Observations only, never the last plan: a plan refitted to
+        its own points frame after frame drifts (the regularisation shrinks it each time).
+        Nothing changes at first sight or reacquisition, without a time, or when the gap is
+        shorter than two spacings of the chain. Returns the points and how many were filled in
+        (after ``p_s``)."""
+        cfg = self.config
+        if not cfg.gap_from_plan or t is None or self.reacquiring or len(ordered) < 3:
+            return ordered, 0
+        p_s, first = ordered[0], ordered[1]
+        spacing = float(np.median(np.hypot(*np.diff(ordered[1:], axis=0).T)))
+        if not (spacing > 0 and np.hypot(*(first - p_s)) > 2.0 * spacing):
+            return ordered, 0
+        drift = (
+            np.asarray(drift_mps, dtype=float)
+            if drift_mps is not None and np.all(np.isfinite(drift_mps))
+            else np.zeros(2)
+        )
+        for seen_t, chain in reversed(self._seen):
+            moved = chain + drift * (t - seen_t)
+            to_start = np.hypot(*(moved - p_s).T)
+            to_first = np.hypot(*(moved - first).T)
+            i, j = int(np.argmin(to_start)), int(np.argmin(to_first))
+            if to_start[i] > cfg.gap_max_off_m or to_first[j] > cfg.gap_max_off_m:
+                continue
+            if j - i < 3:
+                return ordered, 0  # that frame saw next to nothing between them either
+            # its shape, its ends pinned to p_s and the first point: the offsets at the two
+            # ends (noise, a drift estimate a little off) blended along it, so no step
+            w = np.linspace(0.0, 1.0, j - i + 1)[:, None]
+            fill = moved[i : j + 1] + (1.0 - w) * (p_s - moved[i]) + w * (first - moved[j])
+            return np.vstack((p_s, fill[1:-1], ordered[1:])), j - i - 1
+        return ordered, 0
+
+    def _gammas_on_plan(self, pts: np.ndarray, start: _Start) -> np.ndarray | None:
+        """``p_s``'s gamma (0) and those (from ``gamma_s``) of the last plan's nearest points
+        to ``pts``, which lie along it (made non-decreasing: noise moves neighbours'
+        projections back a little); None when the last plan is too short to hold them."""
+        assert self.spline is not None
+        path = self.spline.path()
+        g0 = float(start.gamma_s)
+        g1 = path.gamma_max
+        if g1 - g0 < 0.5:
+            return None
+        g = np.linspace(g0, g1, int(50 * (g1 - g0)) + 2)
+        from scipy.spatial import cKDTree
+
+        _, idx = cKDTree(path.position(g)[:, :2]).query(pts)
+        head = np.maximum.accumulate(g[idx] - g0)
+        return np.concatenate(([0.0], head)) if len(head) and head[-1] < g1 - g0 else None
+
+    def _remember(self, ordered: np.ndarray, t: float | None) -> None:
+        """Keep this frame's chain as seen (for :meth:`_fill_gap`), for ``gap_memory_s``."""
+        if t is None or not self.config.gap_from_plan:
+            return
+        self._seen.append((t, ordered[1:].copy()))
+        while self._seen and t - self._seen[0][0] > self.config.gap_memory_s:
+            self._seen.popleft()
 
     def _n_control(self, ordered: np.ndarray) -> int:
         """N_C of eq. 56 for the chain, plus the held points' extra, capped."""
@@ -481,7 +591,19 @@ class BoundaryPlanner:
             cfg.max_control_points,
         )
 
-    def _fit(self, ordered: np.ndarray, start: _Start, smoothing: float = 1.0):
+    def _parameters(self, ordered: np.ndarray, n_control: int, head) -> np.ndarray:
+        """Eq. 55's chord-length gammas; with a filled gap (``head``: the gammas of ``p_s``
+        and the fill on the last plan, from ``gamma_s``), those first and chord length on
+        from there, so that the points the held control points shape sit where the last plan
+        put them (chord-length gammas there pull the first free point off: the control
+        polygon zigzags, frame after frame)."""
+        if head is None or len(head) >= len(ordered) or head[-1] >= n_control - 4:
+            return chord_parameters(ordered, n_control)
+        k = len(head)
+        rest = chord_parameters(ordered[k - 1 :], 4)  # 0..1 by chord length from the last
+        return np.concatenate((head, head[-1] + rest[1:] * (n_control - 3 - head[-1])))
+
+    def _fit(self, ordered: np.ndarray, start: _Start, smoothing: float = 1.0, head=None):
         """Eqs. 54-59 and 62: chord-length parameters, N_C, the constrained regularised fit
         (``smoothing``: beta multiplied by it)."""
         cfg = self.config
@@ -492,13 +614,13 @@ class BoundaryPlanner:
             cfg.lam,
             cfg.beta * smoothing,
             fixed=start.fixed,
-            gamma=chord_parameters(ordered, n_control),
+            gamma=self._parameters(ordered, n_control, head),
         )
         if not np.all(np.isfinite(fit.control_points)):
             raise _Refused("fit is not finite", ordered)
         return fit
 
-    def _fit_limited(self, ordered: np.ndarray, start: _Start):
+    def _fit_limited(self, ordered: np.ndarray, start: _Start, head=None):
         """The fit of :meth:`_fit` with its curvature bounded by ``max_curvature_per_m`` at the
         points :meth:`_check_curvature` checks (a QP, :mod:`encircle.planning.curvature`);
         None when the bound cannot be met (e.g. the held points already bend tighter)."""
@@ -511,7 +633,7 @@ class BoundaryPlanner:
             cfg.beta,
             cfg.max_curvature_per_m,
             fixed=start.fixed,
-            gamma=chord_parameters(ordered, n_control),
+            gamma=self._parameters(ordered, n_control, head),
         )
         self.constrained_fits += 1
         if not limited.met or not np.all(np.isfinite(limited.fit.control_points)):
