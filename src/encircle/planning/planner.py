@@ -499,6 +499,9 @@ class BoundaryPlanner:
         if size > 0.8 * v:  # a drift near the drone's speed: the lead would diverge
             d = d * (0.8 * v / size)
         step = np.diff(ordered, axis=0)
+        # the first step runs from p_s, which the last plan placed and which stays: the
+        # drone's time to reach p_s moves the chain's first point, so it lengthens that step
+        step[0] += d * (behind_m / v)
         along = step @ d
         a = v * v - float(d @ d)
         dl = (along + np.sqrt(along * along + a * np.einsum("ij,ij->i", step, step))) / a

@@ -1,0 +1,77 @@
+"""The planner's drift lead and the gap before the first point in view (beyond the paper)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from encircle.geometry.paths import Line
+from encircle.planning.planner import BoundaryPlanner, PlannerConfig
+
+R = 20.0  # the spill: a disc of this radius about the origin, flown clockwise from the top
+
+
+def _arc(s0: float, s1: float, step: float = 0.1) -> np.ndarray:
+    """Points of the circle from arc length ``s0`` to ``s1`` clockwise from (0, R)."""
+    a = math.pi / 2 - np.arange(s0, s1, step) / R
+    return R * np.column_stack((np.cos(a), np.sin(a)))
+
+
+def test_lead_is_the_time_to_get_there_along_the_moved_points():
+    """Each moved point P_i is where the drone, ``behind`` short of p_s and flying the moved
+    points at the travel speed, is at time lead_i = |P_i - p_i| / |drift| (checked by the
+    moved polyline's own length), and a hand case: 7 m ahead with the drift along the chain
+    takes 7 / (0.5 - 0.15) = 20 s, so the point moves 3.0 m."""
+    planner = BoundaryPlanner(travel_speed_mps=0.5)
+    drift = np.array([0.15, 0.0])
+    along = np.column_stack((np.linspace(0.0, 7.0, 15), np.zeros(15)))
+    moved = planner._predict_drift(along, drift)
+    assert moved[-1, 0] - along[-1, 0] == pytest.approx(3.0, abs=1e-9)
+    for heading_deg, behind in ((0.0, 0.0), (90.0, 2.0), (135.0, 3.5), (200.0, 1.0)):
+        h = math.radians(heading_deg)
+        chain = np.column_stack((np.cos(h), np.sin(h))) * np.linspace(0.0, 12.0, 25)[:, None]
+        chain += 0.3 * np.column_stack((np.zeros(25), np.sin(np.linspace(0, 3, 25))))
+        moved = planner._predict_drift(chain, drift, behind)
+        lead = np.hypot(*(moved - chain).T) / 0.15
+        flown = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(moved, axis=0).T))))
+        np.testing.assert_allclose(lead[1:], (behind + flown[1:]) / 0.5, rtol=1e-9)
+        assert np.all(moved[0] == chain[0])  # p_s is the last plan's: not moved again
+
+
+def _arc_at(path, gamma: float) -> float:
+    """Arc length (clockwise from the top) of the path's point at ``gamma``."""
+    x, y = path.position(np.array([gamma]))[0]
+    return R * (math.pi / 2 - math.atan2(y, x))
+
+
+def _gap_error(gap_from_plan: bool, near_m: float = 12.0) -> np.ndarray:
+    """Six frames 2 m apart that see the circle from the drone to 40 m ahead, then one whose
+    view begins ``near_m`` ahead of the drone (as a drone tilted back by a tail wind sees).
+    Returns that plan's radius error between p_s and the first point it saw."""
+    planner = BoundaryPlanner(PlannerConfig(gap_from_plan=gap_from_plan), spill_side="right")
+    path, gamma = Line((0.0, R), (10.0, R)), 0.0
+    for k in range(7):
+        s = 0.0 if k == 0 else _arc_at(path, gamma)
+        begin = s + (near_m if k == 6 else 0.0)
+        res = planner.update_from_points(_arc(begin, s + 40.0), path, gamma, (0, 0), t=float(k))
+        assert res.updated, res.reason
+        if k < 6:
+            path, gamma = res.path, gamma + 0.5
+    g = np.linspace(res.gamma_s, res.path.gamma_max, 2000)
+    arc = np.array([_arc_at(res.path, x) for x in g])
+    p = res.path.position(g)
+    in_gap = (arc > _arc_at(res.path, res.gamma_s)) & (arc < begin)
+    return np.abs(np.hypot(*p[in_gap].T) - R)
+
+
+def test_the_gap_is_filled_from_the_earlier_frame_not_a_chord():
+    """Measured (no noise, so the bounds are tight): without the fill the plan is 0.22 m off
+    the circle in the stretch it could not see (the chord from p_s, about 9 m, would sag
+    9^2 / (8 R) = 0.5 m; the fit's smoothing and the held points take off half); with it,
+    0.019 m, as where the view reaches (8 m ahead: 0.019 m either way)."""
+    filled, chord = _gap_error(True), _gap_error(False)
+    assert len(filled) > 50 and len(chord) > 50
+    assert chord.max() > 0.18
+    assert filled.max() < 0.025
+    near_filled, near_chord = _gap_error(True, 8.0), _gap_error(False, 8.0)
+    assert near_filled.max() < 0.025 and near_chord.max() < 0.025
