@@ -180,3 +180,21 @@ def test_approach_plans_do_not_double_back():
     assert math.degrees(max(turns)) < 90.0
     assert mission.follower.first_sight_t is not None
     assert mission.follower.first_sight_t < 180.0
+
+
+def test_a_vessel_launched_outside_the_area_is_reported_not_counted_as_leaving_it():
+    """The operating area is drawn round the report, not the team's start: a vessel launched
+    400 m off transits in, which is no excursion (corpus 016-lobed-272m seed 1 counted 158
+    ticks for it); once a vehicle has been inside, every tick outside counts."""
+    far = ["vehicles[1].initial.frame=world", "vehicles[1].initial.position=[400.0, 0.0]"]
+    sim = Simulation(load_scenario("paper-encircle", far, duration_s=5.0))
+    result = sim.run()
+    rec = result.encircling
+    assert rec.started_outside == ["medusa"]
+    assert rec.operating_area_excursions == 0
+    # the area moved away from both: only the drone, which had been inside, has left it
+    sim.mission.area.offset = np.array([5000.0, 0.0])
+    sim.mission.on_record(5.1)
+    assert rec.operating_area_excursions == 1
+    near = Simulation(load_scenario("paper-encircle", duration_s=5.0)).run().encircling
+    assert near.started_outside == [] and near.operating_area_excursions == 0

@@ -623,7 +623,9 @@ def _evaluation_table(summary: dict) -> Table:
         )
     table.caption = (
         f"{summary['failed_to_run']} failed to run; "
-        f"{summary['operating_area_excursions']} operating-area excursions; [95 % bootstrap "
+        f"{summary['operating_area_excursions']} operating-area excursions "
+        f"({summary.get('started_outside_operating_area', 0)} missions launched a vehicle "
+        "outside the area); [95 % bootstrap "
         "intervals over missions]"
     )
     return table

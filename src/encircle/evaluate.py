@@ -257,6 +257,12 @@ def summarise(rows: list[dict], laps: float) -> dict:
         "operating_area_excursions": int(
             sum(r.get("encircling.operating_area_excursions") or 0 for r in ok)
         ),
+        # missions with a vehicle launched outside the area (its transit in is no excursion)
+        "started_outside_operating_area": sum(
+            1
+            for r in ok
+            if r.get("encircling.started_outside_operating_area") not in (None, "", "[]", [])
+        ),
         "drone_boundary_distance_p95_m": _stats(column(DRONE_P95.format(drone=drone), ok)),
         "vessel_offset_error_p95_m": _stats(column(VESSEL_P95.format(vessel=vessel), ok)),
         "time_to_first_sight_s": _stats(column("encircling.boundary_detected_at_s", ok)),

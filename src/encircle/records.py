@@ -152,7 +152,10 @@ class EncirclingRecord:
     altitudes: list[tuple[float, float]] = field(default_factory=list)
     #: (t, the camera's gimbal tilt [deg]) at each frame, when it has a gimbal (else None)
     camera_tilts: list[tuple[float, float]] | None = None
-    operating_area_excursions: int = 0  # record ticks with a vehicle outside the area
+    #: record ticks with a vehicle outside the area, once it has been inside
+    operating_area_excursions: int = 0
+    #: vehicles launched outside the area (their transit in is not an excursion)
+    started_outside: list[str] = field(default_factory=list)
     #: the drone's planned path as it grew: (t, points), at most one every PATH_HISTORY_S
     path_history: list[tuple[float, np.ndarray]] = field(default_factory=list)
     #: the perimeter formation (issue 17): when the boundary closed, who switched when, ...

@@ -172,6 +172,7 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "continuations": rec.continuations,
         "boundary_out_of_view_s": float(rec.out_of_view_s),
         "operating_area_excursions": rec.operating_area_excursions,
+        "started_outside_operating_area": list(rec.started_outside),
     }
     if rec.altitudes:
         z = np.array([a for _, a in rec.altitudes])

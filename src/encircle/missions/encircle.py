@@ -105,6 +105,7 @@ class EncirclingMission:
         self._path_samples: tuple[int, np.ndarray | None] = (-1, None)
         self.last_frame: CameraFrame | None = None
         self._outside: set[str] = set()  # vehicles outside the operating area now
+        self._entered: set[str] = set()  # vehicles that have been inside it
         self.team: PerimeterTeam | None = None
         #: set when the drone plans in its own process (``distributed/world.py``): the frame
         #: goes to it, ``(ctx, taken, frame, render_ms, late, stamp)``, and its report comes
@@ -392,6 +393,15 @@ class EncirclingMission:
         for a in self.agents:
             rec.signed_distance[a.name].append(self.signed_distance(a.position_xy))
             outside = not self.area.contains(a.position_xy)
+            if not outside:
+                self._entered.add(a.name)
+            elif a.name not in self._entered:
+                # launched outside (the area is drawn round the report, not the team's
+                # start): the transit in is not an excursion, and is reported as such
+                if a.name not in rec.started_outside:
+                    rec.started_outside.append(a.name)
+                    log.warning("t=%.1f s: %s starts outside the operating area", t, a.name)
+                continue
             if outside:
                 rec.operating_area_excursions += 1
                 if a.name not in self._outside:  # said once per excursion, not every tick
