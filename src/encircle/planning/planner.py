@@ -183,11 +183,13 @@ class PlannerConfig(Settings):
         "drone gets there (beyond the paper; false: the paper's planner)",
     )
     gap_from_plan: bool = Field(
-        True,
+        False,
         description="fill the stretch between the re-planning point p_s and the first point "
         "in view (the camera sees nothing nearer) with what earlier frames saw there, moved "
         "by the drift since, instead of a chord (beyond the paper: a chord cuts inside a curving "
-        "edge, and a drone tilted back by a tail wind sees 10 m or more ahead of it)",
+        "edge, and a drone tilted back by a tail wind sees 10 m or more ahead of it; "
+        "experimental: on the 36 hard missions of docs/results.md it lowered the medians and "
+        "lengthened the inlets' lost episodes)",
     )
     gap_max_off_m: float = Field(
         1.5,
