@@ -5,6 +5,7 @@ Each case starts real ``encircle`` processes, as a user or a batch system would.
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -192,6 +193,51 @@ def test_a_signal_mid_run_says_where_the_log_is(tmp_path, sig):
     assert not (out / "metrics.json").exists()
     with (out / "run.mcap").open("rb") as fh:
         assert sum(1 for _ in SeekingReader(fh).iter_messages()) > 0
+
+
+def _children(pid: int) -> list[int]:
+    path = Path(f"/proc/{pid}/task/{pid}/children")
+    return [int(c) for c in path.read_text().split()] if path.exists() else []
+
+
+def _alive(pid: int) -> bool:
+    """Running, not a zombie left for init to reap."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except (FileNotFoundError, IndexError):
+        return False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=lambda s: s.name)
+def test_a_signal_to_a_sweep_ends_its_workers_and_drops_the_queue(tmp_path, sig):
+    """Six missions of a simulated day on two workers: a signal to the sweep ends it and both
+    running missions within seconds (until session 18 leaving the pool's block waited for
+    every queued mission, and a worker turned a SIGTERM into a failed row and took the next
+    job)."""
+    proc = start(
+        "sweep", "paper-pf-asv", "--param", "vehicles[0].gains.k_gamma=0.3,0.5,0.7",
+        "--seeds", "2", "--duration", "86400", "--workers", "2", "--out", str(tmp_path / "s"),
+    )  # fmt: skip
+    workers: list[int] = []
+    try:
+        deadline = time.monotonic() + 120
+        while len(workers) < 2 and time.monotonic() < deadline:
+            workers = _children(proc.pid)
+            time.sleep(0.05)
+        assert len(workers) == 2, workers
+        time.sleep(2.0)  # both are inside a mission
+        proc.send_signal(sig)
+        assert proc.wait(timeout=60) == 128 + sig
+        deadline = time.monotonic() + 10
+        while any(map(_alive, workers)) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not [w for w in workers if _alive(w)]
+        assert not (tmp_path / "s" / "sweep.csv").exists()
+    finally:
+        proc.kill()
+        for w in workers:
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)
 
 
 def test_a_signal_while_the_animation_is_drawn_ends_it_and_leaves_no_half_file(tmp_path):

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import itertools
 import math
+import multiprocessing
 import os
+import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -138,13 +140,34 @@ def run_job(job: Job) -> dict:
     return row
 
 
+def _leave_signals_to_the_parent() -> None:
+    """A pool worker's signals: a terminal's Ctrl-C reaches the whole process group, and is the
+    parent's to handle; SIGTERM and SIGHUP end a worker at once (it holds nothing to clean up:
+    its row is the parent's). A forked worker would otherwise inherit the parent's handler,
+    turn the signal into an exception inside a mission, and go on to the next job."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
 def _run_local(jobs, workers, done):
     rows = []
-    with ProcessPoolExecutor(max_workers=workers) as pool:
+    before = set(multiprocessing.active_children())
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_leave_signals_to_the_parent)
+    try:
         futures = [pool.submit(run_job, j) for j in jobs]
         for fut in as_completed(futures):
             rows.append(fut.result())
             done()
+    except BaseException:
+        # a signal or an error: the queued missions are dropped and the running ones ended
+        # (leaving the pool's block would wait for every queued mission to run)
+        pool.shutdown(wait=False, cancel_futures=True)
+        for child in set(multiprocessing.active_children()) - before:
+            child.terminate()
+            child.join(timeout=5)
+        raise
+    pool.shutdown()
     return rows
 
 
