@@ -22,7 +22,7 @@ def test_lead_is_the_time_to_get_there_along_the_moved_points():
     points at the travel speed, is at time lead_i = |P_i - p_i| / |drift| (checked by the
     moved polyline's own length), and a hand case: 7 m ahead with the drift along the chain
     takes 7 / (0.5 - 0.15) = 20 s, so the point moves 3.0 m."""
-    planner = BoundaryPlanner(travel_speed_mps=0.5)
+    planner = BoundaryPlanner(PlannerConfig(drift_lead_from_drone=True), travel_speed_mps=0.5)
     drift = np.array([0.15, 0.0])
     along = np.column_stack((np.linspace(0.0, 7.0, 15), np.zeros(15)))
     moved = planner._predict_drift(along, drift)
@@ -36,6 +36,18 @@ def test_lead_is_the_time_to_get_there_along_the_moved_points():
         flown = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(moved, axis=0).T))))
         np.testing.assert_allclose(lead[1:], (behind + flown[1:]) / 0.5, rtol=1e-9)
         assert np.all(moved[0] == chain[0])  # p_s is the last plan's: not moved again
+
+
+def test_the_default_lead_is_the_distance_from_p_s_at_the_travel_speed():
+    """The default (the rule every figure before session 17 was measured with): the point
+    ``s`` metres along the chain from p_s moves by the drift times ``s / v``, whatever the
+    drift's direction: 7 m at 0.5 m/s is 14 s, so 2.1 m at 0.15 m/s."""
+    planner = BoundaryPlanner(travel_speed_mps=0.5)
+    along = np.column_stack((np.linspace(0.0, 7.0, 15), np.zeros(15)))
+    for drift in (np.array([0.15, 0.0]), np.array([0.0, -0.15]), np.array([-0.15, 0.0])):
+        moved = planner._predict_drift(along, drift, behind_m=3.0)
+        np.testing.assert_allclose(moved[-1] - along[-1], drift * 14.0, rtol=1e-12)
+        np.testing.assert_allclose(moved - along, np.outer(along[:, 0] / 0.5, drift), atol=1e-12)
 
 
 def _arc_at(path, gamma: float) -> float:

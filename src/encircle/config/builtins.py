@@ -172,6 +172,7 @@ def paper_encircle_faithful() -> Scenario:
     data["planner"].update(
         drift_estimation=False,
         drift_compensation=False,
+        drift_lead_from_drone=False,
         gap_from_plan=False,
         consistency_m=1e6,
         max_curvature_per_m=1e6,

@@ -182,6 +182,14 @@ class PlannerConfig(Settings):
         description="move each boundary point by the given drift times the time until the "
         "drone gets there (beyond the paper; false: the paper's planner)",
     )
+    drift_lead_from_drone: bool = Field(
+        False,
+        description="the drift lead (drift_compensation) counted from the drone, not from the "
+        "re-planning point p_s, at the speed the drone makes good along the moved points "
+        "(|dp + d dL| = v dL), not the travel speed (experimental: on the 36 hard missions of "
+        "docs/results.md, session 18, alone it lengthened the lost time by 60 %; with "
+        "gap_from_plan it lowered the medians)",
+    )
     gap_from_plan: bool = Field(
         False,
         description="fill the stretch between the re-planning point p_s and the first point "
@@ -488,12 +496,20 @@ class BoundaryPlanner:
         drone gets there. The drone is ``behind_m`` short of ``p_s`` and flies the moved
         points at the travel speed ``v``: the time ``dL`` to the next point solves
         ``|dp + d dL| = v dL`` (``dp``: the step along the chain seen, ``d``: the drift), so
-        a drone running with the drift takes ``|dp| / (v - |d|)``, not ``|dp| / v``."""
+        a drone running with the drift takes ``|dp| / (v - |d|)``, not ``|dp| / v``. That
+        is ``drift_lead_from_drone``; by default the lead is ``s / v`` for the point ``s``
+        metres along the chain from ``p_s``."""
         if not (
             self.config.drift_compensation
             and drift_mps is not None
             and np.all(np.isfinite(drift_mps))
         ):
+            return ordered
+        if not self.config.drift_lead_from_drone:  # from p_s at the travel speed
+            ahead_m = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(ordered, axis=0).T))))
+            lead_s = ahead_m / self.travel_speed_mps
+            ordered = ordered.copy()
+            ordered[1:] += lead_s[1:, None] * np.asarray(drift_mps, dtype=float)[None, :]
             return ordered
         v = self.travel_speed_mps
         d = np.asarray(drift_mps, dtype=float)
