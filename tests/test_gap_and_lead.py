@@ -87,3 +87,24 @@ def test_the_gap_is_filled_from_the_earlier_frame_not_a_chord():
     assert filled.max() < 0.025
     near_filled, near_chord = _gap_error(True, 8.0), _gap_error(False, 8.0)
     assert near_filled.max() < 0.025 and near_chord.max() < 0.025
+
+
+def test_an_approach_guide_is_led_by_the_drift_as_boundary_points_are():
+    """``plan_through`` with a drift moves each guide point by the drift times its distance
+    from p_s over the travel speed (the default lead): a guide 20 m straight ahead with a
+    0.1 m/s drift across it ends 0.1 x 20 / 0.5 = 4 m to the side; without, on the line.
+    The fit's smoothing leaves its end within a few centimetres of that (measured: 3.96 m,
+    and 0.17 m short of the guide's end along it either way)."""
+    line = Line((-10.0, 0.0), (0.0, 0.0))
+    guide = np.column_stack((np.linspace(2.0, 20.0, 10), np.zeros(10)))
+    ends = {}
+    for drift in (None, (0.0, 0.1)):
+        planner = BoundaryPlanner(travel_speed_mps=0.5)
+        res = planner.plan_through(guide, 1.0, 0.0, current_path=line, drift_mps=drift)
+        assert res.updated, res.reason
+        ends[drift] = res.path.position(np.array([res.path.gamma_max]))[0, :2]
+    p_s = BoundaryPlanner(travel_speed_mps=0.5)._replanning_start(line, 1.0, 0).p_s
+    ahead = 20.0 - float(p_s[0])  # p_s is the line's end, (0, 0)
+    assert ends[None][1] == pytest.approx(0.0, abs=0.05)
+    assert ends[(0.0, 0.1)][1] == pytest.approx(0.1 * ahead / 0.5, abs=0.05)
+    assert ends[(0.0, 0.1)][0] == pytest.approx(ends[None][0], abs=0.1)

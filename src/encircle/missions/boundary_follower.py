@@ -320,7 +320,8 @@ class BoundaryFollower:
                 # lost drone heads for it more directly, as the search turn does
                 radius, join_deg = max(4.0, min(radius, 0.4 * distance)), REJOIN_DEG
             guide = join_line(p, heading, target, direction, radius, length, join_deg)
-        result = self.planner.plan_through(guide, gamma_d, t, current_path=path)
+        led = np.asarray(self._drift_now()) if cfg.reacquire_with_drift else None
+        result = self.planner.plan_through(guide, gamma_d, t, current_path=path, drift_mps=led)
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules
             self._approached = True
@@ -414,7 +415,12 @@ class BoundaryFollower:
         if self.area is not None and self.area.distance_to_edge(p) < 2.0 * radius_m:
             return self.area.centre_now()
         if self.last_inside is not None:
-            drift = np.asarray(self.drone.current_estimate(), dtype=float)
+            drift = np.asarray(
+                self._drift_now()
+                if self.planner.config.reacquire_with_drift
+                else self.drone.current_estimate(),
+                dtype=float,
+            )
             since = (
                 0.0 if self.last_seen_t is None else (self._last_frame_t or 0.0) - self.last_seen_t
             )

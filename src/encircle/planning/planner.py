@@ -136,6 +136,14 @@ class PlannerConfig(Settings):
         "spill's side (and back into the operating area) instead of a stale path's straight "
         "end (beyond the paper)",
     )
+    reacquire_with_drift: bool = Field(
+        False,
+        description="a lost drone's search turn aims where the spill's estimated drift (wind "
+        "drift included), not the water current, has taken the place it was last seen, and "
+        "an approach onto an edge seen ahead (before first sight, or rejoining it) leads the "
+        "edge by that drift until the drone gets there, as a re-plan's points are led "
+        "(beyond the paper; experimental)",
+    )
     lost_after_s: float = Field(
         6.0, gt=0, description="no accepted plan for this long: the boundary is lost [s]"
     )
@@ -415,15 +423,20 @@ class BoundaryPlanner:
         gamma_drone: float,
         t: float | None,
         current_path: Path | None = None,
+        drift_mps=None,
     ) -> PlanResult:
         """A path that continues the current one through ``guide`` points (a search turn while
         the boundary is out of view, an approach to a spill seen far ahead), joined C2 like any
-        re-plan (eqs. 60-66); before any plan, it starts from ``current_path``."""
+        re-plan (eqs. 60-66); before any plan, it starts from ``current_path``. With
+        ``drift_mps`` (an approach onto an edge seen), each guide point is moved as a
+        re-plan's boundary points are (:meth:`_predict_drift`)."""
         if self.spline is None and current_path is None:
             return PlanResult(None, "no path to continue")
         try:
             start = self._replanning_start(current_path, gamma_drone, 0)
             ordered = np.vstack((start.p_s, np.asarray(guide, dtype=float).reshape(-1, 2)))
+            if drift_mps is not None:
+                ordered = self._predict_drift(ordered, drift_mps)
             fit = self._fit(ordered, start)
         except _Refused as refusal:
             return PlanResult(None, refusal.reason)
