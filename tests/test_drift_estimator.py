@@ -141,3 +141,27 @@ def test_the_closed_maps_drift_carries_the_drones_heading_bias_in_a_mission():
     assert planner > 0.045  # the bias read as drift
     assert mapped < 0.022
     assert bias < 1.0
+
+
+@pytest.mark.parametrize("with_drift", [True, False])
+def test_a_lost_drone_searches_where_the_spills_drift_has_taken_it(with_drift):
+    """The spill was last seen 40 s ago at (10, 0); its drift estimate is (0.15, 0) m/s
+    (mostly wind drift) and the team's water current (0.02, 0): the search heads for
+    (16, 0), or with ``planner.reacquire_with_drift=false`` for (10.8, 0), which misses the
+    wind drift of an oil slick."""
+    from encircle.config.builtins import paper_encircle
+    from encircle.sim.engine import Simulation
+
+    sc = paper_encircle()
+    planner = sc.planner.model_copy(update={"reacquire_with_drift": with_drift})
+    sc = sc.model_copy(update={"planner": planner})
+    sim = Simulation(sc)
+    drone, follower = sim.agents[0], sim.mission.follower
+    follower.area = None  # far from the operating area's edge: not the turn back
+    drone.team_current = {"medusa": (0.02, 0.0)}
+    follower.drift = np.array([0.15, 0.0])
+    follower.last_inside = np.array([10.0, 0.0])
+    follower.last_seen_t, follower._last_frame_t = 100.0, 140.0
+    target = follower._search_target(np.array([-30.0, 0.0]), 12.0)
+    expected = (16.0, 0.0) if with_drift else (10.8, 0.0)
+    np.testing.assert_allclose(target, expected, atol=1e-12)

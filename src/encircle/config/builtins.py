@@ -175,6 +175,7 @@ def paper_encircle_faithful() -> Scenario:
         drift_lead_from_drone=False,
         gap_from_plan=False,
         reacquire_with_drift=False,
+        approach_drift_lead=False,
         consistency_m=1e6,
         max_curvature_per_m=1e6,
         held_control_points_extra=0,

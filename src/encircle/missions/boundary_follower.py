@@ -320,7 +320,7 @@ class BoundaryFollower:
                 # lost drone heads for it more directly, as the search turn does
                 radius, join_deg = max(4.0, min(radius, 0.4 * distance)), REJOIN_DEG
             guide = join_line(p, heading, target, direction, radius, length, join_deg)
-        led = np.asarray(self._drift_now()) if cfg.reacquire_with_drift else None
+        led = np.asarray(self._drift_now()) if cfg.approach_drift_lead else None
         result = self.planner.plan_through(guide, gamma_d, t, current_path=path, drift_mps=led)
         if result.updated:
             self.planner.reacquiring = True  # the first plan on the edge meets first-sight rules

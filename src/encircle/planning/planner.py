@@ -137,12 +137,19 @@ class PlannerConfig(Settings):
         "end (beyond the paper)",
     )
     reacquire_with_drift: bool = Field(
-        False,
+        True,
         description="a lost drone's search turn aims where the spill's estimated drift (wind "
-        "drift included), not the water current, has taken the place it was last seen, and "
-        "an approach onto an edge seen ahead (before first sight, or rejoining it) leads the "
-        "edge by that drift until the drone gets there, as a re-plan's points are led "
-        "(beyond the paper; experimental)",
+        "drift included) has taken the place it was last seen; false: moved by the team's "
+        "water-current estimate alone, which misses the wind drift (beyond the paper: on the "
+        "36 hard missions of docs/results.md, session 18, the lost time fell from 1117 to "
+        "879 s)",
+    )
+    approach_drift_lead: bool = Field(
+        False,
+        description="an approach onto an edge seen ahead (before first sight, or a lost drone "
+        "rejoining it) leads the edge by the drift until the drone gets there, as a re-plan's "
+        "points are led (beyond the paper; experimental: with reacquire_with_drift on the 36 "
+        "hard missions of docs/results.md, session 18, it lengthened the lost time by 43 %)",
     )
     lost_after_s: float = Field(
         6.0, gt=0, description="no accepted plan for this long: the boundary is lost [s]"
