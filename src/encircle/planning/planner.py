@@ -137,12 +137,12 @@ class PlannerConfig(Settings):
         "end (beyond the paper)",
     )
     reacquire_with_drift: bool = Field(
-        True,
+        False,
         description="a lost drone's search turn aims where the spill's estimated drift (wind "
         "drift included) has taken the place it was last seen; false: moved by the team's "
-        "water-current estimate alone, which misses the wind drift (beyond the paper: on the "
-        "36 hard missions of docs/results.md, session 18, the lost time fell from 1117 to "
-        "879 s)",
+        "water-current estimate alone, which misses the wind drift (beyond the paper; "
+        "experimental: in docs/results.md, session 18, the lost time fell from 1117 to 879 s "
+        "on the 36 hard missions but rose from 2417 to 2966 s on the whole corpus)",
     )
     approach_drift_lead: bool = Field(
         False,
