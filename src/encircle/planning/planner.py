@@ -402,9 +402,9 @@ class BoundaryPlanner:
                 raise _Refused(f"ordered chain too short ({len(ordered) - 1} points)", ordered)
             self._remember(ordered, t)
             ordered, filled = self._fill_gap(ordered, start, t, drift_mps)
-            ordered = self._predict_drift(
-                ordered, drift_mps, self._behind_p_s_m(gamma_drone, start)
-            )
+            # how far the drone is short of p_s: only the lead from the drone needs it
+            behind = self._behind_p_s_m(gamma_drone, start) if cfg.drift_lead_from_drone else 0.0
+            ordered = self._predict_drift(ordered, drift_mps, behind)
             head = self._gammas_on_plan(ordered[1 : 1 + filled], start) if filled else None
             fit = self._fit(ordered, start, head=head)
             try:
