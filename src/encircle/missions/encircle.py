@@ -414,8 +414,11 @@ class EncirclingMission:
         encircling = self.follower.first_sight_t is not None
         for a in self.vessels if encircling else ():
             # how tight the path a vessel is on bends where it is, against its turning limit
-            # (issue 16: the paths it flies must not bend tighter than it can turn)
-            kappa = float(np.abs(a.path.curvature(float(a.law.gamma))).reshape(-1)[0])
+            # (issue 16: the paths it flies must not bend tighter than it can turn). A vessel
+            # still short of its path's start (5 m behind the drone at first sight, gamma
+            # below gamma_min) is not on it: the end polynomial's extrapolation there bends
+            # at hundreds of times the limit, a curve nobody follows; it counts the start
+            kappa = float(np.abs(a.path.curvature(_on_path(a.path, a.law.gamma))).reshape(-1)[0])
             ratio = kappa * a.offset_builder.min_radius_m
             if math.isfinite(ratio):
                 rec.path_curvature_ratio[a.name] = max(
@@ -564,3 +567,10 @@ def _ashore_removed(lines: list[np.ndarray], chart: Any) -> list[np.ndarray]:
     parts = [p for p in parts if isinstance(p, shapely.Polygon) and not p.is_empty]
     parts.sort(key=lambda p: -p.area)
     return [np.asarray(p.exterior.coords)[:-1] for p in parts] or lines
+
+
+def _on_path(path: Path, gamma: float) -> float:
+    """``gamma`` clamped to a non-periodic path's domain: where on it a vehicle is."""
+    if path.periodic:
+        return float(gamma)
+    return min(max(float(gamma), path.gamma_min), path.gamma_max)

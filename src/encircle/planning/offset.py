@@ -94,11 +94,16 @@ def offset_points(
     p, d1 = reference.derivatives(dense, 1)
     s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
     s_at = np.interp(gamma, dense, s) + lag_m
-    x = np.interp(s_at, s, p[:, 0])
-    y = np.interp(s_at, s, p[:, 1])
     tx = np.interp(s_at, s, d1[:, 0])
     ty = np.interp(s_at, s, d1[:, 1])
     norm = np.maximum(np.hypot(tx, ty), 1e-9)
+    # beyond the reference's ends (a vessel lag_m behind the start of a new path) the
+    # reference goes on straight along its end tangent: clamped to the end point, the first
+    # lag_m of the path's gammas all stood on one point and the fit turned there in a cusp
+    # (hundreds of times the vessel's limit, issue 16)
+    beyond = np.clip(s_at, s[0], s[-1])
+    x = np.interp(beyond, s, p[:, 0]) + (s_at - beyond) * tx / norm
+    y = np.interp(beyond, s, p[:, 1]) + (s_at - beyond) * ty / norm
     out = np.column_stack((x - distance_m * ty / norm, y + distance_m * tx / norm))
     if distance_m != 0.0:
         near, _ = cKDTree(p).query(out)
