@@ -179,3 +179,38 @@ def test_a_vessel_behind_a_new_paths_start_stands_on_its_straight_continuation()
     speed = np.hypot(*path.first_derivative(g).T)
     assert speed.min() > 0.99 * 4.0
     assert np.abs(path.curvature(g)).max() < 1e-6
+
+
+@pytest.mark.parametrize("mode, refused", [("constrain", 1), ("smooth", 0)])
+def test_a_vessels_refit_that_bends_too_tight_is_refused_when_its_old_path_does_not(
+    mode, refused, monkeypatch
+):
+    """A vessel 5 m beside a straight reference; the reference then changes ahead and the
+    refit (forced here) zig-zags 3 m either side every 4 m, 60 x its 4 m limit. With the
+    curvature constrained the vessel keeps its old, straight path (within the limit) and the
+    refusal is counted; with the smoothing rule the refit is taken as before."""
+    from encircle.planning.offset import FormationConfig, OffsetPathBuilder
+
+    line = np.column_stack((np.arange(0.0, 48.0, 4.0), np.zeros(12)))
+    builder = OffsetPathBuilder(5.0, 0.0, FormationConfig(curvature_limit=mode))
+    first = builder.build(BSplinePath(line))
+    changed = line.copy()
+    changed[8:, 1] = 1.0  # the reference bends away 32 m on
+
+    def zigzag(self, target, gamma, n_control, held):
+        control = np.column_stack(
+            (np.arange(n_control) * 4.0, 3.0 * (-1.0) ** np.arange(n_control))
+        )
+        control[:3] = held
+        return control
+
+    monkeypatch.setattr(OffsetPathBuilder, "_fit", zigzag)
+    second = builder.build(BSplinePath(changed))
+    assert builder.refused == refused
+    g = np.linspace(second.gamma_min, second.gamma_max, 2000)
+    tightest = np.abs(second.curvature(g)).max()
+    if refused:
+        np.testing.assert_array_equal(second.control_points, first.control_points)
+        assert tightest <= 1e-9
+    else:
+        assert tightest > 10.0 / 4.0

@@ -172,6 +172,9 @@ class EncirclingRecord:
     #: each vessel's largest |kappa| of its path where it was, times its tightest bend
     #: (formation.min_radius_m or its turning radius): above 1, tighter than it may turn
     path_curvature_ratio: dict[str, float] = field(default_factory=dict)
+    #: each vessel's offset-path refits refused as bending tighter than its limit where the
+    #: old path did not (formation.curvature_limit: constrain)
+    offset_paths_refused: dict[str, int] = field(default_factory=dict)
 
 
 #: spacing of the planned-path snapshots kept for the animation [s]

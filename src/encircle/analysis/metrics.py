@@ -192,6 +192,7 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         }
     if rec.path_curvature_ratio:
         encircling["vessel_path_curvature_over_limit"] = dict(rec.path_curvature_ratio)
+        encircling["vessel_offset_paths_refused"] = dict(rec.offset_paths_refused)
     if rec.obstacles:
         encircling["obstacle_clearance_m"] = dict(rec.obstacle_clearance_m)
         encircling["keep_out_violations"] = rec.keep_out_violations

@@ -31,7 +31,7 @@ from pydantic import Field
 from scipy.spatial import cKDTree
 
 from encircle.geometry.paths import BSplinePath
-from encircle.planning.curvature import check_gammas, fit_bspline_limited
+from encircle.planning.curvature import REFINE, TOLERANCE, check_gammas, fit_bspline_limited
 from encircle.planning.fitting import fit_bspline
 from encircle.planning.keepout import KeepOut
 from encircle.schema import Settings
@@ -132,6 +132,8 @@ class OffsetPathBuilder:
         self._points: np.ndarray | None = None  # our control points, aligned with them
         #: charted obstacles to keep clear of (planning/keepout.py); None: open water
         self.keep_out: KeepOut | None = None
+        #: refits refused as bending tighter than the limit where the old path did not
+        self.refused = 0
 
     def build(self, reference: BSplinePath, shift_m=(0.0, 0.0)) -> BSplinePath:
         """The offset path of ``reference``, moved by ``shift_m`` (e.g. the spill's drift over
@@ -165,10 +167,25 @@ class OffsetPathBuilder:
                 feet if self.distance_m != 0.0 else None,
             )
         kept = k_fit - offset if held is not None and self._points is not None else 0
+        if held is not None and self._points is not None and self._keeps_old(control, kept):
+            self.refused += 1  # the old path's reference stays: the next build refits more
+            return BSplinePath(self._points, offset)
         before = self._points[:kept] if self._points is not None else np.zeros((0, 2))
         self._points = np.vstack((before, control))
         self._reference, self._reference_offset = ref.copy(), offset
         return BSplinePath(self._points, offset)
+
+    def _keeps_old(self, control: np.ndarray, kept: int) -> bool:
+        """With ``curvature_limit: constrain``, a refit that bends tighter than the vessel's
+        limit (the QP and the smoothing could not meet it) is refused when the old path, from
+        the same held points on, does not: the vessel stays on the path it can follow."""
+        if self.config.curvature_limit != "constrain" or self._points is None:
+            return False
+        limit = (1.0 + TOLERANCE) / self.min_radius_m
+        if _max_curvature(control) <= limit:
+            return False
+        old = self._points[kept:]
+        return len(old) >= 4 and _max_curvature(old) <= limit
 
     def _refit_from(self, ref: np.ndarray, offset: int) -> tuple[int, np.ndarray | None]:
         """The first control index to refit (global) and the three points held there."""
@@ -225,3 +242,10 @@ class OffsetPathBuilder:
         if limited is not None and limited.max_curvature < worst:
             return limited.fit.control_points
         return control
+
+
+def _max_curvature(control: np.ndarray) -> float:
+    """The largest |kappa| of a spline's control points [1/m], on the curvature QP's check
+    grid (12 x REFINE samples per segment); inf when not finite."""
+    kappa = np.abs(BSplinePath(control).curvature(check_gammas(len(control), 12 * REFINE)))
+    return float(kappa.max()) if np.all(np.isfinite(kappa)) else math.inf
