@@ -168,13 +168,16 @@ def test_a_vessel_behind_a_new_paths_start_stands_on_its_straight_continuation()
     1, 5), by hand, the first ones behind the path's start. (They were clamped to the start,
     (4, 5) for the first 5 m of gammas, and the fit through them stopped and turned there:
     hundreds of times the vessel's limit on the corpus's ragged spills.) The path built from
-    them runs straight at the reference's speed from its first gamma."""
+    them runs straight at the reference's speed from its first gamma. (With the curvature
+    constrained only: the default rule keeps the clamp, docs/results.md, session 19.)"""
     from encircle.planning.offset import FormationConfig, OffsetPathBuilder, offset_points
 
     reference = BSplinePath(np.column_stack((np.arange(0.0, 48.0, 4.0), np.zeros(12))))
-    got = offset_points(reference, np.array([0.0, 0.5, 1.0, 1.5]), 5.0, -5.0, 0.0)
+    gammas = np.array([0.0, 0.5, 1.0, 1.5])
+    got = offset_points(reference, gammas, 5.0, -5.0, 0.0, straight_ends=True)
     np.testing.assert_allclose(got, [[-1.0, 5.0], [1.0, 5.0], [3.0, 5.0], [5.0, 5.0]], atol=1e-9)
-    path = OffsetPathBuilder(5.0, -5.0, FormationConfig()).build(reference)
+    constrained = FormationConfig(curvature_limit="constrain")
+    path = OffsetPathBuilder(5.0, -5.0, constrained).build(reference)
     g = np.linspace(path.gamma_min, path.gamma_max, 400)
     speed = np.hypot(*path.first_derivative(g).T)
     assert speed.min() > 0.99 * 4.0

@@ -83,6 +83,7 @@ def offset_points(
     lag_m: float,
     lo: float,
     feet: bool = False,
+    straight_ends: bool = False,
 ):
     """Offset points (N, 2) at ``gamma``: the reference ``lag_m`` of arc away, ``distance_m``
     along its left normal; NaN where that lands closer than ``distance_m`` to the reference
@@ -97,13 +98,16 @@ def offset_points(
     tx = np.interp(s_at, s, d1[:, 0])
     ty = np.interp(s_at, s, d1[:, 1])
     norm = np.maximum(np.hypot(tx, ty), 1e-9)
-    # beyond the reference's ends (a vessel lag_m behind the start of a new path) the
-    # reference goes on straight along its end tangent: clamped to the end point, the first
-    # lag_m of the path's gammas all stood on one point and the fit turned there in a cusp
-    # (hundreds of times the vessel's limit, issue 16)
+    # with ``straight_ends``, beyond the reference's ends (a vessel lag_m behind the start
+    # of a new path) the reference goes on straight along its end tangent: clamped to the
+    # end point, the first lag_m of the path's gammas all stand on one point and the fit
+    # turns there in a cusp (hundreds of times the vessel's limit, which the curvature QP
+    # then fought; issue 16). Only with the curvature constrained: by the default rule, on
+    # the 36 hard missions, it gave lost 1117 -> 1279 s and drone p95 p90 9.45 -> 13.09 m
     beyond = np.clip(s_at, s[0], s[-1])
-    x = np.interp(beyond, s, p[:, 0]) + (s_at - beyond) * tx / norm
-    y = np.interp(beyond, s, p[:, 1]) + (s_at - beyond) * ty / norm
+    ahead = (s_at - beyond) if straight_ends else np.zeros_like(s_at)
+    x = np.interp(beyond, s, p[:, 0]) + ahead * tx / norm
+    y = np.interp(beyond, s, p[:, 1]) + ahead * ty / norm
     out = np.column_stack((x - distance_m * ty / norm, y + distance_m * tx / norm))
     if distance_m != 0.0:
         near, _ = cKDTree(p).query(out)
@@ -143,8 +147,15 @@ class OffsetPathBuilder:
         k_fit, held = self._refit_from(ref, offset)
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
+        constrain = self.config.curvature_limit == "constrain"
         target, feet = offset_points(
-            reference, gamma, self.distance_m, self.lag_m, float(k_fit), feet=True
+            reference,
+            gamma,
+            self.distance_m,
+            self.lag_m,
+            float(k_fit),
+            feet=True,
+            straight_ends=constrain,
         )
         shift = np.asarray(shift_m, dtype=float)
         target, feet = target + shift, feet + shift
