@@ -217,3 +217,24 @@ def test_a_vessels_refit_that_bends_too_tight_is_refused_when_its_old_path_does_
         assert tightest <= 1e-9
     else:
         assert tightest > 10.0 / 4.0
+
+
+def test_the_refit_check_finds_a_cusp_between_its_samples():
+    """A segment whose speed vanishes at t = 0.37 (C'(t) = A t^2 + B t + C with C = -(A 0.37^2 +
+    B 0.37), control points solved from A, B, C by hand): the check grid, 48 samples a
+    segment, sees 37 1/m at most; a million samples and the check that adds each segment's
+    slowest point both see the cusp (measured: 2.9e19 1/m either way)."""
+    from encircle.planning.offset import _max_curvature
+
+    a, b = np.array([1.0, 2.0]), np.array([-3.0, 1.0])
+    c = -(a * 0.37**2 + b * 0.37)
+    p0 = np.zeros(2)
+    p2 = 2.0 * c + p0
+    p1 = 0.5 * (p0 + p2 - b)
+    p3 = 2.0 * a + p0 - 3.0 * p1 + 3.0 * p2
+    control = np.vstack((p0, p1, p2, p3))
+    path = BSplinePath(control)
+    brute = np.abs(path.curvature(np.linspace(0.0, 1.0, 1_000_001))).max()
+    grid = np.abs(path.curvature(check_gammas(4, 48))).max()
+    assert brute > 1e4 and grid < 40.0
+    assert _max_curvature(control) > 1e4

@@ -256,7 +256,33 @@ class OffsetPathBuilder:
 
 
 def _max_curvature(control: np.ndarray) -> float:
-    """The largest |kappa| of a spline's control points [1/m], on the curvature QP's check
-    grid (12 x REFINE samples per segment); inf when not finite."""
-    kappa = np.abs(BSplinePath(control).curvature(check_gammas(len(control), 12 * REFINE)))
+    """The largest |kappa| of a spline's control points [1/m]: on the curvature QP's check
+    grid (12 x REFINE samples per segment) and where each segment's speed |C'| is least (a
+    cusp, |C'| -> 0, can sit between two samples: found at 1.2e7 x a vessel's limit between
+    samples 1/48 of a segment apart on 003-crescent-431m seed 1); inf when not finite."""
+    g = np.concatenate((check_gammas(len(control), 12 * REFINE), _slowest(control)))
+    kappa = np.abs(BSplinePath(control).curvature(g))
     return float(kappa.max()) if np.all(np.isfinite(kappa)) else math.inf
+
+
+def _slowest(control: np.ndarray) -> np.ndarray:
+    """Where on each segment of a uniform cubic B-spline |C'|^2 is stationary: with C'(t) =
+    A t^2 + B t + C on segment i (t in [0, 1]; A = (-P0 + 3 P1 - 3 P2 + P3) / 2, B = P0 - 2 P1
+    + P2, C = (P2 - P0) / 2 from the basis of eq. 6), the real roots in [0, 1] of the cubic
+    d|C'|^2/dt = 4 |A|^2 t^3 + 6 A.B t^2 + 2 (|B|^2 + 2 A.C) t + 2 B.C, as gammas."""
+    p = np.asarray(control, dtype=float)
+    p0, p1, p2, p3 = p[:-3], p[1:-2], p[2:-1], p[3:]
+    a = 0.5 * (-p0 + 3.0 * p1 - 3.0 * p2 + p3)
+    b = p0 - 2.0 * p1 + p2
+    c = 0.5 * (p2 - p0)
+    out = []
+    for i in range(len(a)):
+        coeffs = (
+            4.0 * a[i] @ a[i],
+            6.0 * a[i] @ b[i],
+            2.0 * (b[i] @ b[i] + 2.0 * a[i] @ c[i]),
+            2.0 * b[i] @ c[i],
+        )
+        roots = np.roots(np.trim_zeros(np.array(coeffs), "f")) if any(coeffs) else ()
+        out.extend(i + r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 <= r.real <= 1.0)
+    return np.asarray(out, dtype=float)
