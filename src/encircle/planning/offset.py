@@ -275,7 +275,7 @@ def _slowest(control: np.ndarray) -> np.ndarray:
     a = 0.5 * (-p0 + 3.0 * p1 - 3.0 * p2 + p3)
     b = p0 - 2.0 * p1 + p2
     c = 0.5 * (p2 - p0)
-    out = []
+    out: list[float] = []
     for i in range(len(a)):
         coeffs = (
             4.0 * a[i] @ a[i],
