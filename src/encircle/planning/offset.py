@@ -147,15 +147,9 @@ class OffsetPathBuilder:
         k_fit, held = self._refit_from(ref, offset)
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
-        constrain = self.config.curvature_limit == "constrain"
+        straight = self.config.curvature_limit == "constrain"  # see offset_points
         target, feet = offset_points(
-            reference,
-            gamma,
-            self.distance_m,
-            self.lag_m,
-            float(k_fit),
-            feet=True,
-            straight_ends=constrain,
+            reference, gamma, self.distance_m, self.lag_m, k_fit, True, straight
         )
         shift = np.asarray(shift_m, dtype=float)
         target, feet = target + shift, feet + shift
