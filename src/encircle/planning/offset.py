@@ -27,8 +27,12 @@ import math
 from typing import Literal
 
 import numpy as np
+import shapely
 from pydantic import Field
+from scipy.ndimage import gaussian_filter1d
+from scipy.optimize import isotonic_regression
 from scipy.spatial import cKDTree
+from shapely.geometry import LineString, Polygon
 
 from encircle.geometry.paths import BSplinePath
 from encircle.planning.curvature import REFINE, TOLERANCE, check_gammas, fit_bspline_limited
@@ -84,11 +88,13 @@ def offset_points(
     lo: float,
     feet: bool = False,
     straight_ends: bool = False,
+    clearance: float = 0.8,
 ):
     """Offset points (N, 2) at ``gamma``: the reference ``lag_m`` of arc away, ``distance_m``
-    along its left normal; NaN where that lands closer than ``distance_m`` to the reference
-    (a bay too narrow for the formation). With ``feet``: ``(points, the reference's points
-    they stand off from)``."""
+    along its left normal; NaN where that lands closer than ``clearance`` x ``distance_m`` to
+    the reference (a bay too narrow for the formation, or the swallowtail the normal offset
+    of a bend tighter than ``distance_m`` folds into). With ``feet``: ``(points, the
+    reference's points they stand off from)``."""
     hi = reference.gamma_max
     start = max(reference.gamma_min, lo - 4.0)
     dense = np.linspace(start, hi, max(16, int(24 * (hi - start)) + 1))
@@ -111,8 +117,109 @@ def offset_points(
     out = np.column_stack((x - distance_m * ty / norm, y + distance_m * tx / norm))
     if distance_m != 0.0:
         near, _ = cKDTree(p).query(out)
-        out[near < 0.8 * abs(distance_m)] = np.nan
+        out[near < clearance * abs(distance_m)] = np.nan
     return (out, np.column_stack((x, y))) if feet else out
+
+
+#: with the curvature constrained, the offset targets advance along their curve at no less
+#: than this fraction of their median rate per unit of gamma (see level_set_targets)
+SPREAD_FLOOR = 0.7
+#: and their rate is smoothed over this much gamma (a Gaussian's sigma)
+SPREAD_SMOOTHING = 2.0
+#: a refit's first this many gammas of targets ease from the old path onto the new
+EASE_IN = 3.0
+#: the closing's radius, over the vessel's limit: a fit through targets on an arc at the
+#: limit itself overshoots it (1.4 x on 001-fractal seed 0)
+CLOSING_MARGIN = 1.5
+
+
+def level_set_targets(
+    reference: BSplinePath,
+    gamma: np.ndarray,
+    distance_m: float,
+    lag_m: float,
+    lo: float,
+    radius_m: float,
+    start: tuple[np.ndarray, float] | None = None,
+    floor: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Offset targets at ``gamma`` on a curve that bends no tighter than ``radius_m`` (where
+    ``|distance_m| >= radius_m``), advancing evenly in gamma: ``(points, their feet on the
+    reference)``. For ``curvature_limit: constrain``.
+
+    The normal offset at ``distance_m`` is the edge of the reference's buffer by
+    ``|distance_m|``; its convex corners are arcs of radius ``|distance_m|``, its concave ones
+    (a bend tighter than ``|distance_m|`` on the vessel's side, where the normal offset folds
+    into a swallowtail, or a bay's mouth) are sharp. Buffered on by ``radius_m`` and back
+    (a morphological closing), those become arcs of ``radius_m`` and bays narrower than
+    ``2 (|distance_m| + radius_m)`` are closed: a vessel that keeps its distance from both
+    shores and turns no tighter than its limit cannot turn round in one (it crosses the
+    mouth, farther than ``distance_m`` from the shore there). The normal offset
+    points (``offset_points``) are projected onto that curve; their arc length along it
+    sigma(gamma) is then replaced by the monotone sigma~ nearest in least squares with a slope
+    of at least ``floor`` times the median (an isotonic regression of sigma - f gamma, SciPy's
+    PAVA), the first gamma held at ``start`` (where the refit's held points put the path's
+    start, and its speed there), and its rate smoothed by a Gaussian over
+    ``SPREAD_SMOOTHING`` of gamma. The closing's radius is ``CLOSING_MARGIN`` x
+    ``radius_m``: targets on an arc at the limit itself, a fit overshoots.
+    Sharing the reference's gamma, the targets bunch on the inside of bends (a rate of 1 - d /
+    R of the reference's) and the closing crosses a bay in a few metres over a whole gamma: a
+    fit through them must nearly stop, and it loops (a median of 525 x the vessel's limit on
+    004-ragged-396m, issue 16). Spread, the vessel runs a little ahead of or behind its
+    gamma's foot round a bend, and its distance to the edge, which the formation keeps, is
+    unchanged."""
+    d = abs(float(distance_m))
+    plain = offset_points(reference, gamma, distance_m, lag_m, lo, True, True)
+    if d == 0.0 or len(gamma) < 2:
+        return plain
+    hi = reference.gamma_max
+    low = max(reference.gamma_min, lo - 4.0)
+    dense = np.linspace(low, hi, max(16, int(24 * (hi - low)) + 1))
+    p, d1 = reference.derivatives(dense, 1)
+    # straight on beyond both ends (as offset_points does), far enough that the buffer's
+    # round caps stay clear of every target
+    reach = abs(lag_m) + 3.0 * (d + CLOSING_MARGIN * radius_m)
+    ends = []
+    for point, tangent, sign in ((p[0], d1[0], -1.0), (p[-1], d1[-1], 1.0)):
+        unit = tangent / max(float(np.hypot(*tangent)), 1e-9)
+        ends.append(point + sign * reach * unit)
+    line = LineString(np.vstack((ends[0], p, ends[1])))
+    closing = CLOSING_MARGIN * radius_m
+    region = line.buffer(d + closing, quad_segs=64).buffer(-closing, quad_segs=64)
+    if not isinstance(region, Polygon) or region.is_empty or len(region.interiors):
+        # a reference that crosses itself (a drifting search pattern flown round more than
+        # once) encloses water: its offset is not one curve, and the plain offset is kept
+        return plain
+    raw, _ = offset_points(reference, gamma, distance_m, lag_m, lo, True, True, 0.0)
+    ring = LineString(region.exterior.coords)
+    length = ring.length
+    along = np.unwrap(shapely.line_locate_point(ring, shapely.points(raw)), period=length)
+    if np.median(np.diff(along)) < 0.0:  # the ring runs against gamma on this side
+        ring = LineString(region.exterior.coords[::-1])  # the same ring, from its end
+        along = np.unwrap(length - along, period=length)
+    weights = np.ones(len(gamma))
+    if start is not None:
+        # the refit's held points fix the path's start, its speed and its turn: the first
+        # gamma of targets runs from there at the held speed, so that the fit does not turn
+        # back to meet them (a loop at the window's start, hundreds of x the limit)
+        position, speed = start
+        held = float(shapely.line_locate_point(ring, shapely.points(position)))
+        first = gamma - gamma[0] <= 1.0
+        along[first] = held + length * np.round((along[0] - held) / length)
+        along[first] += speed * (gamma[first] - gamma[0])
+        weights[first] = 1e6
+    rate = np.diff(along) / np.maximum(np.diff(gamma), 1e-12)
+    f = (SPREAD_FLOOR if floor is None else floor) * max(float(np.median(rate)), 0.0)
+    spread = isotonic_regression(along - f * gamma, weights=weights).x + f * gamma
+    # the rate made smooth over SPREAD_SMOOTHING of gamma (a jump in it, from the floor to
+    # a straight run, made the fit wiggle at 2-3 x the limit)
+    step = np.diff(spread)
+    width = SPREAD_SMOOTHING / float(np.median(np.diff(gamma)))
+    smooth = gaussian_filter1d(step, width, mode="nearest")
+    spread = spread[0] + np.concatenate(([0.0], np.cumsum(smooth)))
+    out = shapely.get_coordinates(shapely.line_interpolate_point(ring, spread % length))
+    _, nearest = cKDTree(p).query(out)
+    return out, p[nearest]
 
 
 class OffsetPathBuilder:
@@ -148,11 +255,20 @@ class OffsetPathBuilder:
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
         straight = self.config.curvature_limit == "constrain"  # see offset_points
-        target, feet = offset_points(
-            reference, gamma, self.distance_m, self.lag_m, k_fit, True, straight
-        )
         shift = np.asarray(shift_m, dtype=float)
+        if straight:  # the held points' start, where the unshifted targets would have it
+            start = None
+            if held is not None:
+                at = (held[0] + 4.0 * held[1] + held[2]) / 6.0 - shift
+                start = (at, float(np.hypot(*(held[2] - held[0]))) / 2.0)
+            target, feet = level_set_targets(
+                reference, gamma, self.distance_m, self.lag_m, k_fit, self.min_radius_m, start
+            )
+        else:
+            target, feet = offset_points(reference, gamma, self.distance_m, self.lag_m, k_fit, True)
         target, feet = target + shift, feet + shift
+        if straight and held is not None and self._points is not None:
+            target = self._ease_in(target, gamma, k_fit, offset)
         keep = np.isfinite(target).all(axis=1)
         n_control = len(ref) - (k_fit - offset)
         target, g_fit, feet = target[keep], gamma[keep] - k_fit, feet[keep]
@@ -179,6 +295,24 @@ class OffsetPathBuilder:
         self._points = np.vstack((before, control))
         self._reference, self._reference_offset = ref.copy(), offset
         return BSplinePath(self._points, offset)
+
+    def _ease_in(
+        self, target: np.ndarray, gamma: np.ndarray, k_fit: int, offset: int
+    ) -> np.ndarray:
+        """The targets of the first ``EASE_IN`` gammas of a refit moved onto the old path and
+        eased (a smoothstep) onto the new: the held points fix the path's start, speed and
+        turn, and a new reference or a new drift estimate puts the new targets tens of
+        centimetres off it, which a fit held there must bend to meet (1.5 x the limit at the
+        window's start, refit after refit, on 001-fractal seed 0)."""
+        assert self._points is not None
+        old = BSplinePath(self._points, offset)
+        u = np.clip((gamma - k_fit) / EASE_IN, 0.0, 1.0)
+        weight = 1.0 - u * u * (3.0 - 2.0 * u)
+        near = (weight > 0.0) & (gamma <= old.gamma_max)
+        out = target.copy()
+        w = weight[near, None]
+        out[near] = w * old.position(gamma[near])[:, :2] + (1.0 - w) * target[near]
+        return out
 
     def _keeps_old(self, control: np.ndarray, kept: int) -> bool:
         """With ``curvature_limit: constrain``, a refit that bends tighter than the vessel's
