@@ -238,3 +238,73 @@ def test_the_refit_check_finds_a_cusp_between_its_samples():
     grid = np.abs(path.curvature(check_gammas(4, 48))).max()
     assert brute > 1e4 and grid < 40.0
     assert _max_curvature(control) > 1e4
+
+
+def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc():
+    """A reference down the y axis and out along the x axis (control points every 4 m, a
+    right-angle corner at the origin) and a vessel 5 m inside the corner, limit 4 m. By hand:
+    the points 5 m from the reference on that side are the lines x = 5 and y = 5, which meet
+    in a corner; closed by a disc of radius 1.5 x 4 = 6 m, that corner becomes the arc of
+    radius 6 centred at (11, 11). The targets lie on the lines and on that arc (within 1 mm),
+    never nearer the reference than 5 m, and advance at least 0.7 x the legs' 0.5 m a step
+    (the plain normal offset bunches to 0.05 m in the swallowtail). The path fitted through
+    them stays within the limit (measured 0.76 x); the smoothing rule's loops at 30 x."""
+    from scipy.spatial import cKDTree
+
+    from encircle.planning.offset import (
+        CLOSING_MARGIN,
+        FormationConfig,
+        OffsetPathBuilder,
+        _max_curvature,
+        level_set_targets,
+        offset_points,
+    )
+
+    leg = np.arange(40.0, 0.0, -4.0)
+    down = np.column_stack((np.zeros_like(leg), leg))
+    out = np.column_stack((leg[::-1], np.zeros_like(leg)))
+    reference = BSplinePath(np.vstack((down, [[0.0, 0.0]], out)))
+    gamma = np.arange(0.0, reference.gamma_max + 1e-9, 1.0 / 8.0)
+    targets, _ = level_set_targets(reference, gamma, 5.0, 0.0, 0.0, 4.0)
+    closing = CLOSING_MARGIN * 4.0
+    assert closing == 6.0
+    corner = (targets[:, 0] < 5.0 + closing) & (targets[:, 1] < 5.0 + closing)
+    assert corner.sum() > 10
+    on_arc = np.hypot(targets[corner, 0] - 11.0, targets[corner, 1] - 11.0) - 6.0
+    assert np.abs(on_arc).max() < 1e-3
+    legs = targets[~corner]
+    assert np.minimum(np.abs(legs[:, 0] - 5.0), np.abs(legs[:, 1] - 5.0)).max() < 1e-6
+    dense = reference.position(np.linspace(0.0, reference.gamma_max, 20001))[:, :2]
+    assert cKDTree(dense).query(targets)[0].min() > 5.0 - 1e-3
+    step = np.hypot(*np.diff(targets, axis=0).T)
+    assert step.min() > 0.99 * 0.7 * 0.5 and step.max() < 0.5 + 1e-6
+    plain = offset_points(reference, gamma, 5.0, 0.0, 0.0, straight_ends=True, clearance=0.0)
+    assert np.hypot(*np.diff(plain, axis=0).T).min() < 0.1
+    for mode, low, high in (("constrain", 0.6, 0.85), ("smooth", 20.0, 40.0)):
+        builder = OffsetPathBuilder(5.0, 0.0, FormationConfig(curvature_limit=mode))
+        ratio = 4.0 * _max_curvature(builder.build(reference).control_points)
+        assert low < ratio < high, (mode, ratio)
+
+
+@pytest.mark.parametrize("ease_in, low, high", [(3.0, 0.12, 0.2), (1e-9, 0.25, 0.33)])
+def test_a_constrained_refit_eases_from_the_old_path_onto_the_new(ease_in, low, high, monkeypatch):
+    """A vessel 5 m beside a straight reference; the reference then bends away 48 m on and
+    the spill's drift moves the targets 0.6 m sideways. The refit is held to the old path's
+    first three control points 4 before the change: its first targets ease from the old path
+    onto the new over 3 gammas (12 m). By hand, a smoothstep of 0.6 m over 12 m bends at
+    6 x 0.6 / 12^2 = 0.025 1/m, 0.10 x the 4 m limit; the fit measured 0.16 x, and 0.29 x
+    with the targets moved at once (the fit turns harder to meet them from the held points)."""
+    from encircle.planning import offset
+
+    monkeypatch.setattr(offset, "EASE_IN", ease_in)
+    line = np.column_stack((np.arange(0.0, 80.0, 4.0), np.zeros(20)))
+    builder = offset.OffsetPathBuilder(
+        5.0, 0.0, offset.FormationConfig(curvature_limit="constrain")
+    )
+    builder.build(BSplinePath(line))
+    changed = line.copy()
+    changed[12:, 1] = np.arange(1.0, 9.0)
+    second = builder.build(BSplinePath(changed), shift_m=(0.0, 0.6))
+    assert builder.refused == 0
+    ratio = 4.0 * offset._max_curvature(second.control_points)
+    assert low < ratio < high

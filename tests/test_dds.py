@@ -172,7 +172,7 @@ def test_launch_in_lock_step_equals_the_run_in_one_process(tmp_path):
 
 
 _TIMINGS = ("wall_time_s", "real_time_factor", "run_id", "timing_s.", "planner.latency_ms.")
-_TIMINGS += ("planner.detection_ms.", "planner.render_ms.")
+_TIMINGS += ("planner.detection_ms.", "planner.render_ms.", "planner.offset_build_ms.")
 
 
 def test_the_encircling_mission_launched_equals_its_run(tmp_path):

@@ -311,7 +311,7 @@ def test_a_run_folder_replays_from_another_working_directory(tmp_path):
         m = json.loads((folder / "metrics.json").read_text())
         for volatile in ("run_id", "wall_time_s", "real_time_factor", "timing_s"):
             m.pop(volatile)
-        for key in ("latency_ms", "detection_ms", "render_ms"):
+        for key in ("latency_ms", "detection_ms", "render_ms", "offset_build_ms"):
             m["planner"].pop(key)
         return m
 

@@ -249,7 +249,7 @@ def _in_one_and_split(sc):
 
 #: wall-clock figures, which no two runs share
 _TIMINGS = ("wall_time_s", "real_time_factor", "timing_s.", "planner.latency_ms.")
-_TIMINGS += ("planner.detection_ms.", "planner.render_ms.")
+_TIMINGS += ("planner.detection_ms.", "planner.render_ms.", "planner.offset_build_ms.")
 
 
 @pytest.mark.parametrize(

@@ -210,6 +210,15 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "refused": sum(1 for r in rec.replans if r.get("refused")),
         "refused_by_kind": refused_by_kind(rec.replans),
         "latency_ms": stat("latency_ms"),
+        # each vessel's offset-path builds (planning/offset.py): wall time, like latency_ms
+        "offset_build_ms": {
+            name: {
+                "builds": len(ms),
+                "median": float(np.median(ms)) if ms else None,
+                "p95": float(np.percentile(ms, 95)) if ms else None,
+            }
+            for name, ms in rec.offset_build_ms.items()
+        },
         "detection_ms": stat("detection_ms"),
         "render_ms": stat("render_ms"),
         "fit_rms_m": float(np.median([r["fit_rms_m"] for r in done])) if done else None,

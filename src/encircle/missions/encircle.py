@@ -421,6 +421,7 @@ class EncirclingMission:
             kappa = float(np.abs(a.path.curvature(_on_path(a.path, a.law.gamma))).reshape(-1)[0])
             ratio = kappa * a.offset_builder.min_radius_m
             rec.offset_paths_refused[a.name] = a.offset_builder.refused
+            rec.offset_build_ms[a.name] = a.offset_builder.build_ms
             if math.isfinite(ratio):
                 rec.path_curvature_ratio[a.name] = max(
                     rec.path_curvature_ratio.get(a.name, 0.0), ratio

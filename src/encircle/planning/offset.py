@@ -24,6 +24,7 @@ unchanged):
 from __future__ import annotations
 
 import math
+import time
 from typing import Literal
 
 import numpy as np
@@ -245,10 +246,19 @@ class OffsetPathBuilder:
         self.keep_out: KeepOut | None = None
         #: refits refused as bending tighter than the limit where the old path did not
         self.refused = 0
+        #: each build's wall time [ms] (the latency of the vessel's offset fit, issue 16)
+        self.build_ms: list[float] = []
 
     def build(self, reference: BSplinePath, shift_m=(0.0, 0.0)) -> BSplinePath:
         """The offset path of ``reference``, moved by ``shift_m`` (e.g. the spill's drift over
-        the time the vessel trails the drone)."""
+        the time the vessel trails the drone). Its wall time goes to ``build_ms``."""
+        t0 = time.perf_counter()
+        try:
+            return self._build(reference, shift_m)
+        finally:
+            self.build_ms.append(1e3 * (time.perf_counter() - t0))
+
+    def _build(self, reference: BSplinePath, shift_m) -> BSplinePath:
         ref = reference.control_points
         offset = reference.gamma_offset
         k_fit, held = self._refit_from(ref, offset)
