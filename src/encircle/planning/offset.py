@@ -64,6 +64,14 @@ class FormationConfig(Settings):
         "a QP, issue 16, the better of the two kept when the QP cannot meet the limit; "
         "experimental)",
     )
+    targets: Literal["auto", "normal", "closed"] = Field(
+        "auto",
+        description="where the offset path's targets lie: normal (the normal offset, bays "
+        "narrower than the formation left out), closed (on the normal offset closed by a "
+        "disc of 1.5 x min_radius_m, spread evenly in gamma and eased in from the old path "
+        "at a refit; beyond the paper) or auto (closed with curvature_limit: constrain, "
+        "normal otherwise)",
+    )
     smoothing: float = Field(
         0.05, ge=0, description="weight of int |p''|^2 in the offset path's fit (eq. 58's beta)"
     )
@@ -78,6 +86,12 @@ class FormationConfig(Settings):
         "obstacles, for its navigation and tracking errors [m] (4.3 sigma of the realistic "
         "profile's 0.7 m GNSS bias per axis; with 2.5 m one encircle-harbour seed of 20 came "
         "within 2.67 m of a 3 m keep-out, docs/results.md)",
+    )
+
+
+def _closed_targets(config: FormationConfig) -> bool:
+    return config.targets == "closed" or (
+        config.targets == "auto" and config.curvature_limit == "constrain"
     )
 
 
@@ -264,9 +278,9 @@ class OffsetPathBuilder:
         k_fit, held = self._refit_from(ref, offset)
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
-        straight = self.config.curvature_limit == "constrain"  # see offset_points
+        closed = _closed_targets(self.config)  # see level_set_targets
         shift = np.asarray(shift_m, dtype=float)
-        if straight:  # the held points' start, where the unshifted targets would have it
+        if closed:  # the held points' start, where the unshifted targets would have it
             start = None
             if held is not None:
                 at = (held[0] + 4.0 * held[1] + held[2]) / 6.0 - shift
@@ -277,7 +291,7 @@ class OffsetPathBuilder:
         else:
             target, feet = offset_points(reference, gamma, self.distance_m, self.lag_m, k_fit, True)
         target, feet = target + shift, feet + shift
-        if straight and held is not None and self._points is not None:
+        if closed and held is not None and self._points is not None:
             target = self._ease_in(target, gamma, k_fit, offset)
         keep = np.isfinite(target).all(axis=1)
         n_control = len(ref) - (k_fit - offset)
