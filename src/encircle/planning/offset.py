@@ -263,22 +263,26 @@ class OffsetPathBuilder:
         #: each build's wall time [ms] (the latency of the vessel's offset fit, issue 16)
         self.build_ms: list[float] = []
 
-    def build(self, reference: BSplinePath, shift_m=(0.0, 0.0)) -> BSplinePath:
+    def build(
+        self, reference: BSplinePath, shift_m=(0.0, 0.0), boundary: bool = True
+    ) -> BSplinePath:
         """The offset path of ``reference``, moved by ``shift_m`` (e.g. the spill's drift over
-        the time the vessel trails the drone). Its wall time goes to ``build_ms``."""
+        the time the vessel trails the drone). ``boundary``: the reference runs along the
+        spill's edge (not a search pattern), so the closed targets apply. Its wall time goes
+        to ``build_ms``."""
         t0 = time.perf_counter()
         try:
-            return self._build(reference, shift_m)
+            return self._build(reference, shift_m, boundary)
         finally:
             self.build_ms.append(1e3 * (time.perf_counter() - t0))
 
-    def _build(self, reference: BSplinePath, shift_m) -> BSplinePath:
+    def _build(self, reference: BSplinePath, shift_m, boundary: bool) -> BSplinePath:
         ref = reference.control_points
         offset = reference.gamma_offset
         k_fit, held = self._refit_from(ref, offset)
         step = 1.0 / self.config.samples_per_segment
         gamma = np.arange(k_fit, reference.gamma_max + 1e-9, step)
-        closed = _closed_targets(self.config)  # see level_set_targets
+        closed = boundary and _closed_targets(self.config)  # see level_set_targets
         shift = np.asarray(shift_m, dtype=float)
         if closed:  # the held points' start, where the unshifted targets would have it
             start = None

@@ -440,7 +440,12 @@ class ASVAgent(VehicleAgent):
             # when the edge has drifted on
             lag_s = -float(self.spec.mu[0]) / max(self.profile.speed_mps, 1e-6)
             shift = np.asarray(self.spill_drift) * lag_s
-            return self.offset_builder.build(reference, shift)
+            # the boundary's offset only on the path the drone planned along it (a copy
+            # shared to us), not on a drifting search pattern (a B-spline too, whose lanes
+            # the closing of the closed targets would merge: first sight 112 -> 1117 s)
+            sharing = getattr(self, "path_sharing", None)  # None while __init__ runs
+            boundary = sharing is not None and getattr(sharing, "copy", None) is not None
+            return self.offset_builder.build(reference, shift, boundary=boundary)
         return FormationPath(reference, self.spec.mu)
 
     # -- the vehicle's side (world): sensors from the true state, the inner loops -----------
