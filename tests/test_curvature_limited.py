@@ -308,3 +308,25 @@ def test_a_constrained_refit_eases_from_the_old_path_onto_the_new(ease_in, low, 
     assert builder.refused == 0
     ratio = 4.0 * offset._max_curvature(second.control_points)
     assert low < ratio < high
+
+
+def test_the_rings_arc_length_coordinates_are_shapelys():
+    """The closed targets' projection onto the closed level set (a k-d tree's nearest vertices,
+    then the feet on their segments) against shapely's line_locate_point and
+    line_interpolate_point, on a ragged line's closing and 500 points up to 20 m off it."""
+    from encircle.planning.offset import _Ring
+
+    rng = np.random.default_rng(1)
+    x = np.arange(0.0, 100.0, 0.17)
+    line = shapely.LineString(np.column_stack((x, np.cumsum(rng.normal(0.0, 0.05, len(x))))))
+    region = line.buffer(11.0, quad_segs=64).buffer(-6.0, quad_segs=64)
+    xy = np.asarray(region.exterior.coords)
+    ring, reference = _Ring(xy), shapely.LineString(xy)
+    pts = np.column_stack((rng.uniform(-10.0, 110.0, 500), rng.uniform(-20.0, 20.0, 500)))
+    ours = ring.locate(pts)
+    theirs = shapely.line_locate_point(reference, shapely.points(pts))
+    gap = np.abs(ours - theirs)
+    assert np.minimum(gap, ring.length - gap).max() < 1e-9
+    s = rng.uniform(0.0, ring.length, 200)
+    expected = shapely.get_coordinates(shapely.line_interpolate_point(reference, s))
+    np.testing.assert_allclose(ring.at(s), expected, atol=1e-9)

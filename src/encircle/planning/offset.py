@@ -28,7 +28,6 @@ import time
 from typing import Literal
 
 import numpy as np
-import shapely
 from pydantic import Field
 from scipy.ndimage import gaussian_filter1d
 from scipy.optimize import isotonic_regression
@@ -206,11 +205,11 @@ def level_set_targets(
         # once) encloses water: its offset is not one curve, and the plain offset is kept
         return plain
     raw, _ = offset_points(reference, gamma, distance_m, lag_m, lo, True, True, 0.0)
-    ring = LineString(region.exterior.coords)
+    ring = _Ring(np.asarray(region.exterior.coords))
     length = ring.length
-    along = np.unwrap(shapely.line_locate_point(ring, shapely.points(raw)), period=length)
+    along = np.unwrap(ring.locate(raw), period=length)
     if np.median(np.diff(along)) < 0.0:  # the ring runs against gamma on this side
-        ring = LineString(region.exterior.coords[::-1])  # the same ring, from its end
+        ring = _Ring(np.asarray(region.exterior.coords)[::-1])  # the same, from its end
         along = np.unwrap(length - along, period=length)
     weights = np.ones(len(gamma))
     if start is not None:
@@ -218,7 +217,7 @@ def level_set_targets(
         # gamma of targets runs from there at the held speed, so that the fit does not turn
         # back to meet them (a loop at the window's start, hundreds of x the limit)
         position, speed = start
-        held = float(shapely.line_locate_point(ring, shapely.points(position)))
+        held = float(ring.locate(np.asarray(position, dtype=float).reshape(1, 2))[0])
         first = gamma - gamma[0] <= 1.0
         along[first] = held + length * np.round((along[0] - held) / length)
         along[first] += speed * (gamma[first] - gamma[0])
@@ -232,9 +231,46 @@ def level_set_targets(
     width = SPREAD_SMOOTHING / float(np.median(np.diff(gamma)))
     smooth = gaussian_filter1d(step, width, mode="nearest")
     spread = spread[0] + np.concatenate(([0.0], np.cumsum(smooth)))
-    out = shapely.get_coordinates(shapely.line_interpolate_point(ring, spread % length))
+    out = ring.at(spread % length)
     _, nearest = cKDTree(p).query(out)
     return out, p[nearest]
+
+
+class _Ring:
+    """A closed polyline's arc-length coordinates: where points project onto it, and the
+    points at given arc lengths (shapely's line_locate_point took 0.1 ms a point on a
+    2000-vertex ring, 19 ms a refit; here the nearest vertices from a k-d tree, then the
+    exact foot on the segments either side, as the vertices lie 0.2-0.4 m apart)."""
+
+    def __init__(self, xy: np.ndarray) -> None:
+        self.xy = np.asarray(xy, dtype=float)[:, :2]
+        seg = np.diff(self.xy, axis=0)
+        self.seg = seg
+        self.seg_len = np.hypot(*seg.T)
+        self.cum = np.concatenate(([0.0], np.cumsum(self.seg_len)))
+        self.length = float(self.cum[-1])
+        self.tree = cKDTree(self.xy[:-1])
+
+    def locate(self, points: np.ndarray) -> np.ndarray:
+        """The arc length of each point's foot on the ring (of the nearest of the segments
+        before and after each of its four nearest vertices)."""
+        pts = np.asarray(points, dtype=float).reshape(-1, 2)
+        n = len(self.seg)
+        _, idx = self.tree.query(pts, k=min(4, n))
+        idx = np.atleast_2d(idx).reshape(len(pts), -1)
+        cand = np.concatenate(((idx - 1) % n, idx), axis=1)  # segment indices
+        a, d = self.xy[cand], self.seg[cand]
+        den = np.maximum(np.einsum("pkd,pkd->pk", d, d), 1e-18)
+        t = np.clip(np.einsum("pkd,pkd->pk", pts[:, None, :] - a, d) / den, 0.0, 1.0)
+        foot = a + t[..., None] * d
+        best = np.argmin(np.sum((foot - pts[:, None, :]) ** 2, axis=2), axis=1)
+        rows = np.arange(len(pts))
+        k = cand[rows, best]
+        return self.cum[k] + t[rows, best] * self.seg_len[k]
+
+    def at(self, s: np.ndarray) -> np.ndarray:
+        """The ring's points at arc lengths ``s`` (in [0, length])."""
+        return np.column_stack([np.interp(s, self.cum, self.xy[:, k]) for k in range(2)])
 
 
 class OffsetPathBuilder:
