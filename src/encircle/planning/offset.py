@@ -190,27 +190,35 @@ def level_set_targets(
     low = max(reference.gamma_min, lo - 4.0)
     dense = np.linspace(low, hi, max(16, int(24 * (hi - low)) + 1))
     p, d1 = reference.derivatives(dense, 1)
-    # straight on beyond both ends (as offset_points does), far enough that the buffer's
-    # round caps stay clear of every target
-    reach = abs(lag_m) + 3.0 * (d + CLOSING_MARGIN * radius_m)
+    # straight on beyond the ends (as offset_points does) as far as a target lies beyond them
+    # (a vessel lag_m behind or ahead of the drone), and 1 m more. Longer, the line can cross
+    # the reference elsewhere: 38 m back from a new path's start it ran into the path's own
+    # far end, the closing filled the water between, and the vessel was sent round that
+    # (offset error p95 52 m on 001-ragged-134m seed 2)
     ends = []
     for point, tangent, sign in ((p[0], d1[0], -1.0), (p[-1], d1[-1], 1.0)):
         unit = tangent / max(float(np.hypot(*tangent)), 1e-9)
-        ends.append(point + sign * reach * unit)
+        ends.append(point + sign * (max(sign * lag_m, 0.0) + 1.0) * unit)
     line = LineString(np.vstack((ends[0], p, ends[1])))
     closing = CLOSING_MARGIN * radius_m
     region = line.buffer(d + closing, quad_segs=64).buffer(-closing, quad_segs=64)
-    if not isinstance(region, Polygon) or region.is_empty or len(region.interiors):
-        # a reference that crosses itself (a drifting search pattern flown round more than
-        # once) encloses water: its offset is not one curve, and the plain offset is kept
+    # the edge on the vessel's side: the longest run of any of the region's rings (a path
+    # round most of a small spill encloses a hole on the spill's side, 294 m^2 on
+    # 005-fractal-195m; a vessel on the spill's side follows a hole's ring)
+    polygons = list(getattr(region, "geoms", [region]))
+    rings = [r for q in polygons if isinstance(q, Polygon) for r in (q.exterior, *q.interiors)]
+    runs = [_vessel_side(np.asarray(r.coords)[:-1], p, d1, distance_m) for r in rings]
+    found = [r for r in runs if r is not None]
+    if not found:
         return plain
+    side = max(found, key=lambda r: float(np.hypot(*np.diff(r, axis=0).T).sum()))
     raw, _ = offset_points(reference, gamma, distance_m, lag_m, lo, True, True, 0.0)
-    ring = _Ring(np.asarray(region.exterior.coords))
+    ring = _Ring(side)
+    along = ring.locate(raw)
+    if np.median(np.diff(along)) < 0.0:  # the edge runs against gamma
+        ring = _Ring(side[::-1])
+        along = ring.length - along
     length = ring.length
-    along = np.unwrap(ring.locate(raw), period=length)
-    if np.median(np.diff(along)) < 0.0:  # the ring runs against gamma on this side
-        ring = _Ring(np.asarray(region.exterior.coords)[::-1])  # the same, from its end
-        along = np.unwrap(length - along, period=length)
     weights = np.ones(len(gamma))
     if start is not None:
         # the refit's held points fix the path's start, its speed and its turn: the first
@@ -219,8 +227,7 @@ def level_set_targets(
         position, speed = start
         held = float(ring.locate(np.asarray(position, dtype=float).reshape(1, 2))[0])
         first = gamma - gamma[0] <= 1.0
-        along[first] = held + length * np.round((along[0] - held) / length)
-        along[first] += speed * (gamma[first] - gamma[0])
+        along[first] = held + speed * (gamma[first] - gamma[0])
         weights[first] = 1e6
     rate = np.diff(along) / np.maximum(np.diff(gamma), 1e-12)
     f = (SPREAD_FLOOR if floor is None else floor) * max(float(np.median(rate)), 0.0)
@@ -231,13 +238,36 @@ def level_set_targets(
     width = SPREAD_SMOOTHING / float(np.median(np.diff(gamma)))
     smooth = gaussian_filter1d(step, width, mode="nearest")
     spread = spread[0] + np.concatenate(([0.0], np.cumsum(smooth)))
-    out = ring.at(spread % length)
+    out = ring.at(np.clip(spread, 0.0, length))
     _, nearest = cKDTree(p).query(out)
     return out, p[nearest]
 
 
+def _vessel_side(
+    ring: np.ndarray, p: np.ndarray, d1: np.ndarray, distance_m: float
+) -> np.ndarray | None:
+    """The part of the closed region's edge ``ring`` (vertices, not repeated) on the vessel's
+    side of the reference (points ``p``, tangents ``d1``): the longest run of vertices left of
+    it for ``distance_m`` > 0, right for < 0, as an open polyline; None without one. The edge
+    runs round both sides, and a normal offset point thrown across the reference by a bend
+    tighter than ``distance_m`` projected onto the far side: the spread then pooled, and the
+    vessel's path looped (005-fractal-195m seed 0)."""
+    _, j = cKDTree(p).query(ring)
+    cross = d1[j, 0] * (ring[:, 1] - p[j, 1]) - d1[j, 1] * (ring[:, 0] - p[j, 0])
+    ours = np.sign(distance_m) * cross > 0.0
+    if ours.all() or not ours.any():
+        return None
+    start = int(np.flatnonzero(~ours)[0])  # roll so that no run wraps round the end
+    ours, ring = np.roll(ours, -start), np.roll(ring, -start, axis=0)
+    edges = np.diff(np.concatenate(([0], ours.astype(int), [0])))
+    begins, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    k = int(np.argmax(ends - begins))
+    run = ring[begins[k] : ends[k]]
+    return run if len(run) >= 2 else None
+
+
 class _Ring:
-    """A closed polyline's arc-length coordinates: where points project onto it, and the
+    """A polyline's arc-length coordinates: where points project onto it, and the
     points at given arc lengths (shapely's line_locate_point took 0.1 ms a point on a
     2000-vertex ring, 19 ms a refit; here the nearest vertices from a k-d tree, then the
     exact foot on the segments either side, as the vertices lie 0.2-0.4 m apart)."""
@@ -258,7 +288,8 @@ class _Ring:
         n = len(self.seg)
         _, idx = self.tree.query(pts, k=min(4, n))
         idx = np.atleast_2d(idx).reshape(len(pts), -1)
-        cand = np.concatenate(((idx - 1) % n, idx), axis=1)  # segment indices
+        idx = np.minimum(idx, n - 1)
+        cand = np.concatenate((np.maximum(idx - 1, 0), idx), axis=1)  # segment indices
         a, d = self.xy[cand], self.seg[cand]
         den = np.maximum(np.einsum("pkd,pkd->pk", d, d), 1e-18)
         t = np.clip(np.einsum("pkd,pkd->pk", pts[:, None, :] - a, d) / den, 0.0, 1.0)
