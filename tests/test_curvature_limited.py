@@ -330,3 +330,45 @@ def test_the_rings_arc_length_coordinates_are_shapelys():
     s = rng.uniform(0.0, ring.length, 200)
     expected = shapely.get_coordinates(shapely.line_interpolate_point(reference, s))
     np.testing.assert_allclose(ring.at(s), expected, atol=1e-9)
+
+
+def test_closed_targets_round_a_path_that_nearly_closes_on_a_notched_spill():
+    """A reference round 320 deg of a 15 m circle with a notch 6 m deep and 8 deg wide, and a
+    vessel 5 m outside. The region within 11 m of the path (closing radius 6 m) has a hole
+    inside the spill and its outer edge all on the vessel's side; the plain normal offset
+    leaves the notch out (19 targets). The closed targets bridge it, stay 5 m from the path
+    (to the dense sampling's 2 mm), and away from the notch lie on the circle of 15 + 5 m (to
+    the spline's 0.02 m); the path through them is simple and within the 4 m limit."""
+    from scipy.spatial import cKDTree
+
+    from encircle.planning.offset import (
+        FormationConfig,
+        OffsetPathBuilder,
+        _max_curvature,
+        level_set_targets,
+        offset_points,
+    )
+
+    a = np.radians(np.arange(0.0, 320.0, 1.0))
+    r = 15.0 - 6.0 * np.exp(-0.5 * ((np.degrees(a) - 160.0) / 4.0) ** 2)
+    pts = np.column_stack((r * np.cos(a), r * np.sin(a)))
+    n = number_of_control_points(chord_length(pts), 4.0)
+    reference = BSplinePath(fit_bspline(pts, n, 0.05, 0.01).control_points)
+    dense = reference.position(np.linspace(0.0, reference.gamma_max, 5000))[:, :2]
+    region = shapely.LineString(dense).buffer(11.0, quad_segs=64).buffer(-6.0, quad_segs=64)
+    assert len(region.interiors) == 1
+    gamma = np.arange(0.0, reference.gamma_max + 1e-9, 1.0 / 8.0)
+    plain = offset_points(reference, gamma, -5.0, 0.0, 0.0)
+    assert (~np.isfinite(plain).all(axis=1)).sum() == 19
+    targets, _ = level_set_targets(reference, gamma, -5.0, 0.0, 0.0, 4.0)
+    assert np.isfinite(targets).all()
+    assert cKDTree(dense).query(targets)[0].min() > 5.0 - 2e-3
+    bearing = np.degrees(np.arctan2(targets[:, 1], targets[:, 0])) % 360.0
+    away = (np.abs(bearing - 160.0) > 40.0) & (gamma > 2.0) & (gamma < reference.gamma_max - 2)
+    np.testing.assert_allclose(np.hypot(*targets[away].T), 20.0, atol=0.03)
+    path = OffsetPathBuilder(-5.0, 0.0, FormationConfig(curvature_limit="constrain")).build(
+        reference
+    )
+    g = np.linspace(path.gamma_min, path.gamma_max, 4000)
+    assert shapely.LineString(path.position(g)[:, :2]).is_simple
+    assert 4.0 * _max_curvature(path.control_points) <= 1.005

@@ -255,8 +255,12 @@ def _vessel_side(
     _, j = cKDTree(p).query(ring)
     cross = d1[j, 0] * (ring[:, 1] - p[j, 1]) - d1[j, 1] * (ring[:, 0] - p[j, 0])
     ours = np.sign(distance_m) * cross > 0.0
-    if ours.all() or not ours.any():
+    if not ours.any():
         return None
+    if ours.all():  # a ring all on our side (round a path that nearly closes): cut it
+        # where its nearest reference point jumps (across the gap between the path's ends)
+        k = int(np.argmax(np.abs(np.diff(np.append(j, j[0]))))) + 1
+        return np.roll(ring, -k, axis=0)
     start = int(np.flatnonzero(~ours)[0])  # roll so that no run wraps round the end
     ours, ring = np.roll(ours, -start), np.roll(ring, -start, axis=0)
     edges = np.diff(np.concatenate(([0], ours.astype(int), [0])))
