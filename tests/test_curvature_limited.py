@@ -244,11 +244,11 @@ def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc()
     """A reference down the y axis and out along the x axis (control points every 4 m, a
     right-angle corner at the origin) and a vessel 5 m inside the corner, limit 4 m. By hand:
     the points 5 m from the reference on that side are the lines x = 5 and y = 5, which meet
-    in a corner; closed by a disc of radius 1.5 x 4 = 6 m, that corner becomes the arc of
-    radius 6 centred at (11, 11). The targets lie on the lines and on that arc (within 1 mm),
+    in a corner; closed by a disc of radius 2 x 4 = 8 m, that corner becomes the arc of
+    radius 8 centred at (13, 13). The targets lie on the lines and on that arc (within 1 mm),
     never nearer the reference than 5 m, and advance at least 0.7 x the legs' 0.5 m a step
     (the plain normal offset bunches to 0.05 m in the swallowtail). The path fitted through
-    them stays within the limit (measured 0.76 x); the smoothing rule's loops at 30 x."""
+    them stays within the limit (measured 0.56 x); the smoothing rule's loops at 30 x."""
     from scipy.spatial import cKDTree
 
     from encircle.planning.offset import (
@@ -267,10 +267,10 @@ def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc()
     gamma = np.arange(0.0, reference.gamma_max + 1e-9, 1.0 / 8.0)
     targets, _ = level_set_targets(reference, gamma, 5.0, 0.0, 0.0, 4.0)
     closing = CLOSING_MARGIN * 4.0
-    assert closing == 6.0
+    assert closing == 8.0
     corner = (targets[:, 0] < 5.0 + closing) & (targets[:, 1] < 5.0 + closing)
     assert corner.sum() > 10
-    on_arc = np.hypot(targets[corner, 0] - 11.0, targets[corner, 1] - 11.0) - 6.0
+    on_arc = np.hypot(targets[corner, 0] - 13.0, targets[corner, 1] - 13.0) - 8.0
     assert np.abs(on_arc).max() < 1e-3
     legs = targets[~corner]
     assert np.minimum(np.abs(legs[:, 0] - 5.0), np.abs(legs[:, 1] - 5.0)).max() < 1e-6
@@ -280,7 +280,7 @@ def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc()
     assert step.min() > 0.99 * 0.7 * 0.5 and step.max() < 0.5 + 1e-6
     plain = offset_points(reference, gamma, 5.0, 0.0, 0.0, straight_ends=True, clearance=0.0)
     assert np.hypot(*np.diff(plain, axis=0).T).min() < 0.1
-    for mode, low, high in (("constrain", 0.6, 0.85), ("smooth", 20.0, 40.0)):
+    for mode, low, high in (("constrain", 0.45, 0.65), ("smooth", 20.0, 40.0)):
         builder = OffsetPathBuilder(5.0, 0.0, FormationConfig(curvature_limit=mode))
         ratio = 4.0 * _max_curvature(builder.build(reference).control_points)
         assert low < ratio < high, (mode, ratio)
@@ -333,12 +333,12 @@ def test_the_rings_arc_length_coordinates_are_shapelys():
 
 
 def test_closed_targets_round_a_path_that_nearly_closes_on_a_notched_spill():
-    """A reference round 320 deg of a 15 m circle with a notch 6 m deep and 8 deg wide, and a
-    vessel 5 m outside. The region within 11 m of the path (closing radius 6 m) has a hole
+    """A reference round 320 deg of a 20 m circle with a notch 6 m deep and 8 deg wide, and a
+    vessel 5 m outside. The region within 13 m of the path (closing radius 8 m) has a hole
     inside the spill and its outer edge all on the vessel's side; the plain normal offset
-    leaves the notch out (19 targets). The closed targets bridge it, stay 5 m from the path
-    (to the dense sampling's 2 mm), and away from the notch lie on the circle of 15 + 5 m (to
-    the spline's 0.02 m); the path through them is simple and within the 4 m limit."""
+    leaves the notch out (18 targets). The closed targets bridge it, stay 5 m from the path
+    (to the dense sampling's 3 mm), and away from the notch lie on the circle of 20 + 5 m (to
+    the spline's 0.03 m); the path through them is simple and within the 4 m limit."""
     from scipy.spatial import cKDTree
 
     from encircle.planning.offset import (
@@ -350,25 +350,41 @@ def test_closed_targets_round_a_path_that_nearly_closes_on_a_notched_spill():
     )
 
     a = np.radians(np.arange(0.0, 320.0, 1.0))
-    r = 15.0 - 6.0 * np.exp(-0.5 * ((np.degrees(a) - 160.0) / 4.0) ** 2)
+    r = 20.0 - 6.0 * np.exp(-0.5 * ((np.degrees(a) - 160.0) / 4.0) ** 2)
     pts = np.column_stack((r * np.cos(a), r * np.sin(a)))
     n = number_of_control_points(chord_length(pts), 4.0)
     reference = BSplinePath(fit_bspline(pts, n, 0.05, 0.01).control_points)
     dense = reference.position(np.linspace(0.0, reference.gamma_max, 5000))[:, :2]
-    region = shapely.LineString(dense).buffer(11.0, quad_segs=64).buffer(-6.0, quad_segs=64)
+    region = shapely.LineString(dense).buffer(13.0, quad_segs=64).buffer(-8.0, quad_segs=64)
     assert len(region.interiors) == 1
     gamma = np.arange(0.0, reference.gamma_max + 1e-9, 1.0 / 8.0)
     plain = offset_points(reference, gamma, -5.0, 0.0, 0.0)
-    assert (~np.isfinite(plain).all(axis=1)).sum() == 19
+    assert (~np.isfinite(plain).all(axis=1)).sum() == 18
     targets, _ = level_set_targets(reference, gamma, -5.0, 0.0, 0.0, 4.0)
     assert np.isfinite(targets).all()
-    assert cKDTree(dense).query(targets)[0].min() > 5.0 - 2e-3
+    assert cKDTree(dense).query(targets)[0].min() > 5.0 - 3e-3
     bearing = np.degrees(np.arctan2(targets[:, 1], targets[:, 0])) % 360.0
     away = (np.abs(bearing - 160.0) > 40.0) & (gamma > 2.0) & (gamma < reference.gamma_max - 2)
-    np.testing.assert_allclose(np.hypot(*targets[away].T), 20.0, atol=0.03)
+    np.testing.assert_allclose(np.hypot(*targets[away].T), 25.0, atol=0.03)
     path = OffsetPathBuilder(-5.0, 0.0, FormationConfig(curvature_limit="constrain")).build(
         reference
     )
     g = np.linspace(path.gamma_min, path.gamma_max, 4000)
     assert shapely.LineString(path.position(g)[:, :2]).is_simple
     assert 4.0 * _max_curvature(path.control_points) <= 1.005
+
+
+def test_closed_targets_keep_the_plain_offset_on_a_reference_that_crosses_itself():
+    """A reference that loops over itself (the drone's plan at a crescent's horn did) has no
+    one side to close: the targets are the plain normal offset, point for point."""
+    from encircle.planning.offset import level_set_targets, offset_points
+
+    t = np.linspace(0.0, 2.0 * math.pi, 40)
+    loop = np.column_stack((30.0 * t / math.pi - 30.0 + 12.0 * np.sin(t), 12.0 * np.cos(t)))
+    reference = BSplinePath(loop)
+    line = shapely.LineString(reference.position(np.linspace(0, reference.gamma_max, 2000)))
+    assert not line.is_simple
+    gamma = np.arange(0.0, reference.gamma_max + 1e-9, 1.0 / 8.0)
+    got, _ = level_set_targets(reference, gamma, 5.0, 0.0, 0.0, 4.0)
+    plain = offset_points(reference, gamma, 5.0, 0.0, 0.0, straight_ends=True)
+    np.testing.assert_array_equal(got, plain)

@@ -67,7 +67,7 @@ class FormationConfig(Settings):
         "auto",
         description="where the offset path's targets lie: normal (the normal offset, bays "
         "narrower than the formation left out), closed (on the normal offset closed by a "
-        "disc of 1.5 x min_radius_m, spread evenly in gamma and eased in from the old path "
+        "disc of 2 x min_radius_m, spread evenly in gamma and eased in from the old path "
         "at a refit; beyond the paper) or auto (closed with curvature_limit: constrain, "
         "normal otherwise)",
     )
@@ -143,8 +143,9 @@ SPREAD_SMOOTHING = 2.0
 #: a refit's first this many gammas of targets ease from the old path onto the new
 EASE_IN = 3.0
 #: the closing's radius, over the vessel's limit: a fit through targets on an arc at the
-#: limit itself overshoots it (1.4 x on 001-fractal seed 0)
-CLOSING_MARGIN = 1.5
+#: limit itself overshoots it (1.4 x on 001-fractal seed 0); with 2 rather than 1.5 the 18
+#: creased and crescent missions refused 72 plans against 447 (docs/results.md, session 20)
+CLOSING_MARGIN = 2.0
 
 
 def level_set_targets(
@@ -175,7 +176,8 @@ def level_set_targets(
     PAVA), the first gamma held at ``start`` (where the refit's held points put the path's
     start, and its speed there), and its rate smoothed by a Gaussian over
     ``SPREAD_SMOOTHING`` of gamma. The closing's radius is ``CLOSING_MARGIN`` x
-    ``radius_m``: targets on an arc at the limit itself, a fit overshoots.
+    ``radius_m``: targets on an arc at the limit itself, a fit overshoots. A reference that
+    crosses itself keeps the plain normal offset.
     Sharing the reference's gamma, the targets bunch on the inside of bends (a rate of 1 - d /
     R of the reference's) and the closing crosses a bay in a few metres over a whole gamma: a
     fit through them must nearly stop, and it loops (a median of 525 x the vessel's limit on
@@ -200,6 +202,11 @@ def level_set_targets(
         unit = tangent / max(float(np.hypot(*tangent)), 1e-9)
         ends.append(point + sign * (max(sign * lag_m, 0.0) + 1.0) * unit)
     line = LineString(np.vstack((ends[0], p, ends[1])))
+    if not line.is_simple:
+        # a reference that crosses itself (the drone's plan looped at a crescent's horn) has
+        # no one side: the plain offset is kept (on 003-crescent-431m seed 1 the closed
+        # targets followed the loop's far side and the vessel's error reached 52 m)
+        return plain
     closing = CLOSING_MARGIN * radius_m
     region = line.buffer(d + closing, quad_segs=64).buffer(-closing, quad_segs=64)
     # the edge on the vessel's side: the longest run of any of the region's rings (a path
