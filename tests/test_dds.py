@@ -80,7 +80,7 @@ def _metrics(folder: Path) -> dict:
         k: v
         for k, v in data.items()
         if k not in {"run_id", "real_time_factor", "wall_time_s"}
-        and not k.startswith("timing_s.")
+        and not k.startswith(("timing_s.", "planner.offset_build_ms."))
         and not k.endswith(("_ms.median", "_ms.p95"))
     }
 

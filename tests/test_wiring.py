@@ -109,6 +109,7 @@ SPECIAL: dict[tuple, list] = {
     ("vehicles", 0, "camera", "distortion"): [{"k1": -0.1, "k2": 0.01}],
     ("mission", "formation", "kind"): ["paper"],
     ("mission", "formation", "curvature_limit"): ["constrain"],
+    ("mission", "formation", "targets"): ["closed"],
     ("planner", "curvature_limit"): ["constrain"],
     ("mission", "team", "deploy"): ["stations"],
     ("vehicles", 0, "altitude_control", "mode"): ["dynamic"],
