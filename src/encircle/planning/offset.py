@@ -156,7 +156,6 @@ def level_set_targets(
     lo: float,
     radius_m: float,
     start: tuple[np.ndarray, float] | None = None,
-    floor: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Offset targets at ``gamma`` on a curve that bends no tighter than ``radius_m`` (where
     ``|distance_m| >= radius_m``), advancing evenly in gamma: ``(points, their feet on the
@@ -172,8 +171,8 @@ def level_set_targets(
     mouth, farther than ``distance_m`` from the shore there). The normal offset
     points (``offset_points``) are projected onto that curve; their arc length along it
     sigma(gamma) is then replaced by the monotone sigma~ nearest in least squares with a slope
-    of at least ``floor`` times the median (an isotonic regression of sigma - f gamma, SciPy's
-    PAVA), the first gamma held at ``start`` (where the refit's held points put the path's
+    of at least ``SPREAD_FLOOR`` times the median (an isotonic regression of sigma - f gamma,
+    SciPy's PAVA), the first gamma held at ``start`` (where the refit's held points put the path's
     start, and its speed there), and its rate smoothed by a Gaussian over
     ``SPREAD_SMOOTHING`` of gamma. The closing's radius is ``CLOSING_MARGIN`` x
     ``radius_m``: targets on an arc at the limit itself, a fit overshoots. A reference that
@@ -185,9 +184,12 @@ def level_set_targets(
     gamma's foot round a bend, and its distance to the edge, which the formation keeps, is
     unchanged."""
     d = abs(float(distance_m))
-    plain = offset_points(reference, gamma, distance_m, lag_m, lo, True, True)
+
+    def plain() -> tuple[np.ndarray, np.ndarray]:  # the fallback: the normal offset
+        return offset_points(reference, gamma, distance_m, lag_m, lo, True, True)
+
     if d == 0.0 or len(gamma) < 2:
-        return plain
+        return plain()
     hi = reference.gamma_max
     low = max(reference.gamma_min, lo - 4.0)
     dense = np.linspace(low, hi, max(16, int(24 * (hi - low)) + 1))
@@ -206,7 +208,7 @@ def level_set_targets(
         # a reference that crosses itself (the drone's plan looped at a crescent's horn) has
         # no one side: the plain offset is kept (on 003-crescent-431m seed 1 the closed
         # targets followed the loop's far side and the vessel's error reached 52 m)
-        return plain
+        return plain()
     closing = CLOSING_MARGIN * radius_m
     region = line.buffer(d + closing, quad_segs=64).buffer(-closing, quad_segs=64)
     # the edge on the vessel's side: the longest run of any of the region's rings (a path
@@ -217,7 +219,7 @@ def level_set_targets(
     runs = [_vessel_side(np.asarray(r.coords)[:-1], p, d1, distance_m) for r in rings]
     found = [r for r in runs if r is not None]
     if not found:
-        return plain
+        return plain()
     side = max(found, key=lambda r: float(np.hypot(*np.diff(r, axis=0).T).sum()))
     raw, _ = offset_points(reference, gamma, distance_m, lag_m, lo, True, True, 0.0)
     ring = _Ring(side)
@@ -237,7 +239,7 @@ def level_set_targets(
         along[first] = held + speed * (gamma[first] - gamma[0])
         weights[first] = 1e6
     rate = np.diff(along) / np.maximum(np.diff(gamma), 1e-12)
-    f = (SPREAD_FLOOR if floor is None else floor) * max(float(np.median(rate)), 0.0)
+    f = SPREAD_FLOOR * max(float(np.median(rate)), 0.0)
     spread = isotonic_regression(along - f * gamma, weights=weights).x + f * gamma
     # the rate made smooth over SPREAD_SMOOTHING of gamma (a jump in it, from the floor to
     # a straight run, made the fit wiggle at 2-3 x the limit)

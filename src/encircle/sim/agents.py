@@ -118,12 +118,12 @@ class VehicleAgent:
         #: builds the vehicle's own path from a reference when set (the perimeter formation's
         #: offset of the closed boundary, a loiter circle as it is); None: eq. 67 or the offset
         self.path_maker: Callable[[Path], Path] | None = None
+        self.path_sharing: Any = None  # a PathSharing, when the mission shares a path
         self.path = self._own_path(reference)
         self.epoch = 0  # path switches so far (see set_reference)
         self.rebases: list[tuple[float, float, float]] = []
         self.team_current: dict[str, tuple[float, float]] = {}
         self.coordinator: EventTriggeredCoordinator | None = None
-        self.path_sharing: Any = None  # a PathSharing, when the mission shares a path
         self.handlers: dict[type, Handler] = {GammaBroadcast: self._on_gamma}
         self.gnss_filter: Callable[[float, np.ndarray], np.ndarray | None] = _no_fault  # fault hook
         self.available: Callable[[float], bool] = _always  # fault hook (dropout)
@@ -443,8 +443,8 @@ class ASVAgent(VehicleAgent):
             # the boundary's offset only on the path the drone planned along it (a copy
             # shared to us), not on a drifting search pattern (a B-spline too, whose lanes
             # the closing of the closed targets would merge: first sight 112 -> 1117 s)
-            sharing = getattr(self, "path_sharing", None)  # None while __init__ runs
-            boundary = sharing is not None and getattr(sharing, "copy", None) is not None
+            sharing = self.path_sharing
+            boundary = sharing is not None and sharing.copy is not None
             return self.offset_builder.build(reference, shift, boundary=boundary)
         return FormationPath(reference, self.spec.mu)
 
