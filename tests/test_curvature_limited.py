@@ -240,12 +240,59 @@ def test_the_refit_check_finds_a_cusp_between_its_samples():
     assert _max_curvature(control) > 1e4
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_slowest_points_are_where_the_speed_is_stationary(seed):
+    """Each segment's stationary points of |C'|^2 (all segments at once, as companion
+    matrices' eigenvalues) against the path's own derivatives: d|C'|^2/dg = 2 C'.C'' is 0 at
+    each (to 1e-9 of its scale), and it changes sign exactly once near each, on a grid of
+    2000 samples a segment (no stationary point missed)."""
+    from encircle.planning.offset import _slowest
+
+    control = np.cumsum(np.random.default_rng(seed).normal(0.0, 2.0, (40, 2)), axis=0)
+    path = BSplinePath(control)
+    roots = _slowest(control)
+    _, d1, d2 = path.derivatives(roots, 2)
+    rate = 2.0 * np.einsum("ij,ij->i", d1, d2)
+    g = np.linspace(0.0, path.gamma_max, 2000 * 37 + 1)
+    _, e1, e2 = path.derivatives(g, 2)
+    dense = 2.0 * np.einsum("ij,ij->i", e1, e2)
+    assert np.abs(rate).max() < 1e-9 * np.abs(dense).max()
+    flips = g[1:][np.sign(dense[1:]) != np.sign(dense[:-1])]
+    assert len(flips) == len(roots) > 20
+    np.testing.assert_allclose(np.sort(roots), flips, atol=1.0 / 2000)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_windowed_qp_is_the_whole_paths_qp(seed):
+    """A 200 m vee turning by 120 deg (a control point per 2 m, 103 of them; the closed form
+    bends 16-19x the 4 m limit at the corner). Each QP moves only the control points within
+    WINDOW of a watched sample's segment: the fit is the one that moves all of them to 1e-8
+    of its cost and 2e-4 m (measured: 1.5e-10 to 1.6e-9, 2.3e-5 to 9.6e-5 m), and more than
+    half of the control points stay exactly at the closed form (measured: 56-58 of 103; the
+    whole path's QP moves those by up to 9.6e-5 m)."""
+    from encircle.planning.curvature import WINDOW
+
+    pts = _vee(120.0, 100.0, 334, 0.05, seed)
+    n = number_of_control_points(chord_length(pts), 2.0)
+    gamma = chord_parameters(pts, n)
+    closed = fit_bspline(pts, n, 0.05, 0.01, gamma=gamma)
+    assert _max_curvature(closed.control_points, n) > 4.0 * 0.25
+    whole = fit_bspline_limited(pts, n, 0.05, 0.01, 0.25, gamma=gamma, window=None)
+    ours = fit_bspline_limited(pts, n, 0.05, 0.01, 0.25, gamma=gamma, window=WINDOW)
+    assert whole.met and ours.met
+    assert abs(ours.fit.cost / whole.fit.cost - 1.0) < 1e-8
+    assert np.abs(ours.fit.control_points - whole.fit.control_points).max() < 2e-4
+    still = np.all(ours.fit.control_points == closed.control_points, axis=1)
+    assert still.sum() > 0.5 * n
+
+
 def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc():
     """A reference down the y axis and out along the x axis (control points every 4 m, a
     right-angle corner at the origin) and a vessel 5 m inside the corner, limit 4 m. By hand:
     the points 5 m from the reference on that side are the lines x = 5 and y = 5, which meet
     in a corner; closed by a disc of radius 2 x 4 = 8 m, that corner becomes the arc of
-    radius 8 centred at (13, 13). The targets lie on the lines and on that arc (within 1 mm),
+    radius 8 centred at (13, 13). The targets lie on the lines and on that arc (within its
+    chords' 2.4 mm),
     never nearer the reference than 5 m, and advance at least 0.7 x the legs' 0.5 m a step
     (the plain normal offset bunches to 0.05 m in the swallowtail). The path fitted through
     them stays within the limit (measured 0.56 x); the smoothing rule's loops at 30 x."""
@@ -253,6 +300,7 @@ def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc()
 
     from encircle.planning.offset import (
         CLOSING_MARGIN,
+        QUAD_SEGS,
         FormationConfig,
         OffsetPathBuilder,
         _max_curvature,
@@ -271,7 +319,9 @@ def test_constrained_offset_targets_round_an_inside_corner_on_the_closings_arc()
     corner = (targets[:, 0] < 5.0 + closing) & (targets[:, 1] < 5.0 + closing)
     assert corner.sum() > 10
     on_arc = np.hypot(targets[corner, 0] - 13.0, targets[corner, 1] - 13.0) - 8.0
-    assert np.abs(on_arc).max() < 1e-3
+    # on the closing's polygon: chords of QUAD_SEGS a quarter turn (2.4 mm inside the arc)
+    sagitta = closing * (1.0 - np.cos(np.pi / (4 * QUAD_SEGS)))
+    assert np.abs(on_arc).max() < sagitta + 1e-4
     legs = targets[~corner]
     assert np.minimum(np.abs(legs[:, 0] - 5.0), np.abs(legs[:, 1] - 5.0)).max() < 1e-6
     dense = reference.position(np.linspace(0.0, reference.gamma_max, 20001))[:, :2]
@@ -342,6 +392,7 @@ def test_closed_targets_round_a_path_that_nearly_closes_on_a_notched_spill():
     from scipy.spatial import cKDTree
 
     from encircle.planning.offset import (
+        SIMPLIFY_M,
         FormationConfig,
         OffsetPathBuilder,
         _max_curvature,
@@ -362,7 +413,9 @@ def test_closed_targets_round_a_path_that_nearly_closes_on_a_notched_spill():
     assert (~np.isfinite(plain).all(axis=1)).sum() == 18
     targets, _ = level_set_targets(reference, gamma, -5.0, 0.0, 0.0, 4.0)
     assert np.isfinite(targets).all()
-    assert cKDTree(dense).query(targets)[0].min() > 5.0 - 3e-3
+    # the reference's polyline is simplified to SIMPLIFY_M first, and the closing's arcs are
+    # chords (6.1 mm nearer, measured)
+    assert cKDTree(dense).query(targets)[0].min() > 5.0 - SIMPLIFY_M - 2e-3
     bearing = np.degrees(np.arctan2(targets[:, 1], targets[:, 0])) % 360.0
     away = (np.abs(bearing - 160.0) > 40.0) & (gamma > 2.0) & (gamma < reference.gamma_max - 2)
     np.testing.assert_allclose(np.hypot(*targets[away].T), 25.0, atol=0.03)

@@ -175,8 +175,9 @@ class EncirclingRecord:
     #: each vessel's offset-path refits refused as bending tighter than its limit where the
     #: old path did not (formation.curvature_limit: constrain)
     offset_paths_refused: dict[str, int] = field(default_factory=dict)
-    #: each vessel's offset-path builds' wall times [ms]
+    #: each vessel's offset-path builds' wall times [ms], and their fits' alone
     offset_build_ms: dict[str, list[float]] = field(default_factory=dict)
+    offset_fit_ms: dict[str, list[float]] = field(default_factory=dict)
 
 
 #: spacing of the planned-path snapshots kept for the animation [s]

@@ -210,12 +210,13 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "refused": sum(1 for r in rec.replans if r.get("refused")),
         "refused_by_kind": refused_by_kind(rec.replans),
         "latency_ms": stat("latency_ms"),
-        # each vessel's offset-path builds (planning/offset.py): wall time, like latency_ms
+        # each vessel's offset-path builds (planning/offset.py): wall time, like latency_ms,
+        # of the whole build and of its fit alone (fit_*: issue 16 bounds the fit's latency)
         "offset_build_ms": {
             name: {
                 "builds": len(ms),
-                "median": float(np.median(ms)) if ms else None,
-                "p95": float(np.percentile(ms, 95)) if ms else None,
+                **_median_p95(ms),
+                **_median_p95(rec.offset_fit_ms.get(name, []), "fit_"),
             }
             for name, ms in rec.offset_build_ms.items()
         },
@@ -225,6 +226,14 @@ def encircling_metrics(result: SimulationResult, settle_s: float = 60.0) -> tupl
         "control_points_max": int(max(r["control_points"] for r in done)) if done else 0,
     }
     return encircling, planner, per_vehicle
+
+
+def _median_p95(ms: list[float], prefix: str = "") -> dict:
+    """The median and 95th percentile of wall times (None for none)."""
+    return {
+        f"{prefix}median": float(np.median(ms)) if ms else None,
+        f"{prefix}p95": float(np.percentile(ms, 95)) if ms else None,
+    }
 
 
 def mission_metrics(result: SimulationResult, wall_time_s: float) -> dict:

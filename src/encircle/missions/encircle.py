@@ -422,6 +422,7 @@ class EncirclingMission:
             ratio = kappa * a.offset_builder.min_radius_m
             rec.offset_paths_refused[a.name] = a.offset_builder.refused
             rec.offset_build_ms[a.name] = a.offset_builder.build_ms
+            rec.offset_fit_ms[a.name] = a.offset_builder.fit_ms
             if math.isfinite(ratio):
                 rec.path_curvature_ratio[a.name] = max(
                     rec.path_curvature_ratio.get(a.name, 0.0), ratio

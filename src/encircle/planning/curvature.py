@@ -50,6 +50,8 @@ MARGIN = 1e-3
 REFINE = 4
 #: the speed |C'| is kept above this fraction of the closed form's median speed
 SPEED_FLOOR = 0.4
+#: each QP moves the control points within this many of a watched sample's segment only
+WINDOW = 8
 
 
 def _peaks(excess: np.ndarray) -> np.ndarray:
@@ -102,6 +104,21 @@ def curvature_and_gradient(control: np.ndarray, b: _Bases):
     return kappa, d_a, d_c, speed, a / speed[:, None]
 
 
+def _window(g: np.ndarray, n_control: int, held: int, window: int | None) -> np.ndarray:
+    """The QP's variables (free x then free y, as indices into them): the free control points
+    within ``window`` of the segments of the samples at ``g`` (all free ones for None)."""
+    n_free = n_control - held
+    if window is None:
+        return np.arange(2 * n_free)
+    seg = np.clip(np.floor(g).astype(int), 0, n_control - 4)
+    change = np.zeros(n_control + 1, dtype=int)
+    np.add.at(change, np.maximum(seg - window, 0), 1)
+    np.add.at(change, np.minimum(seg + 4 + window, n_control), -1)
+    near = np.cumsum(change[:-1])[held:] > 0
+    cols = np.flatnonzero(near)
+    return np.concatenate((cols, cols + n_free))
+
+
 def _jacobian(rows: np.ndarray, b: _Bases, d_a, d_c, held: int, n_free: int) -> sp.csc_matrix:
     """The gradient of ``kappa`` at samples ``rows`` in the free control points (x then y)."""
     r, c, v = [], [], []
@@ -131,11 +148,14 @@ def fit_bspline_limited(
     max_steps: int = 60,
     radius_m: float = 1.0,
     penalty: float = 1e4,
+    window: int | None = WINDOW,
 ) -> LimitedFit:
     """Eq. 59 under eq. 62 (``fixed``: the first three control points held) with ``|kappa|
     <= max_curvature`` at :func:`check_gammas`; see the module's docstring. ``met`` is False
     when ``max_steps`` did not bring every sample within the bound: the best found is
-    returned, and the caller decides (the planner then refuses the plan, as before)."""
+    returned, and the caller decides (the planner then refuses the plan, as before).
+    ``window``: each QP moves only the control points within this many of a watched sample's
+    segment (None: all of them)."""
     pts = np.asarray(points, dtype=float).reshape(-1, 2)
     closed = fit_bspline(pts, n_control, lam, beta, fixed=fixed, gamma=gamma)
     # the bound is checked on a grid REFINE times finer than the samples the QP starts
@@ -190,24 +210,27 @@ def fit_bspline_limited(
         watched[_peaks(floor - speed)] = True
         rows = np.flatnonzero(watched)
         m = len(rows)
-        jac = _jacobian(rows, bases, d_a, d_c, held, n_free)
-        jac_speed = _jacobian(rows, bases, tangent, np.zeros_like(tangent), held, n_free)
+        var = _window(g[rows], n_control, held, window)
+        n_var = len(var)
+        jac = _jacobian(rows, bases, d_a, d_c, held, n_free)[:, var]
+        jac_speed = _jacobian(rows, bases, tangent, np.zeros_like(tangent), held, n_free)[:, var]
+        h_var = h_free[var][:, var]
         eye_m = sp.identity(m, format="csc")
-        eye_x = sp.identity(2 * n_free, format="csc")
+        eye_x = sp.identity(n_var, format="csc")
         zeros_m = sp.csc_matrix((m, m))
-        zeros_xm = sp.csc_matrix((2 * n_free, 2 * m))
+        zeros_xm = sp.csc_matrix((n_var, 2 * m))
         # variables (D, s, u): min 1/2 D'HD + (Hx - anchor)'D + penalty sum (s + u), subject
         # to +-(kappa + J D) - s <= kappa_max (a hair inside), floor - (|C'| + J' D) - u <= 0
         # (u priced per 1/m of curvature as a fraction of the floor), -s, -u <= 0, +-D <= r
-        quad = sp.block_diag((h_free, sp.csc_matrix((2 * m, 2 * m))), format="csc")
-        lin = np.concatenate((h_free @ x - anchor, np.full(2 * m, penalty)))
+        quad = sp.block_diag((h_var, sp.csc_matrix((2 * m, 2 * m))), format="csc")
+        lin = np.concatenate(((h_free @ x - anchor)[var], np.full(2 * m, penalty)))
         scale = max_curvature / max(floor, 1e-12)
         cons = sp.vstack(
             (
                 sp.hstack((jac, -eye_m, zeros_m)),
                 sp.hstack((-jac, -eye_m, zeros_m)),
                 sp.hstack((-scale * jac_speed, zeros_m, -eye_m)),
-                sp.hstack((sp.csc_matrix((2 * m, 2 * n_free)), -sp.identity(2 * m))),
+                sp.hstack((sp.csc_matrix((2 * m, n_var)), -sp.identity(2 * m))),
                 sp.hstack((eye_x, zeros_xm)),
                 sp.hstack((-eye_x, zeros_xm)),
             ),
@@ -220,12 +243,13 @@ def fit_bspline_limited(
                 inside + kappa[rows],
                 scale * (speed[rows] - floor),
                 np.zeros(2 * m),
-                np.full(4 * n_free, radius),
+                np.full(2 * n_var, radius),
             )
         )
         cones = [clarabel.NonnegativeConeT(len(rhs))]
         solution = clarabel.DefaultSolver(quad, lin, cons, rhs, cones, settings).solve()
-        step = np.asarray(solution.x)[: 2 * n_free]
+        step = np.zeros(2 * n_free)
+        step[var] = np.asarray(solution.x)[:n_var]
         if not np.all(np.isfinite(step)):
             break
         trial = x + step

@@ -103,16 +103,15 @@ def offset_points(
     feet: bool = False,
     straight_ends: bool = False,
     clearance: float = 0.8,
+    sampled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ):
     """Offset points (N, 2) at ``gamma``: the reference ``lag_m`` of arc away, ``distance_m``
     along its left normal; NaN where that lands closer than ``clearance`` x ``distance_m`` to
     the reference (a bay too narrow for the formation, or the swallowtail the normal offset
     of a bend tighter than ``distance_m`` folds into). With ``feet``: ``(points, the
-    reference's points they stand off from)``."""
-    hi = reference.gamma_max
-    start = max(reference.gamma_min, lo - 4.0)
-    dense = np.linspace(start, hi, max(16, int(24 * (hi - start)) + 1))
-    p, d1 = reference.derivatives(dense, 1)
+    reference's points they stand off from)``. ``sampled``: ``_dense_reference(reference,
+    lo)``, when the caller has it."""
+    dense, p, d1 = _dense_reference(reference, lo) if sampled is None else sampled
     s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
     s_at = np.interp(gamma, dense, s) + lag_m
     tx = np.interp(s_at, s, d1[:, 0])
@@ -129,10 +128,20 @@ def offset_points(
     x = np.interp(beyond, s, p[:, 0]) + ahead * tx / norm
     y = np.interp(beyond, s, p[:, 1]) + ahead * ty / norm
     out = np.column_stack((x - distance_m * ty / norm, y + distance_m * tx / norm))
-    if distance_m != 0.0:
+    if distance_m != 0.0 and clearance > 0.0:
         near, _ = cKDTree(p).query(out)
         out[near < clearance * abs(distance_m)] = np.nan
     return (out, np.column_stack((x, y))) if feet else out
+
+
+def _dense_reference(reference: BSplinePath, lo: float):
+    """The reference from 4 gammas before ``lo`` to its end, 24 samples a gamma: ``(gammas,
+    points, first derivatives)``."""
+    hi = reference.gamma_max
+    start = max(reference.gamma_min, lo - 4.0)
+    dense = np.linspace(start, hi, max(16, int(24 * (hi - start)) + 1))
+    p, d1 = reference.derivatives(dense, 1)
+    return dense, p, d1
 
 
 #: with the curvature constrained, the offset targets advance along their curve at no less
@@ -190,10 +199,8 @@ def level_set_targets(
 
     if d == 0.0 or len(gamma) < 2:
         return plain()
-    hi = reference.gamma_max
-    low = max(reference.gamma_min, lo - 4.0)
-    dense = np.linspace(low, hi, max(16, int(24 * (hi - low)) + 1))
-    p, d1 = reference.derivatives(dense, 1)
+    sampled = _dense_reference(reference, lo)
+    _, p, d1 = sampled
     # straight on beyond the ends (as offset_points does) as far as a target lies beyond them
     # (a vessel lag_m behind or ahead of the drone), and 1 m more. Longer, the line can cross
     # the reference elsewhere: 38 m back from a new path's start it ran into the path's own
@@ -209,19 +216,19 @@ def level_set_targets(
         # no one side: the plain offset is kept (on 003-crescent-431m seed 1 the closed
         # targets followed the loop's far side and the vessel's error reached 52 m)
         return plain()
-    closing = CLOSING_MARGIN * radius_m
-    region = line.buffer(d + closing, quad_segs=64).buffer(-closing, quad_segs=64)
+    region = _closed_region(line, d, CLOSING_MARGIN * radius_m)
     # the edge on the vessel's side: the longest run of any of the region's rings (a path
     # round most of a small spill encloses a hole on the spill's side, 294 m^2 on
     # 005-fractal-195m; a vessel on the spill's side follows a hole's ring)
     polygons = list(getattr(region, "geoms", [region]))
     rings = [r for q in polygons if isinstance(q, Polygon) for r in (q.exterior, *q.interiors)]
-    runs = [_vessel_side(np.asarray(r.coords)[:-1], p, d1, distance_m) for r in rings]
+    tree = cKDTree(p)
+    runs = [_vessel_side(np.asarray(r.coords)[:-1], tree, d1, distance_m) for r in rings]
     found = [r for r in runs if r is not None]
     if not found:
         return plain()
     side = max(found, key=lambda r: float(np.hypot(*np.diff(r, axis=0).T).sum()))
-    raw, _ = offset_points(reference, gamma, distance_m, lag_m, lo, True, True, 0.0)
+    raw, _ = offset_points(reference, gamma, distance_m, lag_m, lo, True, True, 0.0, sampled)
     ring = _Ring(side)
     along = ring.locate(raw)
     if np.median(np.diff(along)) < 0.0:  # the edge runs against gamma
@@ -248,20 +255,38 @@ def level_set_targets(
     smooth = gaussian_filter1d(step, width, mode="nearest")
     spread = spread[0] + np.concatenate(([0.0], np.cumsum(smooth)))
     out = ring.at(np.clip(spread, 0.0, length))
-    _, nearest = cKDTree(p).query(out)
+    _, nearest = tree.query(out)
     return out, p[nearest]
 
 
+#: the reference's polyline is simplified to this before the closing [m], and the closing's
+#: arcs have this many segments a quarter turn: each vertex of the 24-a-gamma polyline made
+#: a join, and the buffers and the edge's side test took 2.8 of a build's 4.9 ms (median,
+#: 004-ragged-396m seed 0); the targets move by 9 mm (median, 11 mm p95) against the
+#: polyline as sampled and 64 segments
+SIMPLIFY_M = 0.005
+QUAD_SEGS = 32
+
+
+def _closed_region(line: LineString, distance_m: float, closing_m: float):
+    """The buffer of ``line`` by ``distance_m`` closed by a disc of ``closing_m``."""
+    line = line.simplify(SIMPLIFY_M)
+    region = line.buffer(distance_m + closing_m, quad_segs=QUAD_SEGS)
+    return region.buffer(-closing_m, quad_segs=QUAD_SEGS)
+
+
 def _vessel_side(
-    ring: np.ndarray, p: np.ndarray, d1: np.ndarray, distance_m: float
+    ring: np.ndarray, tree: cKDTree, d1: np.ndarray, distance_m: float
 ) -> np.ndarray | None:
     """The part of the closed region's edge ``ring`` (vertices, not repeated) on the vessel's
-    side of the reference (points ``p``, tangents ``d1``): the longest run of vertices left of
-    it for ``distance_m`` > 0, right for < 0, as an open polyline; None without one. The edge
+    side of the reference (a k-d tree of its points, their tangents ``d1``): the longest run
+    of vertices left of it for ``distance_m`` > 0, right for < 0, as an open polyline; None
+    without one. The edge
     runs round both sides, and a normal offset point thrown across the reference by a bend
     tighter than ``distance_m`` projected onto the far side: the spread then pooled, and the
     vessel's path looped (005-fractal-195m seed 0)."""
-    _, j = cKDTree(p).query(ring)
+    _, j = tree.query(ring)
+    p = tree.data
     cross = d1[j, 0] * (ring[:, 1] - p[j, 1]) - d1[j, 1] * (ring[:, 0] - p[j, 0])
     ours = np.sign(distance_m) * cross > 0.0
     if not ours.any():
@@ -340,8 +365,11 @@ class OffsetPathBuilder:
         self.keep_out: KeepOut | None = None
         #: refits refused as bending tighter than the limit where the old path did not
         self.refused = 0
-        #: each build's wall time [ms] (the latency of the vessel's offset fit, issue 16)
+        #: each build's wall time [ms] (the latency of the vessel's offset path, issue 16),
+        #: and of its fit alone (the closed form and its smoothing, or the curvature QP,
+        #: and the keep-out's refits; not the targets)
         self.build_ms: list[float] = []
+        self.fit_ms: list[float] = []
 
     def build(
         self, reference: BSplinePath, shift_m=(0.0, 0.0), boundary: bool = True
@@ -380,6 +408,7 @@ class OffsetPathBuilder:
         keep = np.isfinite(target).all(axis=1)
         n_control = len(ref) - (k_fit - offset)
         target, g_fit, feet = target[keep], gamma[keep] - k_fit, feet[keep]
+        t0 = time.perf_counter()
         if self.keep_out is None:
             control = self._fit(target, g_fit, n_control, held)
         else:
@@ -395,6 +424,7 @@ class OffsetPathBuilder:
                 check,
                 feet if self.distance_m != 0.0 else None,
             )
+        self.fit_ms.append(1e3 * (time.perf_counter() - t0))
         kept = k_fit - offset if held is not None and self._points is not None else 0
         if held is not None and self._points is not None and self._keeps_old(control, kept):
             self.refused += 1  # the old path's reference stays: the next build refits more
@@ -511,14 +541,25 @@ def _slowest(control: np.ndarray) -> np.ndarray:
     a = 0.5 * (-p0 + 3.0 * p1 - 3.0 * p2 + p3)
     b = p0 - 2.0 * p1 + p2
     c = 0.5 * (p2 - p0)
-    out: list[float] = []
-    for i in range(len(a)):
-        coeffs = (
-            4.0 * a[i] @ a[i],
-            6.0 * a[i] @ b[i],
-            2.0 * (b[i] @ b[i] + 2.0 * a[i] @ c[i]),
-            2.0 * b[i] @ c[i],
+    coeffs = np.column_stack(
+        (
+            4.0 * np.einsum("ij,ij->i", a, a),
+            6.0 * np.einsum("ij,ij->i", a, b),
+            2.0 * (np.einsum("ij,ij->i", b, b) + 2.0 * np.einsum("ij,ij->i", a, c)),
+            2.0 * np.einsum("ij,ij->i", b, c),
         )
-        roots = np.roots(np.trim_zeros(np.array(coeffs), "f")) if any(coeffs) else ()
-        out.extend(i + r.real for r in roots if abs(r.imag) < 1e-9 and 0.0 <= r.real <= 1.0)
-    return np.asarray(out, dtype=float)
+    )
+    # every segment's cubic at once, as np.roots finds them (the eigenvalues of its companion
+    # matrix); a segment with a zero coefficient (a lower degree, or a root at 0) by np.roots
+    full = np.all(coeffs != 0.0, axis=1)
+    companion = np.zeros((int(full.sum()), 3, 3))
+    companion[:, 0, :] = -coeffs[full, 1:] / coeffs[full, :1]
+    companion[:, 1, 0] = companion[:, 2, 1] = 1.0
+    roots = np.full((len(coeffs), 3), np.nan, dtype=complex)
+    roots[full] = np.linalg.eigvals(companion) if len(companion) else roots[full]
+    for i in np.flatnonzero(~full):
+        r = np.roots(np.trim_zeros(coeffs[i], "f")) if coeffs[i].any() else np.zeros(0)
+        roots[i, : len(r)] = r
+    real = (np.abs(roots.imag) < 1e-9) & (roots.real >= 0.0) & (roots.real <= 1.0)
+    segment = np.broadcast_to(np.arange(len(coeffs))[:, None], roots.shape)
+    return segment[real] + roots.real[real]
