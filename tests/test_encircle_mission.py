@@ -33,6 +33,10 @@ def test_paper_encircle_meets_its_bounds(full_run):
     p = m["planner"]
     assert p["replans"] > 100 and p["fit_rms_m"] < 0.3
     assert p["latency_ms"]["median"] > 0
+    # one build of the vessel's offset path a path update at least, its fit a part of it
+    build = p["offset_build_ms"]["medusa"]
+    assert build["builds"] >= p["replans"]
+    assert 0 < build["fit_median"] < build["median"] and build["fit_p95"] < build["p95"]
     assert e["path_messages"] >= p["replans"] and e["path_gaps"] == 0
 
 
