@@ -47,12 +47,25 @@ def test_paper_encircle_writes_its_figures_and_animation(full_run):
         "boundary_distances.png",
         "point_clouds.png",
         "camera_frame.png",
+        "curvature.png",
         "mission.gif",
         "coordination.png",
         "metrics.json",
     )
     for name in names:
         assert (out / name).stat().st_size > 1000, name
+
+
+def test_the_vessels_path_curvature_is_recorded_from_first_sight():
+    """The series behind curvature.png: every record tick from first sight, its largest
+    value the metric's."""
+    result = Simulation(load_scenario("paper-encircle", duration_s=150.0)).run()
+    rec = result.encircling
+    t, ratio = np.array(rec.path_curvature["medusa"]).T
+    assert t[0] >= rec.detected_at_s and len(t) > 50 and np.all(np.diff(t) > 0)
+    assert np.all(np.isfinite(ratio)) and np.all(ratio >= 0.0)
+    metrics = mission_metrics(result, 1.0)
+    assert metrics["encircling"]["vessel_path_curvature_over_limit"]["medusa"] == ratio.max()
 
 
 def test_short_mission_is_deterministic():

@@ -172,6 +172,8 @@ class EncirclingRecord:
     #: each vessel's largest |kappa| of its path where it was, times its tightest bend
     #: (formation.min_radius_m or its turning radius): above 1, tighter than it may turn
     path_curvature_ratio: dict[str, float] = field(default_factory=dict)
+    #: the same at every record tick from first sight: (t, ratio) a vessel
+    path_curvature: dict[str, list[tuple[float, float]]] = field(default_factory=dict)
     #: each vessel's offset-path refits refused as bending tighter than its limit where the
     #: old path did not (formation.curvature_limit: constrain)
     offset_paths_refused: dict[str, int] = field(default_factory=dict)

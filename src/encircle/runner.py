@@ -75,6 +75,7 @@ def _figures(result: SimulationResult, out: FsPath) -> list[FsPath]:
         altitude = ep.plot_altitude(result, out / "altitude.png")
         if altitude is not None:
             written.append(altitude)
+        written.append(ep.plot_curvature(result, out / "curvature.png"))
         from encircle.analysis.coverage_plots import plot_coverage
 
         coverage = plot_coverage(result, out / "coverage.png")

@@ -117,6 +117,47 @@ def plot_altitude(result: SimulationResult, path: FsPath) -> FsPath | None:
     return path
 
 
+def plot_curvature(result: SimulationResult, path: FsPath) -> FsPath:
+    """How tightly each vessel's path bends where the vessel is, against its turning limit,
+    from first sight (issue 16: above 1 it would have to turn tighter than it can), and the
+    drone's refused plans (a kink: a fit bending tighter than planner.max_curvature_per_m)."""
+    rec = result.encircling
+    assert rec is not None
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    worst = 0.0
+    for name, series in rec.path_curvature.items():
+        t, ratio = np.array(series).T
+        worst = max(worst, float(ratio.max()))
+        ax.plot(t, ratio, lw=0.9, label=f"{name}: |kappa| x its tightest bend")
+    ax.axhline(1.0, color="tab:red", ls="--", lw=1.0, label="turning limit")
+    refused = [r for r in rec.replans if r.get("refused")]
+    kinks = [r["t"] for r in refused if r["refused"] == "kink"]
+    others = [r["t"] for r in refused if r["refused"] != "kink"]
+    rug = ax.get_xaxis_transform()
+    ax.plot(others, np.full(len(others), 0.02), "|", color="0.5", ms=8, transform=rug)
+    ax.plot(kinks, np.full(len(kinks), 0.02), "|", color="tab:red", ms=8, transform=rug)
+    ax.plot([], [], "|", color="tab:red", label=f"refused plans: kink ({len(kinks)})")
+    ax.plot([], [], "|", color="0.5", label=f"refused plans: other ({len(others)})")
+    if worst > 3.0:  # bends far over the limit (the smoothing rule's): on a log scale
+        ax.set_yscale("log")
+        ax.set_ylim(1e-2, 2.0 * worst)
+    else:
+        ax.set_ylim(0.0, max(1.3, 1.1 * worst))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("path curvature / limit")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper left", ncol=2)
+    ax.set_title(
+        f"{run_label(result)}: vessel path curvature (max {worst:.2f} x the limit), "
+        f"refused plans {len(refused)}",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
 def plot_boundary_distances(result: SimulationResult, path: FsPath) -> FsPath:
     rec = result.encircling
     assert rec is not None

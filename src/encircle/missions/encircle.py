@@ -424,6 +424,7 @@ class EncirclingMission:
             rec.offset_build_ms[a.name] = a.offset_builder.build_ms
             rec.offset_fit_ms[a.name] = a.offset_builder.fit_ms
             if math.isfinite(ratio):
+                rec.path_curvature.setdefault(a.name, []).append((t, ratio))
                 rec.path_curvature_ratio[a.name] = max(
                     rec.path_curvature_ratio.get(a.name, 0.0), ratio
                 )
