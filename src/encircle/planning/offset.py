@@ -69,7 +69,9 @@ class FormationConfig(Settings):
         "narrower than the formation left out), closed (on the normal offset closed by a "
         "disc of 2 x min_radius_m, spread evenly in gamma and eased in from the old path "
         "at a refit; beyond the paper) or auto (closed with curvature_limit: constrain, "
-        "normal otherwise)",
+        "normal otherwise). Closed under the smoothing rule measured worse than normal on 36 "
+        "hard corpus missions (vessel offset-error p95 +0.23 m paired, boundary lost 1117 -> "
+        "1782 s; docs/results.md, session 21)",
     )
     smoothing: float = Field(
         0.05, ge=0, description="weight of int |p''|^2 in the offset path's fit (eq. 58's beta)"
