@@ -19,9 +19,13 @@ planner placed them; never the truth), after first sight:
   for ``hold_s``: tilt one step back up (towards the mount's pitch, whose view ahead the
   planner's look-ahead wants);
 * the boundary has been lost (the follower's declaration) for ``search_after_s`` and is
-  out of view: back to the mount's pitch. A lost drone then searches, and a camera looking
-  ahead sees far more sea than one looking down (two corpus missions lost far from the
-  spill spent 1.4x and 1.7x as long out of view with the camera tilted);
+  out of view: a sweep, from the mount's pitch one step further down each frame to
+  ``max_tilt_deg`` and back to the mount's pitch. A camera looking ahead sees far more sea
+  than one looking down (two corpus missions lost far from the spill spent 1.4x and 1.7x as
+  long out of view with the camera held down), and one held at the mount's pitch sees
+  nothing under the drone: from 61 m, 0.23 h = 14 m ahead and beyond, and on
+  001-inlet-131m seed 2 the drone flew along the edge 0-8 m from it for 57 s without a
+  boundary pixel, with the edge beside it (docs/results.md, session 21);
 * otherwise hold.
 
 The tilt a frame was taken with is the gimbal's own reading (its encoder), which the pose
@@ -74,8 +78,9 @@ class GimbalConfig(Settings):
         20.0,
         gt=0,
         le=3600,
-        description="the boundary lost this long and out of view: back to the mount's pitch, "
-        "whose view ahead searches more sea [s]",
+        description="the boundary lost this long and out of view: the tilt sweeps from the "
+        "mount's pitch (whose view ahead searches more sea) down to max_tilt_deg (the sea "
+        "under the drone), a step a frame, and back [s]",
     )
 
 
@@ -109,7 +114,8 @@ class GimbalGovernor:
         if not in_view:
             self._in_view_since = None
             if lost_since is not None and t - lost_since >= cfg.search_after_s:
-                self.tilt_deg = 0.0
+                down = self.tilt_deg - cfg.step_deg
+                self.tilt_deg = down if down >= -cfg.max_tilt_deg - 1e-9 else 0.0
                 return self.tilt_deg
             self.tilt_deg = max(self.tilt_deg - cfg.step_deg, -cfg.max_tilt_deg)
             return self.tilt_deg
