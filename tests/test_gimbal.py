@@ -179,11 +179,25 @@ def test_a_gimbal_that_would_look_behind_or_a_bad_value_is_refused_naming_the_fi
         load_scenario("encircle-dynamic-altitude", ["vehicles[0].camera.gimbal.mode=tilt", *sets])
 
 
-def test_a_drone_lost_long_enough_sweeps_its_camera_from_ahead_to_straight_down():
+def test_a_drone_lost_long_enough_searches_with_the_camera_looking_ahead():
     """Lost since t = 100 s: out of view, the camera tilts down as ever for the first 20 s
-    (the edge may be under the drone); then it sweeps, a step a frame: back to the mount's
-    pitch (the view ahead), down to straight below, and round again."""
+    (the edge may be under the drone), then goes back to the mount's pitch to search."""
     g = _governor(step_deg=15.0, search_after_s=20.0)
+    nothing = np.zeros((0, 2))
+    assert [g.decide(t, False, nothing, POSE, 100.0) for t in (100.0, 101.0, 119.0)] == [
+        -15.0,
+        -30.0,
+        -45.0,
+    ]
+    assert g.decide(120.0, False, nothing, POSE, 100.0) == 0.0
+    assert g.decide(121.0, False, nothing, POSE, 100.0) == 0.0  # it stays up while searching
+    assert g.decide(122.0, False, nothing, POSE, None) == -15.0  # not lost: down again
+
+
+def test_a_drone_lost_long_enough_sweeps_its_camera_from_ahead_to_straight_down():
+    """With when_lost: sweep, after the first 20 s lost it sweeps, a step a frame: back to
+    the mount's pitch (the view ahead), down to straight below, and round again."""
+    g = _governor(step_deg=15.0, search_after_s=20.0, when_lost="sweep")
     nothing = np.zeros((0, 2))
     assert [g.decide(t, False, nothing, POSE, 100.0) for t in (100.0, 101.0, 119.0)] == [
         -15.0,

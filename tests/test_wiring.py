@@ -114,6 +114,7 @@ SPECIAL: dict[tuple, list] = {
     ("mission", "team", "deploy"): ["stations"],
     ("vehicles", 0, "altitude_control", "mode"): ["dynamic"],
     ("vehicles", 0, "camera", "gimbal", "mode"): ["tilt"],
+    ("vehicles", 0, "camera", "gimbal", "when_lost"): ["sweep"],
     ("world", "obstacles"): [[{"name": "quay", "points": [[250, 250], [400, 250], [400, 260]]}]],
     # wider than the formation's 4 m, so that it binds
     ("vehicles", 1, "limits", "turning_radius_m"): [9.0],

@@ -19,13 +19,15 @@ planner placed them; never the truth), after first sight:
   for ``hold_s``: tilt one step back up (towards the mount's pitch, whose view ahead the
   planner's look-ahead wants);
 * the boundary has been lost (the follower's declaration) for ``search_after_s`` and is
-  out of view: a sweep, from the mount's pitch one step further down each frame to
-  ``max_tilt_deg`` and back to the mount's pitch. A camera looking ahead sees far more sea
-  than one looking down (two corpus missions lost far from the spill spent 1.4x and 1.7x as
-  long out of view with the camera held down), and one held at the mount's pitch sees
-  nothing under the drone: from 61 m, 0.23 h = 14 m ahead and beyond, and on
-  001-inlet-131m seed 2 the drone flew along the edge 0-8 m from it for 57 s without a
-  boundary pixel, with the edge beside it (docs/results.md, session 21);
+  out of view: back to the mount's pitch (``when_lost: ahead``). A camera looking ahead sees
+  far more sea than one looking down (two corpus missions lost far from the spill spent
+  1.4x and 1.7x as long out of view with the camera held down), but nothing under the
+  drone: from 61 m, 0.23 h = 14 m ahead and beyond, and on 001-inlet-131m seed 2 the drone
+  flew along the edge 0-8 m from it for 57 s without a boundary pixel. With ``when_lost:
+  sweep`` the tilt sweeps instead, from the mount's pitch one step further down each frame
+  to ``max_tilt_deg`` and back: on 36 missions with tight features it cut the time out of
+  view from 74 to 19 s but lengthened the time lost from 980 to 1275 s (the edge seen
+  under or behind the drone makes plans the planner refuses; docs/results.md, session 21);
 * otherwise hold.
 
 The tilt a frame was taken with is the gimbal's own reading (its encoder), which the pose
@@ -78,9 +80,15 @@ class GimbalConfig(Settings):
         20.0,
         gt=0,
         le=3600,
-        description="the boundary lost this long and out of view: the tilt sweeps from the "
-        "mount's pitch (whose view ahead searches more sea) down to max_tilt_deg (the sea "
-        "under the drone), a step a frame, and back [s]",
+        description="the boundary lost this long and out of view: the camera does as "
+        "when_lost says [s]",
+    )
+    when_lost: Literal["ahead", "sweep"] = Field(
+        "ahead",
+        description="lost for search_after_s: ahead (back to the mount's pitch, whose view "
+        "ahead searches more sea) or sweep (from the mount's pitch down to max_tilt_deg, a "
+        "step a frame, and back: sees the sea under the drone too; measured: less time out "
+        "of view, more time lost, docs/results.md session 21)",
     )
 
 
@@ -115,7 +123,8 @@ class GimbalGovernor:
             self._in_view_since = None
             if lost_since is not None and t - lost_since >= cfg.search_after_s:
                 down = self.tilt_deg - cfg.step_deg
-                self.tilt_deg = down if down >= -cfg.max_tilt_deg - 1e-9 else 0.0
+                sweep = cfg.when_lost == "sweep" and down >= -cfg.max_tilt_deg - 1e-9
+                self.tilt_deg = down if sweep else 0.0
                 return self.tilt_deg
             self.tilt_deg = max(self.tilt_deg - cfg.step_deg, -cfg.max_tilt_deg)
             return self.tilt_deg
