@@ -176,7 +176,10 @@ class BoundaryFollower:
                 if self.lost_since is not None and not self._near_area_edge(gamma_d):
                     # lost, and the frame shows the edge: fly onto it the way the encircling
                     # goes, as before first sight, rather than search on past it
-                    result, kind = self._approach(refused, gamma_d, t, rejoin=True), "approach"
+                    # a camera tilted down sees the edge beside or behind the drone too
+                    beside = pose.gimbal_tilt_deg < 0.0
+                    result = self._approach(refused, gamma_d, t, rejoin=True, beside=beside)
+                    kind = "approach"
                 if not result.updated:
                     result, kind = self._continue(refused, gamma_d, t), "search"
             if not result.updated:
@@ -261,7 +264,12 @@ class BoundaryFollower:
         self._last_frame_t = t
 
     def _approach(
-        self, refused: PlanResult, gamma_d: float, t: float, rejoin: bool = False
+        self,
+        refused: PlanResult,
+        gamma_d: float,
+        t: float,
+        rejoin: bool = False,
+        beside: bool = False,
     ) -> PlanResult:
         """Before first sight: the spill is in view but too far to start on its edge. Fly onto
         the edge seen ahead, along it the way the encircling goes (the spill on its side), so
@@ -271,7 +279,13 @@ class BoundaryFollower:
         ``rejoin``: the boundary was lost after first sight and the frame shows it again. The
         same, and also when the edge is near but the planner could not take it: every arm
         it sees has the spill on the wrong side (the drone ran on past a tight bend): the
-        join turns onto the right arm. Only an edge within ``REJOIN_MAX_M``."""
+        join turns onto the right arm. Only an edge within ``REJOIN_MAX_M``.
+
+        ``beside``: the frame was taken with the camera tilted down (a gimbal), so the edge
+        may lie beside or behind the drone: the join is made onto it wherever it lies, near
+        or far, since the planner refuses an edge behind the re-planning start (with the
+        gimbal sweeping while lost, 0 -> 48 such refusals and 139 -> 233 s lost on
+        001-inlet-131m seed 2)."""
         cfg = self.planner.config
         if refused.inside is None or len(refused.points) < cfg.min_points:
             return refused
@@ -288,13 +302,14 @@ class BoundaryFollower:
             p, d1 = spline.path().derivatives(float(gamma_s), 1)
         p, heading = np.asarray(p[:2], dtype=float), math.atan2(d1[1], d1[0])
         edge = _widest_cluster(refused.points)  # the spill's edge, not a small red patch
-        ahead = edge[(edge - p) @ np.array([d1[0], d1[1]]) > 0]
+        ahead = edge if beside else edge[(edge - p) @ np.array([d1[0], d1[1]]) > 0]
         if len(ahead) < cfg.min_points:
             return refused
         d = np.hypot(*(ahead - p).T)
         target = ahead[int(np.argmin(d))]
         distance, limit = float(d.min()), self.planner.acquisition_limit_m()
-        if distance < limit and not (rejoin and refusal_kind(refused.reason) in REJOIN_NEAR):
+        near = rejoin and (beside or refusal_kind(refused.reason) in REJOIN_NEAR)
+        if distance < limit and not near:
             return refused  # close enough: first sight is the planner's to decide
         if rejoin and distance > REJOIN_MAX_M:
             # farther, it is another part of the spill across a bay or past a tip (a 431 m
