@@ -207,3 +207,47 @@ def test_a_drone_lost_long_enough_sweeps_its_camera_from_ahead_to_straight_down(
     sweep = [g.decide(120.0 + k, False, nothing, POSE, 100.0) for k in range(9)]
     assert sweep == [0.0, -15.0, -30.0, -45.0, 0.0, -15.0, -30.0, -45.0, 0.0]
     assert g.decide(129.5, False, nothing, POSE, None) == -15.0  # not lost: down again
+
+
+def _beside_edge(follower, behind_m: float, ahead_m: float, off_m: float):
+    """A refused frame's points: a straight edge along the drone's re-planning start's heading,
+    ``off_m`` to the spill's side, from ``behind_m`` behind it to ``ahead_m`` ahead."""
+    from encircle.planning.planner import PlanResult
+
+    spline = follower.planner.spline
+    gamma_s, _ = spline.replanning_start(follower.drone.gamma_at(0.0))
+    p, d1 = spline.path().derivatives(float(gamma_s), 1)
+    along = np.asarray(d1[:2]) / np.hypot(d1[0], d1[1])
+    side = np.array([along[1], -along[0]])  # right of the way (paper-encircle's spill side)
+    s = np.arange(-behind_m, ahead_m, 0.3)
+    edge = np.asarray(p[:2]) + np.outer(s, along) + off_m * side
+    reason = "edge behind the re-planning start"
+    return PlanResult(None, reason, points=edge, inside=edge[len(s) // 2] + 10.0 * side), edge
+
+
+def test_a_lost_drone_with_its_camera_down_joins_the_edge_beside_it():
+    """paper-encircle after 80 s; a frame shows a straight edge 6 m to the spill's side, from
+    25 m behind the re-planning start to 2 m ahead of it (as a camera looking straight down
+    from 40 m sees it). Taken with the camera at its mount's pitch (the edge ahead only), the
+    rejoin refuses it (under 2 m of edge ahead); taken tilted down, it joins it: a plan
+    whose last 10 m lie on the edge's line, along it (measured: 6 mm off, 0.04 deg)."""
+    from encircle.config.loading import load_scenario
+    from encircle.sim.engine import Simulation
+
+    sim = Simulation(load_scenario("paper-encircle", duration_s=80.0))
+    sim.run()
+    follower = sim.mission.follower
+    refused, edge = _beside_edge(follower, 25.0, 2.0, 6.0)
+    gamma_d = follower.drone.gamma_at(80.0)
+    ahead = follower._approach(refused, gamma_d, 80.0, rejoin=True, beside=False)
+    assert not ahead.updated
+    joined = follower._approach(refused, gamma_d, 80.0, rejoin=True, beside=True)
+    assert joined.updated
+    path = joined.path
+    g = np.linspace(path.gamma_max - 2.5, path.gamma_max, 20)  # the last 10 m (4 m a gamma)
+    tail, d1 = path.derivatives(g, 1)
+    along = (edge[-1] - edge[0]) / np.hypot(*(edge[-1] - edge[0]))
+    side = np.array([along[1], -along[0]])
+    off = (tail[:, :2] - edge[0]) @ side
+    angle = np.degrees(np.arccos(np.clip((d1[:, :2] @ along) / np.hypot(*d1[:, :2].T), -1, 1)))
+    assert np.abs(off).max() < 0.05 and angle.max() < 1.0
