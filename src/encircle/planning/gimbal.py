@@ -26,8 +26,10 @@ planner placed them; never the truth), after first sight:
   flew along the edge 0-8 m from it for 57 s without a boundary pixel. With ``when_lost:
   sweep`` the tilt sweeps instead, from the mount's pitch one step further down each frame
   to ``max_tilt_deg`` and back: on 36 missions with tight features it cut the time out of
-  view from 74 to 19 s but lengthened the time lost from 980 to 1275 s (the edge seen
-  under or behind the drone makes plans the planner refuses; docs/results.md, session 21);
+  view from 74 to 19 s and the time lost from 980 to 927 s, once a lost drone joined the
+  edge such a frame shows beside or behind it (``BoundaryFollower._approach``; before, the
+  planner refused those frames and the time lost rose to 1275 s; docs/results.md, session
+  21);
 * otherwise hold.
 
 The tilt a frame was taken with is the gimbal's own reading (its encoder), which the pose
@@ -87,8 +89,8 @@ class GimbalConfig(Settings):
         "ahead",
         description="lost for search_after_s: ahead (back to the mount's pitch, whose view "
         "ahead searches more sea) or sweep (from the mount's pitch down to max_tilt_deg, a "
-        "step a frame, and back: sees the sea under the drone too; measured: less time out "
-        "of view, more time lost, docs/results.md session 21)",
+        "step a frame, and back: sees the sea under the drone too; on 36 tight missions "
+        "out of view 74 -> 19 s and lost 980 -> 927 s, docs/results.md session 21)",
     )
 
 
