@@ -234,11 +234,15 @@ def test_a_killed_vessel_process_is_held_still_and_the_others_go_on(tmp_path):
         return float(np.sum(np.hypot(np.diff(a["x"]), np.diff(a["y"]))))
 
     stopped, going = after_loss("medusa2"), after_loss("medusa1")
-    # slowing to a stop however fast it was when lost (measured: lost at 5.1 s, 0.42 ->
-    # 0.017 m/s; under load at 1.2 s, before it had picked up speed, 0.027 -> 0.024 m/s; at
-    # 3.7 s, 0.30 -> 0.066 m/s); under thrust it would keep its 0.5 m/s
+    # coasting down however fast it was when lost, as its drag allows: the Medusa's surge
+    # drag is all quadratic (Xu = 0, Xuu = -27.5 N s^2/m^2, m - X_udot = 50 kg), so from u0 a
+    # coast of T seconds ends at u0 / (1 + 0.55 u0 T), and from a slow start it hardly slows
+    # (measured, the end over that: lost at 5.1 s, 0.42 -> 0.017 m/s, 0.27; at 3.7 s, 0.30
+    # -> 0.066, 1.18; at 1.2 s, 0.027 -> 0.024, 1.27; at 2.3 s, 0.114 -> 0.061, 1.46: the
+    # sway and yaw it still has feed the surge); under thrust it would keep its 0.5 m/s
     end, at_loss = stopped["speed"][-1], stopped["speed"][0]
-    assert len(stopped) > 10 and end < max(0.5 * at_loss, 0.05)
+    coast = at_loss / (1.0 + 0.55 * at_loss * (stopped["t"][-1] - stopped["t"][0]))
+    assert len(stopped) > 10 and end < 1.7 * coast
     assert travelled(stopped) < 0.4 * travelled(going)
     assert np.ptp(stopped["gamma"][stopped["t"] > lost["medusa2"] + 1.0]) == 0.0  # held
     assert v["medusa2"]["final_gamma"] < whole["vehicles.medusa2.final_gamma"] - 0.02
