@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.axes import Axes
 
-from encircle.analysis.plots import COLOURS, run_label
+from encircle.analysis.plots import COLOURS, run_label, save_figure
 from encircle.records import EncirclingRecord, SimulationResult
 
 
@@ -74,10 +74,7 @@ def plot_encircling_xy(result: SimulationResult, path: FsPath) -> FsPath:
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8, loc="best")
     ax.set_title(f"{run_label(result)}: XY view (* first detection)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_altitude(result: SimulationResult, path: FsPath) -> FsPath | None:
@@ -111,10 +108,7 @@ def plot_altitude(result: SimulationResult, path: FsPath) -> FsPath | None:
         f"{rec.out_of_view_s:.0f} s)",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_curvature(result: SimulationResult, path: FsPath) -> FsPath:
@@ -152,10 +146,7 @@ def plot_curvature(result: SimulationResult, path: FsPath) -> FsPath:
         f"refused plans {len(refused)}",
         fontsize=9,
     )
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_boundary_distances(result: SimulationResult, path: FsPath) -> FsPath:
@@ -181,10 +172,7 @@ def plot_boundary_distances(result: SimulationResult, path: FsPath) -> FsPath:
     axes[2].set_ylabel("along-track error [m]", fontsize=8)
     axes[2].set_xlabel("time [s] (vertical line: first detection)")
     fig.suptitle(f"{run_label(result)}: errors and boundary distances")
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path)
 
 
 def plot_point_clouds(result: SimulationResult, path: FsPath) -> FsPath:

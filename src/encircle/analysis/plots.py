@@ -9,6 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from encircle.records import SimulationResult
 
@@ -21,6 +22,14 @@ def run_label(result: SimulationResult) -> str:
     outline = sc.spill.outline if sc.spill is not None else None
     label = sc.name + (f", outline {FsPath(outline).name}" if outline else "")
     return f"{label}, seed {sc.seed}"
+
+
+def save_figure(fig: Figure, path: FsPath, dpi: int = 120) -> FsPath:
+    """Lay out, write and close a figure; its path."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
 
 
 def plot_xy(result: SimulationResult, path: FsPath) -> FsPath:
