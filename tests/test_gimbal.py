@@ -250,4 +250,4 @@ def test_a_lost_drone_with_its_camera_down_joins_the_edge_beside_it():
     side = np.array([along[1], -along[0]])
     off = (tail[:, :2] - edge[0]) @ side
     angle = np.degrees(np.arccos(np.clip((d1[:, :2] @ along) / np.hypot(*d1[:, :2].T), -1, 1)))
-    assert np.abs(off).max() < 0.05 and angle.max() < 1.0
+    assert np.abs(off).max() < 0.01 and angle.max() < 0.1
