@@ -74,6 +74,7 @@ TIMING_KEYS = {
     "latency_ms",
     "detection_ms",
     "render_ms",
+    "offset_build_ms",
 }
 
 

@@ -122,3 +122,50 @@ def test_engine_accounts_for_its_wall_time_by_component(tmp_path):
     assert 0.8 * loop <= sum(timing.values()) <= loop
     assert {"close_logs", "tables", "figures", "animation"} <= set(post)
     assert sum(timing.values()) + sum(post.values()) <= wall
+
+
+def _paths():
+    """One of each path the controllers follow: a spline, its formation offsets, the drone's
+    elevated formation path (with and without a dynamic altitude), a periodic lawn-mower."""
+    from encircle.geometry.formation import FormationPath
+    from encircle.geometry.paths import BSplinePath, Elevated, PathSequence, lawn_mower
+    from encircle.planning.altitude import AltitudeProfile
+
+    rng = np.random.default_rng(7)
+    angles = np.sort(rng.uniform(0, 2 * np.pi, 24))
+    ring = np.column_stack((40 * np.cos(angles), 25 * np.sin(angles))) + rng.normal(0, 2, (24, 2))
+    spline = BSplinePath(ring, gamma_offset=5)
+    formation = FormationPath(spline, (-5.0, 5.0, 0.0))
+    mower = lawn_mower(n_legs=3)
+    profile = AltitudeProfile(8.0, 14.0, 30.0, 18.0, d0=0.5)  # a quintic ramp down
+    paths = {
+        "spline": spline,
+        "formation": formation,
+        "elevated": Elevated(formation, 30.0),
+        "mower": PathSequence(mower.sections, periodic=True),
+        "elevated mower": Elevated(mower, 12.0),
+    }
+    paths["elevated, dynamic altitude"] = Elevated(formation, 30.0, profile)
+    return paths
+
+
+@pytest.mark.parametrize("name", list(_paths()))
+def test_scalar_evaluation_matches_the_array_formulas(name):
+    """The per-step float path (``Path.scalar``) against the array formulas, which the
+    planner and the metrics use (another code path: vectorised, numpy's norms and products),
+    at gammas inside, on the knots and beyond both ends; and ``derivatives`` of a scalar gives
+    the scalar path's values as arrays."""
+    path = _paths()[name]
+    order = 2
+    lo, hi = path.gamma_min, path.gamma_max
+    gammas = np.concatenate(
+        (np.linspace(lo - 0.7, hi + 0.7, 301), np.arange(np.ceil(lo), np.floor(hi) + 1))
+    )
+    # above 256 gammas the spline takes its matrix form, not the small-batch rows
+    want = path.evaluate(gammas, order)
+    for i, g in enumerate(gammas):
+        got = path.scalar(float(g), order)
+        for k in range(order + 1):
+            assert np.allclose(got[k], want[k][i], rtol=1e-12, atol=1e-9), (g, k)
+        arrays = path.derivatives(float(g), order)
+        assert all(np.array_equal(a, np.array(r)) for a, r in zip(arrays, got, strict=True))

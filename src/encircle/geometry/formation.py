@@ -16,7 +16,7 @@ import math
 
 import numpy as np
 
-from encircle.geometry.paths import Path
+from encircle.geometry.paths import Floats, Path
 
 _EPS = 1e-9
 
@@ -42,6 +42,7 @@ class FormationPath(Path):
             raise ValueError(f"mu must be a finite 3-vector [along, left, up], got {mu!r}")
         self.reference = reference
         self.mu = mu
+        self._mx, self._my = float(mu[0]), float(mu[1])
         self.dim = 3 if (three_d or reference.dim == 3) else 2
         self.gamma_min, self.gamma_max = reference.gamma_min, reference.gamma_max
         self.periodic = reference.periodic
@@ -49,9 +50,8 @@ class FormationPath(Path):
     def evaluate(self, gamma, order):
         if order > 2:
             raise NotImplementedError("a formation path provides derivatives up to order 2")
-        if gamma.size == 1 and self.dim == 2:  # the reference remembers its last few gammas
-            ref = self.reference.derivatives(float(gamma[0]), order + 1)
-            return self._eval_one([r[None, :] for r in ref], order)
+        if gamma.size == 1 and self.dim == 2:  # one gamma: in plain floats
+            return [np.array([row]) for row in self.scalar(float(gamma[0]), order)]
         ref = self.reference.evaluate(gamma, order + 1)
         c = [arr[:, :2] for arr in ref]
         d1 = c[1]
@@ -89,37 +89,38 @@ class FormationPath(Path):
             out = full
         return out
 
-    def _eval_one(self, ref, order):
-        """The same formulas in plain floats for one gamma (the controllers' per-step call)."""
-        (px, py), (x1, y1) = ref[0][0, :2], ref[1][0, :2]
-        x1, y1, px, py = float(x1), float(y1), float(px), float(py)
+    def scalar(self, g: float, order: int) -> Floats:
+        """The formulas of :meth:`evaluate` in plain floats for one gamma (the controllers'
+        per-step call)."""
+        if order > 2:
+            raise NotImplementedError("a formation path provides derivatives up to order 2")
+        if self.dim != 2:
+            return super().scalar(g, order)
+        ref = self.reference.scalar_derivatives(g, order + 1)  # it remembers its last gammas
+        (px, py), (x1, y1) = ref[0][:2], ref[1][:2]
         speed = max(math.hypot(x1, y1), _EPS)
         tx, ty = x1 / speed, y1 / speed
         nx, ny = -ty, tx
-        mx, my = float(self.mu[0]), float(self.mu[1])
-        out = [np.array([[px + mx * tx + my * nx, py + mx * ty + my * ny]])]
+        mx, my = self._mx, self._my
+        out = [(px + mx * tx + my * nx, py + mx * ty + my * ny)]
         if order >= 1:
-            x2, y2 = float(ref[2][0, 0]), float(ref[2][0, 1])
+            x2, y2 = ref[2][0], ref[2][1]
             s2 = speed * speed
             w = (x1 * y2 - y1 * x2) / s2
-            out.append(np.array([[x1 + w * (mx * nx - my * tx), y1 + w * (mx * ny - my * ty)]]))
+            out.append((x1 + w * (mx * nx - my * tx), y1 + w * (mx * ny - my * ty)))
             if order >= 2:
-                x3, y3 = float(ref[3][0, 0]), float(ref[3][0, 1])
+                x3, y3 = ref[3][0], ref[3][1]
                 dw = (x1 * y3 - y1 * x3) / s2 - 2.0 * (x1 * y2 - y1 * x2) * (x1 * x2 + y1 * y2) / (
                     s2 * s2
                 )
                 w2 = w * w
                 out.append(
-                    np.array(
-                        [
-                            [
-                                x2 + mx * (dw * nx - w2 * tx) - my * (dw * tx + w2 * nx),
-                                y2 + mx * (dw * ny - w2 * ty) - my * (dw * ty + w2 * ny),
-                            ]
-                        ]
+                    (
+                        x2 + mx * (dw * nx - w2 * tx) - my * (dw * tx + w2 * nx),
+                        y2 + mx * (dw * ny - w2 * ty) - my * (dw * ty + w2 * ny),
                     )
                 )
-        return out
+        return tuple(out)
 
 
 class SpeedProfile:
@@ -137,11 +138,11 @@ class SpeedProfile:
 
     def __call__(self, gamma):
         """``(v_L, dv_L/dgamma)`` at gamma."""
-        _, d1, d2 = self.reference.derivatives(gamma, 2)
         if isinstance(gamma, float) or np.ndim(gamma) == 0:  # one gamma: plain floats
-            x1, y1, x2, y2 = float(d1[0]), float(d1[1]), float(d2[0]), float(d2[1])
+            _, (x1, y1, *_), (x2, y2, *_) = self.reference.scalar_derivatives(float(gamma), 2)
             norm = max(math.hypot(x1, y1), _EPS)
             return self.speed_mps / norm, -self.speed_mps * (x1 * x2 + y1 * y2) / norm**3
+        _, d1, d2 = self.reference.derivatives(gamma, 2)
         d1, d2 = d1[..., :2], d2[..., :2]
         norm = np.maximum(np.linalg.norm(d1, axis=-1), _EPS)
         v = self.speed_mps / norm

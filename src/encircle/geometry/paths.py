@@ -26,6 +26,9 @@ from encircle.geometry.bspline import UniformCubicBSpline, evaluate_few, scalar_
 
 MAX_ORDER = 3
 
+#: ``[p, p', ...]`` at one gamma in plain floats, one tuple of ``dim`` floats per order
+Floats = tuple[tuple[float, ...], ...]
+
 
 #: scalar evaluations a path remembers (see ``Path._memo``)
 _MEMO_SIZE = 4
@@ -46,11 +49,35 @@ class Path(ABC):
     #: speed profile, its coordination and the recorder ask for the same gamma within a tick,
     #: between which the yaw look-ahead asks for another (one entry alone was evicted by it)
     _memo: dict[float, tuple[int, list[np.ndarray]]] | None = None
+    #: the same for :meth:`scalar_derivatives` (the speed profile and the formation's
+    #: reference ask in floats, the laws in arrays)
+    _scalar_memo: dict[float, Floats] | None = None
 
     @abstractmethod
     def evaluate(self, gamma: np.ndarray, order: int) -> list[np.ndarray]:
         """``[p, p', ...]`` up to ``order`` for a 1-D array of gamma; each ``(q, dim)``
         (what every path implements; :meth:`derivatives` is the convenient form)."""
+
+    def scalar(self, g: float, order: int) -> Floats:
+        """``[p, p', ...]`` up to ``order`` at one gamma, each a tuple of plain floats: the
+        controllers' per-step call, where numpy's cost per small array exceeds the arithmetic.
+        Paths on that hot path override it with the same formulas in floats (bit-identical to
+        :meth:`evaluate`, tested); this default goes through :meth:`evaluate`."""
+        return tuple(tuple(float(v) for v in a[0]) for a in self.evaluate(np.array([g]), order))
+
+    def scalar_derivatives(self, g: float, order: int = 2) -> Floats:
+        """:meth:`scalar` with the memo of the last few gammas (see ``_scalar_memo``)."""
+        memo = self._scalar_memo
+        if memo is None:
+            memo = self._scalar_memo = {}
+        hit = memo.get(g)
+        if hit is not None and len(hit) > order:
+            return hit[: order + 1]
+        values = self.scalar(g, order)
+        if len(memo) >= _MEMO_SIZE:
+            del memo[next(iter(memo))]  # the oldest entry
+        memo[g] = values
+        return values
 
     def derivatives(self, gamma, order: int = 2) -> list[np.ndarray]:
         """``[p_d, p_d', ..., p_d^(order)]`` at ``gamma`` (scalar gives ``(dim,)`` arrays)."""
@@ -64,7 +91,7 @@ class Path(ABC):
             hit = memo.get(g)
             if hit is not None and hit[0] >= order:
                 return hit[1][: order + 1]
-            values = [a[0] for a in self.evaluate(np.array([g]), order)]
+            values = [np.array(v) for v in self.scalar_derivatives(g, order)]
             for a in values:
                 a.setflags(write=False)  # shared with the next caller at this gamma
             if len(memo) >= _MEMO_SIZE:
@@ -266,20 +293,28 @@ class BSplinePath(Path):
     def evaluate(self, gamma, order):
         local = gamma - self.gamma_offset
         if local.size == 1:  # one gamma: the controllers' per-step call, in plain floats
-            return self._evaluate_one(float(local[0]), order)
+            return [np.array([row]) for row in self.scalar(float(gamma[0]), order)]
         if local.size <= _FEW:
             return list(evaluate_few(self.spline.control_points, local, order))
         return [self.spline.evaluate(local, der=k) for k in range(order + 1)]
 
-    def _evaluate_one(self, g: float, order: int) -> list[np.ndarray]:
+    def scalar(self, g: float, order: int) -> Floats:
+        g = g - self.gamma_offset
         pts = self._points
         i = min(max(math.floor(g), 0), len(pts) - 4)
         p0, p1, p2, p3 = pts[i], pts[i + 1], pts[i + 2], pts[i + 3]
-        out = []
-        for b0, b1, b2, b3 in scalar_basis_rows(g - i, order):
-            row = [b0 * p0[d] + b1 * p1[d] + b2 * p2[d] + b3 * p3[d] for d in range(self.dim)]
-            out.append(np.array([row]))
-        return out
+        if self.dim == 2:
+            return tuple(
+                (
+                    b0 * p0[0] + b1 * p1[0] + b2 * p2[0] + b3 * p3[0],
+                    b0 * p0[1] + b1 * p1[1] + b2 * p2[1] + b3 * p3[1],
+                )
+                for b0, b1, b2, b3 in scalar_basis_rows(g - i, order)
+            )
+        return tuple(
+            tuple(b0 * p0[d] + b1 * p1[d] + b2 * p2[d] + b3 * p3[d] for d in range(self.dim))
+            for b0, b1, b2, b3 in scalar_basis_rows(g - i, order)
+        )
 
 
 class PathSequence(Path):
@@ -316,6 +351,16 @@ class PathSequence(Path):
             k = min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
             section = self.sections[k]
             return section.evaluate(gamma - self.breaks[k] + section.gamma_min, order)
+        return self._evaluate_sections(gamma, order)
+
+    def scalar(self, g: float, order: int) -> Floats:
+        if self.periodic:
+            g = g % self.gamma_max  # the sign convention of np.mod
+        k = min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
+        section = self.sections[k]
+        return section.scalar(g - self._break_list[k] + section.gamma_min, order)
+
+    def _evaluate_sections(self, gamma, order):
         idx = self.section_at(gamma)
         out = [np.empty((gamma.size, self.dim)) for _ in range(order + 1)]
         for k in np.unique(idx):
@@ -385,6 +430,14 @@ class Elevated(Path):
         self.dim = 3
         self.gamma_min, self.gamma_max = planar.gamma_min, planar.gamma_max
         self.periodic = planar.periodic
+
+    def scalar(self, g: float, order: int) -> Floats:
+        planar = self.planar.scalar(g, order)
+        if self.profile is None:
+            z = self.altitude
+            return tuple((x, y, z if k == 0 else 0.0) for k, (x, y) in enumerate(planar))
+        heights = self.profile.evaluate(np.array([g]), order)
+        return tuple((x, y, float(heights[k][0])) for k, (x, y) in enumerate(planar))
 
     def evaluate(self, gamma, order):
         planar = self.planar.evaluate(gamma, order)
