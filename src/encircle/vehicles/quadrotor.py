@@ -113,10 +113,21 @@ class Quadrotor:
         """Nothing discrete: the attitude and thrust loops act continuously in :meth:`step`."""
 
     def acceleration(self) -> np.ndarray:
+        """``g e3 + (T / m) R e3 + d`` (eq. 10), in floats: ``R e3`` is the third column of
+        :func:`~encircle.geometry.frames.rot_zyx` (the same products, bit for bit)."""
         s = self.state
-        thrust_dir = s.rotation()[:, 2]
-        gravity = np.array([0.0, 0.0, -GRAVITY])
-        return gravity + thrust_dir * (s.thrust / self.params.mass_kg) + self.disturbance
+        cf, sf = math.cos(s.roll), math.sin(s.roll)
+        ct, st = math.cos(s.pitch), math.sin(s.pitch)
+        cp, sp = math.cos(s.yaw), math.sin(s.yaw)
+        k = s.thrust / self.params.mass_kg
+        d = self.disturbance
+        return np.array(
+            [
+                (cp * st * cf + sp * sf) * k + d[0],
+                (sp * st * cf - cp * sf) * k + d[1],
+                -GRAVITY + ct * cf * k + d[2],
+            ]
+        )
 
     def step(self, dt: float, current=None) -> None:
         p, s = self.params, self.state
