@@ -6,7 +6,15 @@ import pytest
 from typer.testing import CliRunner
 
 from encircle.cli import app
-from encircle.sweep import SweepError, make_jobs, parse_param, run_job, run_sweep
+from encircle.sweep import (
+    Job,
+    SweepError,
+    longest_first,
+    make_jobs,
+    parse_param,
+    run_job,
+    run_sweep,
+)
 
 runner = CliRunner()
 
@@ -56,6 +64,18 @@ def test_twenty_missions_on_the_local_pool(tmp_path):
     assert {r["seed"] for r in rows} == {"0", "1", "2", "3"}
     assert float(rows[0]["sim_time_s"]) == pytest.approx(4.0)
     assert list(out.glob("sweep_*.png"))
+
+
+def test_jobs_start_longest_first_and_rows_come_back_in_job_order():
+    """LPT order: by time limit, longest first, a job without a limit before all, ties by
+    index; the table keeps the jobs' own order."""
+    limits = [30.0, None, 90.0, 30.0, 60.0]
+    jobs = [Job(i, "paper-pf-asv", (), (), 0, d) for i, d in enumerate(limits)]
+    assert [j.index for j in longest_first(jobs)] == [1, 2, 4, 0, 3]
+    short = [Job(i, "paper-pf-asv", (), (), i, d) for i, d in enumerate((1.0, 3.0, 2.0))]
+    rows = run_sweep(short, workers=2)
+    assert [r["job"] for r in rows] == [0, 1, 2]
+    assert [r["sim_time_s"] for r in rows] == pytest.approx([1.0, 3.0, 2.0], abs=0.02)
 
 
 def test_a_failed_mission_is_recorded_not_fatal():

@@ -247,6 +247,14 @@ def _run_ray(jobs, address, done, workers=None):
         ray.shutdown()
 
 
+def longest_first(jobs: list[Job]) -> list[Job]:
+    """The jobs in the order to start them: the longest time limit first (a job without one
+    counts as the longest), ties in index order. A pool that starts a long mission last
+    waits for it alone with its other workers idle; longest first is the classic bound on
+    that tail (LPT scheduling). Each job's row is the same whatever the order."""
+    return sorted(jobs, key=lambda j: (-(j.duration_s or math.inf), j.index))
+
+
 def run_sweep(
     jobs: list[Job],
     backend: str = "local",
@@ -254,6 +262,7 @@ def run_sweep(
     workers: int | None = None,
     done: Callable[[], None] = lambda: None,
 ) -> list[dict]:
+    jobs = longest_first(jobs)
     if backend == "local":
         rows = _run_local(jobs, workers, done)
     elif backend == "dask":
