@@ -251,3 +251,47 @@ def test_a_lost_drone_with_its_camera_down_joins_the_edge_beside_it():
     off = (tail[:, :2] - edge[0]) @ side
     angle = np.degrees(np.arccos(np.clip((d1[:, :2] @ along) / np.hypot(*d1[:, :2].T), -1, 1)))
     assert np.abs(off).max() < 0.01 and angle.max() < 0.1
+
+
+@pytest.mark.parametrize("level_error_deg", [0.0, 0.1])
+def test_a_stabilised_camera_stays_level_while_the_wind_tilts_the_drone(level_error_deg):
+    """``camera.gimbal.stabilized``: in 6 m/s of wind the drone rolls and pitches by degrees;
+    the camera's true pose keeps its roll and pitch at the gimbal's level error (a normal
+    draw per frame: 0 exactly, or a spread of 0.1 deg), and the planner is told level (0),
+    never the truth (the same frames unstabilised carry the drone's attitude)."""
+    from encircle.config.loading import load_scenario
+    from encircle.sim.engine import Simulation
+
+    sets = [
+        "vehicles[0].camera.render.mode=geometry",
+        "world.wind=[6,0]",
+        "vehicles[0].camera.gimbal.stabilized=true",
+        f"vehicles[0].camera.gimbal.level_error_deg={level_error_deg}",
+    ]
+    sim = Simulation(load_scenario("paper-encircle", sets, seed=1, duration_s=60.0))
+    mission = sim.mission
+    sensor, planner = mission.camera_sensor, mission.follower.planner
+    camera_poses, planner_poses, drone_tilts = [], [], []
+    detect, update = sensor.detect_geometric, planner.update
+
+    def spy_detect(pose, *args, **kw):
+        s = mission.drone.state
+        drone_tilts.append(max(abs(s.roll), abs(s.pitch)))
+        camera_poses.append((pose.roll, pose.pitch, pose.yaw - s.yaw))
+        return detect(pose, *args, **kw)
+
+    def spy_update(detection, pose, *args, **kw):
+        planner_poses.append((pose.roll, pose.pitch))
+        return update(detection, pose, *args, **kw)
+
+    sensor.detect_geometric, planner.update = spy_detect, spy_update
+    sim.run()
+    camera = np.degrees(np.array(camera_poses))
+    assert len(camera) == 60 and len(planner_poses) == 60
+    assert np.degrees(max(drone_tilts)) > 10.0  # measured 15.2 deg (seed 1)
+    assert np.all(camera[:, 2] == 0.0)  # the gimbal turns with the drone's heading
+    if level_error_deg == 0.0:
+        assert np.all(camera[:, :2] == 0.0)
+    else:
+        assert 0.08 < np.std(camera[:, :2]) < 0.12  # measured 0.097 over 120 draws
+    assert all(r == 0.0 and p == 0.0 for r, p in planner_poses)

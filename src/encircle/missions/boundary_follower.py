@@ -150,6 +150,8 @@ class BoundaryFollower:
             position, attitude = drone.estimated_pose_at(stamp)
         tilt = drone.gimbal_tilt_at(t if stamp is None else stamp)
         roll, pitch, yaw = attitude
+        if drone.spec.camera.gimbal.stabilized:  # the gimbal holds the camera level
+            roll = pitch = 0.0
         pose = CameraPose((position[0], position[1], position[2]), roll, pitch, yaw, tilt)
         gamma_d = drone.gamma_at(t)
         first = self.planner.spline is None

@@ -77,6 +77,9 @@ class EncirclingMission:
         # the calibrated camera (what the planner knows)
         self.camera = drone_camera(self.drone_spec.camera, sc.simulation.navigation)
         sensor_camera = self._true_camera(sc)
+        #: a stabilised camera's (roll, pitch) off the level in the current frame [rad]
+        self._level_error: tuple[float, float] | None = None
+        self._level_rng = np.random.default_rng(np.random.SeedSequence([seed, 60013]))
         rng = np.random.default_rng(np.random.SeedSequence([seed, 7919]))
         min_area = int(self.drone_spec.detector.params.get("min_area_px", 30))
         self.camera_sensor = CameraSensor(
@@ -232,14 +235,23 @@ class EncirclingMission:
 
     def _true_pose(self) -> CameraPose:
         """The camera's true pose: the drone's, with the gimbal's tilt (which it holds exactly:
-        its own loop)."""
+        its own loop); on a stabilised mount, level but for the gimbal's error (drawn per
+        frame), whatever the drone's roll and pitch."""
         s = self.drone.state
-        return CameraPose(tuple(s.position), s.roll, s.pitch, s.yaw, self.drone.gimbal_tilt_deg)
+        roll, pitch = s.roll, s.pitch
+        if self._level_error is not None:
+            roll, pitch = self._level_error
+        return CameraPose(tuple(s.position), roll, pitch, s.yaw, self.drone.gimbal_tilt_deg)
 
     def _take_frame(self, ctx: TickContext) -> None:
         """The camera exposes a frame from the drone's true pose; it reaches the planner
         ``latency_ticks`` later (at once without latency)."""
         t = ctx.t
+        gimbal = self.drone_spec.camera.gimbal
+        if gimbal.stabilized:
+            std = math.radians(gimbal.level_error_deg)
+            draw = self._level_rng.normal(0.0, std, 2) if std > 0 else np.zeros(2)
+            self._level_error = (float(draw[0]), float(draw[1]))
         true_pose = self._true_pose()
         sensor = self.camera_sensor
         t0 = time.perf_counter()

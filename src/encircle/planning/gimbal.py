@@ -85,6 +85,21 @@ class GimbalConfig(Settings):
         description="the boundary lost this long and out of view: the camera does as "
         "when_lost says [s]",
     )
+    stabilized: bool = Field(
+        False,
+        description="a two-axis stabilised mount: the camera holds its pitch (and the tilt) "
+        "against the horizon and its roll level, whatever the drone's own roll and pitch "
+        "(which wind and turns give it); the planner takes the camera as level, off by "
+        "level_error_deg. false: fixed to the body (the paper)",
+    )
+    level_error_deg: float = Field(
+        0.1,
+        ge=0,
+        le=10,
+        description="a stabilised camera's roll and pitch off the level [deg], each a fresh "
+        "normal draw per frame (small survey gimbals quote +-0.01-0.05 deg of jitter; 0.1 "
+        "leaves room for the error of the gimbal's own level reference)",
+    )
     when_lost: Literal["ahead", "sweep"] = Field(
         "ahead",
         description="lost for search_after_s: ahead (back to the mount's pitch, whose view "
