@@ -64,6 +64,8 @@ CASES: dict[str, list[str]] = {
         "--duration",
         "300",
     ],
+    # a closed (periodic) boundary path, the perimeter team and the keep-out
+    "encircle-harbour": ["encircle-harbour", "--duration", "450"],
 }
 
 TIMING_KEYS = {

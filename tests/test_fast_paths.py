@@ -129,6 +129,7 @@ def _paths():
     elevated formation path (with and without a dynamic altitude), a periodic lawn-mower."""
     from encircle.geometry.formation import FormationPath
     from encircle.geometry.paths import BSplinePath, Elevated, PathSequence, lawn_mower
+    from encircle.geometry.periodic import PeriodicBSplinePath
     from encircle.planning.altitude import AltitudeProfile
 
     rng = np.random.default_rng(7)
@@ -146,6 +147,9 @@ def _paths():
         "elevated mower": Elevated(mower, 12.0),
     }
     paths["elevated, dynamic altitude"] = Elevated(formation, 30.0, profile)
+    closed = PeriodicBSplinePath(ring)
+    paths["closed spline"] = closed
+    paths["formation on the closed spline"] = FormationPath(closed, (-5.0, 5.0, 0.0))
     return paths
 
 
@@ -158,6 +162,8 @@ def test_scalar_evaluation_matches_the_array_formulas(name):
     path = _paths()[name]
     order = 2
     lo, hi = path.gamma_min, path.gamma_max
+    if path.periodic:  # round it and back: gamma is unbounded on a closed path
+        lo, hi = lo - 2.0 * (hi - lo), hi + 2.0 * (hi - lo)
     gammas = np.concatenate(
         (np.linspace(lo - 0.7, hi + 0.7, 301), np.arange(np.ceil(lo), np.floor(hi) + 1))
     )

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from encircle.geometry.paths import BSplinePath
+from encircle.geometry.paths import BSplinePath, Floats
 
 
 class PeriodicBSplinePath(BSplinePath):
@@ -34,6 +34,9 @@ class PeriodicBSplinePath(BSplinePath):
 
     def evaluate(self, gamma, order):
         return super().evaluate(np.mod(gamma, self.period), order)
+
+    def scalar(self, g: float, order: int) -> Floats:
+        return super().scalar(g % self.period, order)  # the sign convention of np.mod
 
     def wrap(self, gamma):
         """``gamma`` taken into ``[0, n)``."""
