@@ -175,3 +175,22 @@ def test_scalar_evaluation_matches_the_array_formulas(name):
             assert np.allclose(got[k], want[k][i], rtol=1e-12, atol=1e-9), (g, k)
         arrays = path.derivatives(float(g), order)
         assert all(np.array_equal(a, np.array(r)) for a, r in zip(arrays, got, strict=True))
+
+
+def test_the_thrust_axis_in_floats_is_the_rotations_third_column_bit_for_bit():
+    """``body_z_axis`` (the quadrotor's per-step eq. 10) against ``rot_zyx(...)[:, 2]``, and
+    the acceleration built on it against the matrix form, over random attitudes."""
+    from encircle.geometry.frames import GRAVITY, body_z_axis, rot_zyx
+    from encircle.vehicles.quadrotor import Quadrotor, QuadrotorState
+
+    rng = np.random.default_rng(1)
+    quad = Quadrotor(QuadrotorState())
+    for roll, pitch, yaw in rng.uniform(-np.pi, np.pi, (2000, 3)):
+        column = rot_zyx(roll, pitch, yaw)[:, 2]
+        assert np.array_equal(np.array(body_z_axis(roll, pitch, yaw)), column)
+        s = quad.state
+        s.roll, s.pitch, s.yaw, s.thrust = roll, pitch, yaw, rng.uniform(0.0, 30.0)
+        quad.disturbance = rng.normal(0.0, 1.0, 3)
+        gravity = np.array([0.0, 0.0, -GRAVITY])
+        want = gravity + column * (s.thrust / quad.params.mass_kg) + quad.disturbance
+        assert np.array_equal(quad.acceleration(), want)

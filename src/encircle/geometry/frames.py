@@ -63,6 +63,15 @@ def rot_zyx(phi: float, theta: float, psi: float) -> np.ndarray:
     )
 
 
+def body_z_axis(phi: float, theta: float, psi: float) -> tuple[float, float, float]:
+    """``R e3``, the third column of :func:`rot_zyx` (the thrust axis), in floats: the same
+    products, bit for bit, without building the matrix (the quadrotor's per-step call)."""
+    cf, sf = math.cos(phi), math.sin(phi)
+    ct, st = math.cos(theta), math.sin(theta)
+    cp, sp = math.cos(psi), math.sin(psi)
+    return cp * st * cf + sp * sf, sp * st * cf - cp * sf, ct * cf
+
+
 def euler_zyx(rotation: np.ndarray) -> tuple[float, float, float]:
     """``(phi, theta, psi)`` of a rotation matrix, Z-Y-X convention (inverse of :func:`rot_zyx`)."""
     theta = -math.asin(max(-1.0, min(1.0, float(rotation[2, 0]))))

@@ -303,7 +303,7 @@ class BSplinePath(Path):
         pts = self._points
         i = min(max(math.floor(g), 0), len(pts) - 4)
         p0, p1, p2, p3 = pts[i], pts[i + 1], pts[i + 2], pts[i + 3]
-        if self.dim == 2:
+        if self.dim == 2:  # the plane unrolled: the controllers' case, twice as fast
             return tuple(
                 (
                     b0 * p0[0] + b1 * p1[0] + b2 * p2[0] + b3 * p3[0],
@@ -347,8 +347,7 @@ class PathSequence(Path):
         if self.periodic:
             gamma = np.mod(gamma, self.gamma_max)
         if gamma.size == 1:  # one gamma: find its section without array bookkeeping
-            g = float(gamma[0])
-            k = min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
+            k = self._section_of(float(gamma[0]))
             section = self.sections[k]
             return section.evaluate(gamma - self.breaks[k] + section.gamma_min, order)
         return self._evaluate_sections(gamma, order)
@@ -356,9 +355,13 @@ class PathSequence(Path):
     def scalar(self, g: float, order: int) -> Floats:
         if self.periodic:
             g = g % self.gamma_max  # the sign convention of np.mod
-        k = min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
+        k = self._section_of(g)
         section = self.sections[k]
         return section.scalar(g - self._break_list[k] + section.gamma_min, order)
+
+    def _section_of(self, g: float) -> int:
+        """The section that holds one (wrapped) gamma, clipped to the first and last."""
+        return min(max(bisect.bisect_right(self._break_list, g) - 1, 0), len(self.sections) - 1)
 
     def _evaluate_sections(self, gamma, order):
         idx = self.section_at(gamma)

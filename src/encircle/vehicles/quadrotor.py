@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import Field
 
-from encircle.geometry.frames import GRAVITY, rot_zyx, world_to_body, wrap_angle
+from encircle.geometry.frames import GRAVITY, body_z_axis, rot_zyx, world_to_body, wrap_angle
 from encircle.schema import Settings
 
 
@@ -113,21 +113,12 @@ class Quadrotor:
         """Nothing discrete: the attitude and thrust loops act continuously in :meth:`step`."""
 
     def acceleration(self) -> np.ndarray:
-        """``g e3 + (T / m) R e3 + d`` (eq. 10), in floats: ``R e3`` is the third column of
-        :func:`~encircle.geometry.frames.rot_zyx` (the same products, bit for bit)."""
+        """``g e3 + (T / m) R e3 + d`` (eq. 10), in floats."""
         s = self.state
-        cf, sf = math.cos(s.roll), math.sin(s.roll)
-        ct, st = math.cos(s.pitch), math.sin(s.pitch)
-        cp, sp = math.cos(s.yaw), math.sin(s.yaw)
+        ax, ay, az = body_z_axis(s.roll, s.pitch, s.yaw)
         k = s.thrust / self.params.mass_kg
         d = self.disturbance
-        return np.array(
-            [
-                (cp * st * cf + sp * sf) * k + d[0],
-                (sp * st * cf - cp * sf) * k + d[1],
-                -GRAVITY + ct * cf * k + d[2],
-            ]
-        )
+        return np.array([ax * k + d[0], ay * k + d[1], -GRAVITY + az * k + d[2]])
 
     def step(self, dt: float, current=None) -> None:
         p, s = self.params, self.state
