@@ -291,9 +291,9 @@ class BSplinePath(Path):
         return self.spline.control_points
 
     def evaluate(self, gamma, order):
-        local = gamma - self.gamma_offset
-        if local.size == 1:  # one gamma: the controllers' per-step call, in plain floats
+        if gamma.size == 1:  # one gamma: the controllers' per-step call, in plain floats
             return [np.array([row]) for row in self.scalar(float(gamma[0]), order)]
+        local = gamma - self.gamma_offset
         if local.size <= _FEW:
             return list(evaluate_few(self.spline.control_points, local, order))
         return [self.spline.evaluate(local, der=k) for k in range(order + 1)]
