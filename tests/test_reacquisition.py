@@ -125,3 +125,50 @@ def test_a_join_whose_edge_leaves_the_view_gives_way_to_the_search(lost_drone):
     assert follower.on_detection(_frame(follower, t, square), t, sim.network).kind == "approach"
     outcome = follower.on_detection(Detection.empty(), t + 1.0, sim.network)
     assert outcome.kind == "search" and outcome.result.updated
+
+
+def test_an_approach_whose_spill_leaves_the_view_turns_back_to_search():
+    """Before first sight: the drone plans an approach onto an edge seen 40 m ahead, then no
+    frame shows the spill. For ``lost_after_s`` it flies the approach; then it turns back to
+    where it saw the spill, instead of flying the approach and its straight extrapolation on
+    until the operating area's edge (039-ragged-375m seed 0 under constrain: 600 s, out of
+    the area)."""
+    from encircle.perception.detection import Detection
+
+    sc = load_scenario(
+        "paper-encircle",
+        [
+            "vehicles[0].camera.render.mode=geometry",
+            "simulation.navigation=ideal",
+            "outputs.mcap=false",
+        ],
+        duration_s=3.0,
+    )
+    sim = Simulation(sc)
+    sim.run()
+    follower = sim.mission.follower
+    assert follower.first_sight_t is None
+    t = 3.0
+    drone = follower.drone
+    gamma = drone.gamma_at(t)
+    p = drone.reference.position(gamma)[:2]
+    h = _heading(drone.reference, gamma)
+    # an edge across the track 40 m ahead (the spill beyond it), far from the real spill
+    square = _square(p + 40.0 * h, np.array([h[1], -h[0]]), h)
+    outcome = follower.on_detection(_frame(follower, t, square), t, sim.network)
+    assert outcome.kind == "approach" and outcome.result.updated
+    seen = p + 45.0 * h  # inside the spill, 5 m beyond the edge
+    lost_after = follower.planner.config.lost_after_s
+    kinds = []
+    for k in range(1, int(lost_after) + 2):
+        follower.planner._last_t = None
+        out = follower.on_detection(Detection.empty(), t + k, sim.network)
+        kinds.append(out.kind if out.result.updated else "held")
+    # held while out of view for less than lost_after_s (6 s), a search plan at 6 s
+    assert kinds == ["held"] * (int(lost_after) - 1) + ["search", "held"], kinds
+    assert follower.first_sight_t is None
+    # the search plan turns towards where the spill was seen: its end is nearer to that
+    # point than its start (the straight run on would pass it)
+    path = drone.reference
+    start, end = path.position(path.gamma_min)[:2], path.position(path.gamma_max)[:2]
+    assert np.hypot(*(end - seen)) < np.hypot(*(start - seen))

@@ -48,6 +48,11 @@ REJOIN_MAX_M = 30.0  # a lost drone joins an edge seen at most this far ahead [m
 REJOIN_DEG = 70.0  # the angle at which a lost drone joins the edge it sees again [deg]
 
 
+def _in_view(result: PlanResult, min_points: int) -> bool:
+    """The frame showed the spill: a region inside it and enough of its edge."""
+    return result.inside is not None and len(result.points) >= min_points
+
+
 def _length(path: Path, lo: float, hi: float) -> float:
     """Arc length of ``path`` from gamma ``lo`` to ``hi`` [m] (0 if ``hi <= lo``)."""
     if hi <= lo:
@@ -97,7 +102,8 @@ class BoundaryFollower:
         self.sharing = sharing
         self.area = area
         self.seq = 0
-        self.last_seen_t: float | None = None  # the last plan from the boundary
+        #: the last plan from the boundary (before first sight: the spill last in view)
+        self.last_seen_t: float | None = None
         self.first_sight_t: float | None = None  # the first plan from the boundary
         self.lost_since: float | None = None  # the boundary is out of view since
         self.lost_episodes: list[tuple[float, float]] = []
@@ -170,10 +176,22 @@ class BoundaryFollower:
             if first or self.first_sight_t is None:
                 result = self._approach(result, gamma_d, t)
                 kind = "approach"
-                if not result.updated and self._approached and self._near_area_edge(gamma_d):
-                    # an approach plan flown past a spill it never reached would leave the
-                    # operating area: turn back into it as a lost drone does
-                    result, kind = self._continue(refused, gamma_d, t, turn_back=True), "search"
+                if self._approached and _in_view(refused, self.planner.config.min_points):
+                    # where and when an approaching drone last saw the spill: a search
+                    # turns back there if it is lost from view before first sight
+                    self.last_seen_t, self.last_inside = t, refused.inside
+                if not result.updated and self._approached:
+                    if self._near_area_edge(gamma_d):
+                        # an approach plan flown past a spill it never reached would leave
+                        # the operating area: turn back into it as a lost drone does
+                        result = self._continue(refused, gamma_d, t, turn_back=True)
+                    else:
+                        # the spill out of view for lost_after_s, or the approach plan run
+                        # out: search where it was seen, as a lost drone does, rather than
+                        # fly the plan's straight extrapolation until the area's edge
+                        # (039-ragged-375m seed 0 under constrain: 600 s, out of the area)
+                        result = self._continue(refused, gamma_d, t)
+                    kind = "search"
             else:
                 if self.lost_since is not None and not self._near_area_edge(gamma_d):
                     # lost, and the frame shows the edge: fly onto it the way the encircling
