@@ -106,13 +106,16 @@ def offset_points(
     straight_ends: bool = False,
     clearance: float = 0.8,
     sampled: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    local_m: float | None = None,
 ):
     """Offset points (N, 2) at ``gamma``: the reference ``lag_m`` of arc away, ``distance_m``
     along its left normal; NaN where that lands closer than ``clearance`` x ``distance_m`` to
     the reference (a bay too narrow for the formation, or the swallowtail the normal offset
     of a bend tighter than ``distance_m`` folds into). With ``feet``: ``(points, the
     reference's points they stand off from)``. ``sampled``: ``_dense_reference(reference,
-    lo)``, when the caller has it."""
+    lo)``, when the caller has it. ``local_m``: only the reference within this much arc of a
+    point's foot counts (the swallowtail, not a bay): for a search pattern, whose later loops
+    pass close to its earlier ones and are not a narrow bay."""
     dense, p, d1 = _dense_reference(reference, lo) if sampled is None else sampled
     s = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
     s_at = np.interp(gamma, dense, s) + lag_m
@@ -131,8 +134,18 @@ def offset_points(
     y = np.interp(beyond, s, p[:, 1]) + ahead * ty / norm
     out = np.column_stack((x - distance_m * ty / norm, y + distance_m * tx / norm))
     if distance_m != 0.0 and clearance > 0.0:
-        near, _ = cKDTree(p).query(out)
-        out[near < clearance * abs(distance_m)] = np.nan
+        radius = clearance * abs(distance_m)
+        if local_m is None:
+            near, _ = cKDTree(p).query(out)
+            out[near < radius] = np.nan
+        else:
+            foot_s = np.clip(s_at, s[0], s[-1])
+            hits = cKDTree(p).query_ball_point(out, radius)
+            close = [
+                len(idx) > 0 and bool(np.any(np.abs(s[idx] - foot_s[i]) <= local_m))
+                for i, idx in enumerate(hits)
+            ]
+            out[np.array(close, dtype=bool)] = np.nan
     return (out, np.column_stack((x, y))) if feet else out
 
 
@@ -146,6 +159,9 @@ def _dense_reference(reference: BSplinePath, lo: float):
     return dense, p, d1
 
 
+#: on a search pattern, the reference within this many offset distances of arc of a target's
+#: foot is checked for clearance (its own bends; the pattern's other legs and loops are not)
+SEARCH_CLEARANCE_ARCS = 4.0
 #: with the curvature constrained, the offset targets advance along their curve at no less
 #: than this fraction of their median rate per unit of gamma (see level_set_targets)
 SPREAD_FLOOR = 0.7
@@ -403,7 +419,14 @@ class OffsetPathBuilder:
                 reference, gamma, self.distance_m, self.lag_m, k_fit, self.min_radius_m, start
             )
         else:
-            target, feet = offset_points(reference, gamma, self.distance_m, self.lag_m, k_fit, True)
+            # a search pattern's later loops are no bay: only its own bends count there
+            # (the whole pattern counted, the targets of 4 missions in the corpus of 120 were
+            # 72 % NaN, and the fit's straight extrapolation put a vessel's start up to 292 m
+            # from the drone's, outside the operating area)
+            local = None if boundary else SEARCH_CLEARANCE_ARCS * abs(self.distance_m)
+            target, feet = offset_points(
+                reference, gamma, self.distance_m, self.lag_m, k_fit, True, local_m=local
+            )
         target, feet = target + shift, feet + shift
         if closed and held is not None and self._points is not None:
             target = self._ease_in(target, gamma, k_fit, offset)
