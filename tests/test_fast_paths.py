@@ -104,6 +104,7 @@ def test_engine_accounts_for_its_wall_time_by_component(tmp_path):
     beside = timing.pop("post_run_beside")  # the animation, drawn beside the figures
     assert set(beside) == {"animation"} and beside["animation"] > 0
     assert set(timing) == {
+        "build",
         "metrics",
         "logging",
         "network",

@@ -35,6 +35,7 @@ COMPONENTS = (
     "mission",
     "metrics",
     "logging",
+    "build",
 )
 
 

@@ -145,11 +145,12 @@ def paper_encircle() -> Scenario:
 def paper_encircle_faithful() -> Scenario:
     """Sec. 8.3 with every choice beyond the paper turned off (for the ablation in
     docs/results.md): ideal navigation, the paper's formation (eq. 67), the given lawn-mower
-    search, no drift estimate or compensation, no consistency check, no curvature refusal, no
-    extra held control points, no reacquisition, no link limit, the lab's 0.7 m/s surge cap,
-    Table A1's k_eps = 1.0, the trigger in raw gamma units, no heartbeat or neighbour timeout,
-    the yaw along the path tangent. Kept (without them the pair does not converge, see
-    coordination/event_triggered.py): the bound on the coordination speed."""
+    search, no drift estimate or compensation, no consistency check, no curvature refusal or
+    curvature-bounded fits, no extra held control points, no reacquisition, no link limit, the
+    lab's 0.7 m/s surge cap, Table A1's k_eps = 1.0, the trigger in raw gamma units, no
+    heartbeat or neighbour timeout, the yaw along the path tangent. Kept (without them the
+    pair does not converge, see coordination/event_triggered.py): the bound on the
+    coordination speed."""
     data = paper_encircle().model_dump(mode="json")
     data["name"] = "paper-encircle-faithful"
     data["duration_s"] = 1800.0  # the given lawn-mower finds the spill later than the report
@@ -158,6 +159,7 @@ def paper_encircle_faithful() -> Scenario:
     )
     data["simulation"]["navigation"] = "ideal"
     data["mission"]["formation"]["kind"] = "paper"
+    data["mission"]["formation"]["curvature_limit"] = "smooth"
     data["mission"]["search"]["auto"] = False
     # the lab's lawn-mower (4 legs 26.5 m apart), laid across the spill by hand
     data["mission"]["path"] = {
@@ -178,6 +180,7 @@ def paper_encircle_faithful() -> Scenario:
         approach_drift_lead=False,
         consistency_m=1e6,
         max_curvature_per_m=1e6,
+        curvature_limit="refuse",
         held_control_points_extra=0,
         reacquisition=False,
         max_link_m=1e6,

@@ -47,7 +47,9 @@ log = logging.getLogger(__name__)
 #: (vehicle samples, the mission's world sample, the series), the other recorders (MCAP log,
 #: live view), message delivery, the mission's world part, the trigger checks and broadcasts,
 #: the vehicles' sensors and laws, and the physics. A mission that keeps its own account
-#: (``mission.spent_s``, e.g. spill, camera, planner) has it split out of "mission".
+#: (``mission.spent_s``, e.g. spill, camera, planner) has it split out of "mission". "build":
+#: constructing the simulation (the vessels' first offset paths, a curvature QP on a long
+#: search pattern: seconds), before the first tick.
 PHASES = ("metrics", "logging", "network", "mission", "coordination", "control", "physics")
 
 
@@ -55,6 +57,7 @@ class Simulation:
     def __init__(self, scenario: Scenario, only: str | None = None) -> None:
         """``only``: build that vehicle alone (a vehicle's own process in a distributed run:
         its objects, seeds and coordinator as in the whole team's simulation, nobody else's)."""
+        started = time.perf_counter()
         self.scenario = scenario
         sim = scenario.simulation
         self.physics_hz = sim.physics_hz
@@ -112,6 +115,7 @@ class Simulation:
         self.faults = FaultInjector(scenario.faults, scenario.seed)
         self.faults.events = getattr(self.mission, "events", dict)
         self.faults.install(self.network, self.agents, self.mission.camera_sensor)
+        self.build_s = time.perf_counter() - started
 
     def _chart(self, scenario: Scenario) -> None:
         """Each vessel keeps its limits.keep_out_m clear of the charted obstacles (a chart is
@@ -201,7 +205,7 @@ class Simulation:
         result = self._result(series, last * self.dt)
         own = dict(getattr(self.mission, "spent_s", {}))  # the mission's account of its part
         spent["mission"] = max(spent["mission"] - sum(own.values()), 0.0)
-        result.timing_s = {**spent, **own}
+        result.timing_s = {"build": self.build_s, **spent, **own}
         return result
 
     def _loop(
