@@ -13,9 +13,8 @@ from encircle.planning.planner import refusal_kind
 from encircle.sim.engine import Simulation
 
 
-@pytest.fixture
-def lost_drone():
-    """paper-encircle flown to 40 s (first sight at 26 s), then declared lost at 40 s."""
+def _flown(duration_s: float) -> Simulation:
+    """paper-encircle (geometric camera, ideal navigation, no log) flown for ``duration_s``."""
     sc = load_scenario(
         "paper-encircle",
         [
@@ -23,10 +22,17 @@ def lost_drone():
             "simulation.navigation=ideal",
             "outputs.mcap=false",
         ],
-        duration_s=40.0,
+        duration_s=duration_s,
     )
     sim = Simulation(sc)
     sim.run()
+    return sim
+
+
+@pytest.fixture
+def lost_drone():
+    """paper-encircle flown to 40 s (first sight at 26 s), then declared lost at 40 s."""
+    sim = _flown(40.0)
     follower = sim.mission.follower
     assert follower.first_sight_t is not None
     t = 40.0
@@ -135,17 +141,7 @@ def test_an_approach_whose_spill_leaves_the_view_turns_back_to_search():
     the area)."""
     from encircle.perception.detection import Detection
 
-    sc = load_scenario(
-        "paper-encircle",
-        [
-            "vehicles[0].camera.render.mode=geometry",
-            "simulation.navigation=ideal",
-            "outputs.mcap=false",
-        ],
-        duration_s=3.0,
-    )
-    sim = Simulation(sc)
-    sim.run()
+    sim = _flown(3.0)
     follower = sim.mission.follower
     assert follower.first_sight_t is None
     t = 3.0

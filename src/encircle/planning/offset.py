@@ -139,13 +139,14 @@ def offset_points(
             near, _ = cKDTree(p).query(out)
             out[near < radius] = np.nan
         else:
-            foot_s = np.clip(s_at, s[0], s[-1])
+            # every (target, reference sample) pair within the radius, in one array
             hits = cKDTree(p).query_ball_point(out, radius)
-            close = [
-                len(idx) > 0 and bool(np.any(np.abs(s[idx] - foot_s[i]) <= local_m))
-                for i, idx in enumerate(hits)
-            ]
-            out[np.array(close, dtype=bool)] = np.nan
+            counts = np.fromiter(map(len, hits), dtype=int, count=len(hits))
+            owner = np.repeat(np.arange(len(hits)), counts)
+            sample = np.concatenate(hits).astype(int) if counts.sum() else owner
+            foot_s = np.clip(s_at, s[0], s[-1])
+            local = np.abs(s[sample] - foot_s[owner]) <= local_m
+            out[np.unique(owner[local])] = np.nan
     return (out, np.column_stack((x, y))) if feet else out
 
 
