@@ -441,3 +441,45 @@ def test_closed_targets_keep_the_plain_offset_on_a_reference_that_crosses_itself
     got, _ = level_set_targets(reference, gamma, 5.0, 0.0, 0.0, 4.0)
     plain = offset_points(reference, gamma, 5.0, 0.0, 0.0, straight_ends=True)
     np.testing.assert_array_equal(got, plain)
+
+
+def test_a_refused_refit_keeps_the_old_path_in_place_and_grows_it(monkeypatch):
+    """A vessel 5 m beside a straight reference of 4 m segments. The drone's plan then drops
+    its first control point and grows by two, refit after refit; the refits (forced here)
+    zig-zag and are refused. The vessel keeps its old path where it was, at the same gammas
+    (before the fix, the second refusal trimmed the old path's front again and slid it one
+    control point, 4 m, along gamma), and the path grows to the new reference's end, on the
+    reference's line 5 m beside it."""
+    from encircle.planning.offset import FormationConfig, OffsetPathBuilder
+
+    def line(n: int, y_ahead: float = 0.0) -> np.ndarray:
+        points = np.column_stack((np.arange(n) * 4.0, np.zeros(n)))
+        points[n - 3 :, 1] = y_ahead  # changed ahead: the refit starts a few points back
+        return points
+
+    builder = OffsetPathBuilder(5.0, 0.0, FormationConfig(curvature_limit="constrain"))
+    first = builder.build(BSplinePath(line(12)))
+    g_first = np.linspace(2.0, first.gamma_max, 200)
+    fit = OffsetPathBuilder._fit
+
+    def zigzag(self, target, gamma, n_control, held):
+        if n_control > 6:  # the refit of the changed stretch; the growth beyond is fitted
+            control = np.column_stack(
+                (np.arange(n_control) * 4.0, 3.0 * (-1.0) ** np.arange(n_control))
+            )
+            control[:3] = held
+            return control
+        return fit(self, target, gamma, n_control, held)
+
+    monkeypatch.setattr(OffsetPathBuilder, "_fit", zigzag)
+    for step in (1, 2, 3):
+        n = 12 + 2 * step
+        reference = BSplinePath(line(n + step, 0.02 * step)[step:], step)
+        path = builder.build(reference)
+        assert builder.refused == step
+        g = g_first[g_first >= path.gamma_min]
+        np.testing.assert_allclose(path.position(g), first.position(g), atol=1e-9)
+        assert path.gamma_max == pytest.approx(reference.gamma_max)
+        ahead = np.linspace(first.gamma_max, path.gamma_max - 1.5, 50)
+        beside = reference.position(ahead)[:, 1] + 5.0  # the reference runs along x
+        np.testing.assert_allclose(path.position(ahead)[:, 1], beside, atol=0.05)

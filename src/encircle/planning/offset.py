@@ -435,26 +435,12 @@ class OffsetPathBuilder:
         n_control = len(ref) - (k_fit - offset)
         target, g_fit, feet = target[keep], gamma[keep] - k_fit, feet[keep]
         t0 = time.perf_counter()
-        if self.keep_out is None:
-            control = self._fit(target, g_fit, n_control, held)
-        else:
-            fine = np.arange(0.0, n_control - 3 + 1e-9, 1.0 / 24)
-            nearest = np.clip(np.searchsorted(g_fit, fine), 0, max(len(g_fit) - 1, 0))
-
-            def check(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-                return BSplinePath(c).position(fine)[:, :2], nearest
-
-            control = self.keep_out.refit(
-                lambda pts: self._fit(pts, g_fit, n_control, held),
-                target,
-                check,
-                feet if self.distance_m != 0.0 else None,
-            )
+        control = self._fit_clear(target, g_fit, n_control, held, feet)
         self.fit_ms.append(1e3 * (time.perf_counter() - t0))
         kept = k_fit - offset if held is not None and self._points is not None else 0
         if held is not None and self._points is not None and self._keeps_old(control, kept):
             self.refused += 1  # the old path's reference stays: the next build refits more
-            return BSplinePath(self._points, offset)
+            return BSplinePath(self._grown(ref, target, g_fit, feet, kept), offset)
         before = self._points[:kept] if self._points is not None else np.zeros((0, 2))
         self._points = np.vstack((before, control))
         self._reference, self._reference_offset = ref.copy(), offset
@@ -478,6 +464,58 @@ class OffsetPathBuilder:
         out[near] = w * old.position(gamma[near])[:, :2] + (1.0 - w) * target[near]
         return out
 
+    def _fit_clear(
+        self,
+        target: np.ndarray,
+        g_fit: np.ndarray,
+        n_control: int,
+        held: np.ndarray | None,
+        feet: np.ndarray,
+    ) -> np.ndarray:
+        """The fit (``_fit``), refitted clear of charted obstacles when there are any."""
+        if self.keep_out is None:
+            return self._fit(target, g_fit, n_control, held)
+        fine = np.arange(0.0, n_control - 3 + 1e-9, 1.0 / 24)
+        nearest = np.clip(np.searchsorted(g_fit, fine), 0, max(len(g_fit) - 1, 0))
+
+        def check(c: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+            return BSplinePath(c).position(fine)[:, :2], nearest
+
+        return self.keep_out.refit(
+            lambda pts: self._fit(pts, g_fit, n_control, held),
+            target,
+            check,
+            feet if self.distance_m != 0.0 else None,
+        )
+
+    def _grown(
+        self, ref: np.ndarray, target: np.ndarray, g_fit: np.ndarray, feet: np.ndarray, kept: int
+    ) -> np.ndarray:
+        """The old path kept, and grown from its end to the new reference's (refitted there
+        holding its last three points, as Algorithm 4 grows a path): kept alone, it stopped
+        where the old reference did, the vessel ran out of path while the drone's grew, and
+        eq. 43 held the drone back to it (010-elongated-407m seed 1 under constrain: 39
+        refits refused, the pair at 0.14 m/s along the path for 700 s). The new reference's
+        control points past the old one's end join the old reference's, so that the next
+        build still refits the refused stretch. The grown part is taken whatever it bends:
+        there is no other path there, and a later refit is then refused no more."""
+        assert self._points is not None and self._reference is not None
+        points = self._points
+        n_old = len(points)
+        if len(ref) <= n_old:
+            return points
+        start = n_old - 3 - kept  # the first held point, in the refit's local gamma
+        mine = g_fit >= start
+        n_control = len(ref) - n_old + 3
+        if not mine.any():
+            return points
+        control = self._fit_clear(
+            target[mine], g_fit[mine] - start, n_control, points[-3:], feet[mine]
+        )
+        self._points = np.vstack((points, control[3:]))
+        self._reference = np.vstack((self._reference, ref[n_old:]))
+        return self._points
+
     def _keeps_old(self, control: np.ndarray, kept: int) -> bool:
         """With ``curvature_limit: constrain``, a refit that bends tighter than the vessel's
         limit (the QP and the smoothing could not meet it) is refused when the old path, from
@@ -497,7 +535,11 @@ class OffsetPathBuilder:
             return offset, None
         drop = offset - self._reference_offset  # points dropped from the front since
         old, points = old[drop:], points[drop:]
-        self._points = points
+        # both trimmed, and the offset moved on with them: after a refused refit (which
+        # keeps them), trimming the points alone dropped them again at the next build and
+        # the path slid along gamma by as many control points (010-elongated-407m seed 1
+        # under constrain: the vessel's gamma jumped 31 -> 52, 38.7 m off its path)
+        self._points, self._reference, self._reference_offset = points, old, offset
         n = min(len(old), len(ref))
         changed = np.flatnonzero(np.any(old[:n] != ref[:n], axis=1))
         first = int(changed[0]) if len(changed) else n
