@@ -483,3 +483,30 @@ def test_a_refused_refit_keeps_the_old_path_in_place_and_grows_it(monkeypatch):
         ahead = np.linspace(first.gamma_max, path.gamma_max - 1.5, 50)
         beside = reference.position(ahead)[:, 1] + 5.0  # the reference runs along x
         np.testing.assert_allclose(path.position(ahead)[:, 1], beside, atol=0.05)
+
+
+def test_a_qp_fit_reported_within_the_bound_is_checked_for_cusps(monkeypatch):
+    """The QP's fit (forced here) reports itself within the bound, but three of its control
+    points all but coincide: a cusp, 3000 x the vessel's limit. The vessel's path is then the
+    smoothing rule's fit of its straight reference (a drifting search pattern's QP fit was
+    kept with a cusp at 1.2e13 x the vessel's limit, paper-encircle seed 0)."""
+    from encircle.planning import offset
+    from encircle.planning.curvature import LimitedFit
+    from encircle.planning.fitting import FitResult
+
+    def cusped(points, n_control, lam, beta, max_curvature, fixed=None, gamma=None, **_):
+        control = np.column_stack((np.arange(n_control) * 4.0, np.full(n_control, 5.0)))
+        control[5:8] = [(24.0, 8.0), (24.05, 8.0), (24.0, 8.05)]  # all but coincident
+        return LimitedFit(FitResult(control, gamma, 0.0, 0.0), 0.1 * max_curvature, 1, True)
+
+    monkeypatch.setattr(offset, "fit_bspline_limited", cusped)
+    line = np.column_stack((np.arange(0.0, 48.0, 4.0), np.zeros(12)))
+    builder = offset.OffsetPathBuilder(
+        5.0, 0.0, offset.FormationConfig(curvature_limit="constrain")
+    )
+    path = builder.build(BSplinePath(line))
+    cusp = cusped(None, 12, 0, 0, 0.25).fit.control_points
+    assert offset._max_curvature(cusp) * 4.0 > 3e3  # x the 4 m limit: a cusp
+    g = np.linspace(path.gamma_min, path.gamma_max, 2000)
+    assert np.abs(path.curvature(g)).max() < 1e-6
+    np.testing.assert_allclose(path.position(g[200:-200])[:, 1], 5.0, atol=1e-6)

@@ -553,7 +553,7 @@ class OffsetPathBuilder:
     ) -> np.ndarray:
         cfg = self.config
         beta = cfg.smoothing
-        limited = None
+        limited, limited_worst = None, math.inf
         if cfg.curvature_limit == "constrain":
             # the fit with its curvature bounded by the vessel's turning limit (a QP, issue
             # 16); when it cannot meet it (the held points bend tighter), the smoothed fit
@@ -568,7 +568,11 @@ class OffsetPathBuilder:
                 gamma=gamma,
                 per_segment=12,
             )
-            if limited.met:
+            # met on the QP's grid, and checked where each segment is slowest too: the QP's
+            # fit of a drifting search pattern met its grid with a cusp between two samples
+            # (paper-encircle seed 0: 1.2e13 x the vessel's limit), and was kept
+            limited_worst = _max_curvature(limited.fit.control_points)
+            if limited.met and limited_worst <= (1.0 + TOLERANCE) / self.min_radius_m:
                 return limited.fit.control_points
         control, worst = None, math.inf
         g = check_gammas(n_control, 12)
@@ -584,7 +588,7 @@ class OffsetPathBuilder:
                 break
             beta = max(4.0 * beta, 0.05)
         assert control is not None
-        if limited is not None and limited.max_curvature < worst:
+        if limited is not None and limited_worst < _max_curvature(control):
             return limited.fit.control_points
         return control
 
