@@ -66,3 +66,25 @@ def test_a_vessels_search_path_starts_beside_the_drones():
     ok = np.isfinite(target).all(axis=1)
     miss = np.hypot(*(path.position(g[ok])[:, :2] - target[ok]).T)
     assert miss.max() < 0.9, miss.max()  # measured 0.60 m
+
+
+def test_a_constrained_vessels_search_path_starts_behind_without_a_cusp():
+    """With the curvature constrained, the vessel 5 m behind the pattern's start stands on the
+    start tangent's straight continuation (as the closed targets do), not on the start point:
+    clamped there, its first 1.25 gammas of targets were one point and the fit turned in a
+    cusp (2e19 x the 4 m limit on corpus job 23, 6e24 x on job 77)."""
+    reference = _two_loops(shift_m=2.0)
+    constrained = FormationConfig(curvature_limit="constrain")
+    path = OffsetPathBuilder(5.0, -5.0, constrained).build(reference, boundary=False)
+    start = reference.position(0.0)[:2]
+    d1 = reference.first_derivative(np.atleast_1d(0.0))[0][:2]
+    ahead = d1 / np.hypot(*d1)
+    left = np.array([-ahead[1], ahead[0]])
+    behind = start - 5.0 * ahead + 5.0 * left
+    # measured: 5e-10 m off (5.5 m before, on the start point); on the straight first leg, a
+    # steady speed and no bend (before: the speed down to 3e-4 of its median, 3e5 x the limit)
+    assert np.hypot(*(path.position(0.0)[:2] - behind)) < 1e-6
+    g = np.linspace(0.0, 3.0, 3001)
+    speed = np.hypot(*path.first_derivative(g)[:, :2].T)
+    assert speed.min() > 0.99 * np.median(speed)
+    assert np.abs(path.curvature(g)).max() < 1e-6

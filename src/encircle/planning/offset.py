@@ -425,8 +425,14 @@ class OffsetPathBuilder:
             # 72 % NaN, and the fit's straight extrapolation put a vessel's start up to 292 m
             # from the drone's, outside the operating area)
             local = None if boundary else SEARCH_CLEARANCE_ARCS * abs(self.distance_m)
+            # behind the reference's start, on along its start tangent with the curvature
+            # constrained, as the closed targets are: clamped to the start, a search
+            # pattern's first gammas of targets stood on one point and every fit turned
+            # there in a cusp (up to 6e24 x the vessel's limit at the start of 4 of 11
+            # corpus missions), which the QP then fought for seconds
+            straight = self.config.curvature_limit == "constrain"
             target, feet = offset_points(
-                reference, gamma, self.distance_m, self.lag_m, k_fit, True, local_m=local
+                reference, gamma, self.distance_m, self.lag_m, k_fit, True, straight, local_m=local
             )
         target, feet = target + shift, feet + shift
         if closed and held is not None and self._points is not None:
