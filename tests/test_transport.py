@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import time
 
 import numpy as np
 import pytest
@@ -217,6 +218,55 @@ def test_radio_counts_what_fails_the_checks_and_goes_on():
     out = net.deliver(0.01)
     assert net.rejected == {"rt/drone/gamma": 2}
     assert [(s, d) for s, d, _ in out] == [("drone", "a")]
+
+
+class _InFlightLoopback(LoopbackTransport):
+    """A loopback whose payloads reach the subscriptions ``delay_s`` of wall time after they
+    were published, as a DDS sample is in flight for a moment."""
+
+    def __init__(self, delay_s: float) -> None:
+        super().__init__()
+        self.delay_s = delay_s
+        self._pending: list[tuple[float, str, str, bytes, bool]] = []
+
+    def publish(self, topic: str, ros_type: str, payload: bytes, durable: bool = False) -> None:
+        self._pending.append((time.monotonic() + self.delay_s, topic, ros_type, payload, durable))
+
+    def subscribe(self, topic: str, ros_type: str, durable: bool = False):
+        queue = super().subscribe(topic, ros_type, durable)
+        take = queue.take
+
+        def landed() -> list[bytes]:
+            now, still = time.monotonic(), []
+            for item in self._pending:
+                if item[0] <= now:
+                    LoopbackTransport.publish(self, *item[1:])
+                else:
+                    still.append(item)
+            self._pending = still
+            return take()
+
+        queue.take = landed  # type: ignore[method-assign]
+        return queue
+
+
+def test_closing_the_radio_counts_the_messages_still_in_flight():
+    """A broadcast of the run's last tick, still in flight when the run ends: a link counts a
+    message as sent when the receiver takes it, so closing waits for it, and the counts are
+    those of the same traffic in memory (before: 0 sent over the transport against 1; over
+    DDS, encircle-team under constrain sent 3638 messages against 3644)."""
+    ids = {"a": 0, "b": 1}
+    counts = []
+    for net in (
+        Network(np.random.default_rng(5)),
+        TransportNetwork(np.random.default_rng(5), _InFlightLoopback(0.05), ids),
+    ):
+        net.connect("a", "b", LinkConfig(latency_s=0.1))
+        net.broadcast("a", GammaBroadcast(0, 99.9, 4.0).encode(), 99.9)
+        net.close()
+        counts.append((net.stats()["a->b"].sent, net.stats()["a->b"].bytes_sent))
+    assert counts[0] == (1, len(GammaBroadcast(0, 99.9, 4.0).encode()))
+    assert counts[1] == counts[0]
 
 
 # -- the world and the onboard stacks, split over an in-memory transport ----------------------

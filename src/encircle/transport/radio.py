@@ -19,6 +19,7 @@ published, not received here. Whatever fails the checks is dropped and counted i
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Iterable
 
 import numpy as np
@@ -32,6 +33,8 @@ from encircle.transport.ros_types import ROS_TYPES, from_cdr, to_cdr, topic_name
 log = logging.getLogger(__name__)
 
 _DURABLE = (PathUpdate, ClosedPathUpdate)  # the shared path: TRANSIENT_LOCAL
+#: how long closing waits for messages still in flight [s] (local delivery takes milliseconds)
+FLUSH_S = 1.0
 
 
 class TransportNetwork(Network):
@@ -120,4 +123,22 @@ class TransportNetwork(Network):
         return super().deliver(t)
 
     def close(self) -> None:
+        """Take what is still in flight, then close the transport. A link counts a message
+        as sent when this process takes it (the links act at the receiver), so a broadcast of
+        the run's last ticks not yet taken went uncounted: encircle-team under constrain sent
+        one message a sender fewer than the same run in memory (3638 against 3644), with
+        every delivery and trajectory equal. The wait ends once every topic this process
+        both publishes and listens to has been taken as often as it was published, or after
+        ``FLUSH_S``."""
+        deadline = time.monotonic() + FLUSH_S
+        while True:
+            self.pump()
+            behind = [
+                topic
+                for topic, n in self.published.items()
+                if topic in self._subs and self.taken_on.get(topic, 0) < n
+            ]
+            if not behind or time.monotonic() >= deadline:
+                break
+            time.sleep(0.002)
         self.transport.close()
