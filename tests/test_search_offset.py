@@ -55,7 +55,8 @@ def test_a_vessels_search_path_starts_beside_the_drones():
     pattern's start, as eq. 67's formation puts it; before, with the later loop blanking the
     first loop's targets, the fit's extrapolation put it up to 292 m away (corpus job 49)."""
     reference = _two_loops(shift_m=2.0)
-    path = OffsetPathBuilder(5.0, -5.0, FormationConfig()).build(reference, boundary=False)
+    smoothing = FormationConfig(curvature_limit="smooth")  # named: constrain starts it behind
+    path = OffsetPathBuilder(5.0, -5.0, smoothing).build(reference, boundary=False)
     start = reference.position(0.0)[:2]
     d1 = reference.first_derivative(np.atleast_1d(0.0))[0][:2]
     left = np.array([-d1[1], d1[0]]) / np.hypot(*d1)

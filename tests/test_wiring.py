@@ -108,9 +108,10 @@ SPECIAL: dict[tuple, list] = {
     ("vehicles", 0, "camera", "render", "mode"): ["geometry"],
     ("vehicles", 0, "camera", "distortion"): [{"k1": -0.1, "k2": 0.01}],
     ("mission", "formation", "kind"): ["paper"],
-    ("mission", "formation", "curvature_limit"): ["constrain"],
+    # both ways, so that the test holds whichever rule is the default
+    ("mission", "formation", "curvature_limit"): ["constrain", "smooth"],
     ("mission", "formation", "targets"): ["closed"],
-    ("planner", "curvature_limit"): ["constrain"],
+    ("planner", "curvature_limit"): ["constrain", "refuse"],
     ("mission", "team", "deploy"): ["stations"],
     ("vehicles", 0, "altitude_control", "mode"): ["dynamic"],
     ("vehicles", 0, "camera", "gimbal", "mode"): ["tilt"],
