@@ -512,9 +512,9 @@ class OffsetPathBuilder:
             return points
         start = n_old - 3 - kept  # the first held point, in the refit's local gamma
         mine = g_fit >= start
-        n_control = len(ref) - n_old + 3
         if not mine.any():
             return points
+        n_control = len(ref) - n_old + 3
         control = self._fit_clear(
             target[mine], g_fit[mine] - start, n_control, points[-3:], feet[mine]
         )

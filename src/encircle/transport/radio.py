@@ -133,11 +133,10 @@ class TransportNetwork(Network):
         deadline = time.monotonic() + FLUSH_S
         while True:
             self.pump()
-            behind = [
-                topic
+            behind = any(
+                topic in self._subs and self.taken_on.get(topic, 0) < n
                 for topic, n in self.published.items()
-                if topic in self._subs and self.taken_on.get(topic, 0) < n
-            ]
+            )
             if not behind or time.monotonic() >= deadline:
                 break
             time.sleep(0.002)
