@@ -427,6 +427,7 @@ class Scenario(Section):
                     f"vehicles[{i}].name: {name!r} is used twice; names must be unique"
                 )
         self._check_rates()
+        self._check_moving_bases(names)
         for i, v in enumerate(self.vehicles):
             if isinstance(v, QuadrotorSpec) and v.altitude_control.mode == "dynamic":
                 a = v.altitude_control
@@ -463,6 +464,24 @@ class Scenario(Section):
         if self.coordination is not None:
             self._check_graph(names)
         return self
+
+    def _check_moving_bases(self, names: list[str]) -> None:
+        gnss = {v.name: getattr(getattr(v, "sensors", None), "gnss", None) for v in self.vehicles}
+        for i, v in enumerate(self.vehicles):
+            base = getattr(gnss[v.name], "moving_base", None)
+            if base is None:
+                continue
+            where = f"vehicles[{i}].sensors.gnss.moving_base"
+            if base not in names or base == v.name:
+                others = ", ".join(n for n in names if n != v.name) or "none"
+                raise ValueError(f"{where}: {base!r} is not another vehicle (others: {others})")
+            if gnss[base] is None:
+                raise ValueError(f"{where}: {base!r} has no GNSS receiver")
+            if gnss[base].moving_base is not None:
+                raise ValueError(
+                    f"{where}: {base!r} takes its own fix from {gnss[base].moving_base!r}; "
+                    "a moving base must be a standalone receiver"
+                )
 
     def _check_rates(self) -> None:
         phys = self.simulation.physics_hz

@@ -14,7 +14,7 @@ import bisect
 import logging
 import math
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -393,6 +393,7 @@ class ASVAgent(VehicleAgent):
         formation: FormationConfig | None = None,
         navigation: str = "ideal",
         gnss_common: SharedGaussMarkov | None = None,
+        gnss_bases: Mapping[str, GNSSReceiver] | None = None,
     ) -> None:
         self._init_common(spec, reference, profile, agent_id, formation)
         nav = PROFILES[navigation]
@@ -420,7 +421,7 @@ class ASVAgent(VehicleAgent):
             gamma0=spec.initial.gamma,
         )
         sensors = spec.sensors
-        self.gnss = GNSSReceiver(sensors.gnss, rng, noise, nav, slow, gnss_common)
+        self.gnss = GNSSReceiver(sensors.gnss, rng, noise, nav, slow, gnss_common, gnss_bases)
         self.dvl_sensor = DVL(sensors.dvl, rng, noise, nav, slow)
         self.ahrs = AHRS(sensors.ahrs, rng, noise, nav, slow)
         self.p_ctrl = period(physics_hz, spec.rates.control_hz)
@@ -585,6 +586,7 @@ class QuadrotorAgent(VehicleAgent):
         formation: FormationConfig | None = None,
         navigation: str = "ideal",
         gnss_common: SharedGaussMarkov | None = None,
+        gnss_bases: Mapping[str, GNSSReceiver] | None = None,
     ) -> None:
         #: the altitude reference along the path (issue 16's dynamic altitude); None: the
         #: spec's fixed altitude_m
@@ -617,7 +619,7 @@ class QuadrotorAgent(VehicleAgent):
         self.p_gnss = period(physics_hz, spec.sensors.gnss.rate_hz)
         self.dt_ctrl = self.p_ctrl * dt
         sensors = spec.sensors
-        self.gnss = GNSSReceiver(sensors.gnss, rng, noise, nav, slow, gnss_common)
+        self.gnss = GNSSReceiver(sensors.gnss, rng, noise, nav, slow, gnss_common, gnss_bases)
         self.imu = IMU(sensors.imu, rng, noise)
         self.ahrs = AHRS(sensors.ahrs, rng, noise, nav, slow)
         self.baro = Barometer(sensors.baro, rng, noise, nav, slow)

@@ -39,7 +39,7 @@ from encircle.sim.agents import AGENTS, VehicleAgent
 from encircle.sim.clock import period
 from encircle.sim.context import Environment, NullNetwork, TickContext
 from encircle.sim.faults import FaultInjector
-from encircle.vehicles.sensors import SharedGaussMarkov
+from encircle.vehicles.sensors import GNSSReceiver, SharedGaussMarkov
 
 log = logging.getLogger(__name__)
 
@@ -51,6 +51,11 @@ log = logging.getLogger(__name__)
 #: constructing the simulation (the vessels' first offset paths, a curvature QP on a long
 #: search pattern: seconds), before the first tick.
 PHASES = ("metrics", "logging", "network", "mission", "coordination", "control", "physics")
+
+
+def moving_base(spec) -> str | None:
+    """The vehicle whose receiver is ``spec``'s RTK moving base (None: standalone)."""
+    return getattr(getattr(getattr(spec, "sensors", None), "gnss", None), "moving_base", None)
 
 
 class Simulation:
@@ -86,8 +91,18 @@ class Simulation:
         common = SharedGaussMarkov(
             300.0, 3, np.random.default_rng(np.random.SeedSequence([scenario.seed, 77017]))
         )
-        self.agents: list[VehicleAgent] = [
-            AGENTS[spec.kind](
+        # the receivers by vehicle name, for those on an RTK moving base: bases are built first
+        # (a receiver takes a fix as its vehicle is built), the rest in the scenario's order
+        receivers: dict[str, GNSSReceiver] = {}
+        bases = {moving_base(v) for v in scenario.vehicles} - {None}
+        names = [v.name for v in scenario.vehicles]
+        order = sorted(range(len(names)), key=lambda i: names[i] not in bases)
+        built: dict[int, VehicleAgent] = {}
+        for i in order:
+            spec, seed = scenario.vehicles[i], seeds[i]
+            if only is not None and spec.name != only:
+                continue
+            agent = AGENTS[spec.kind](
                 spec,
                 self.reference,
                 self.profile,
@@ -98,10 +113,12 @@ class Simulation:
                 formation=scenario.mission.formation,
                 navigation=sim.navigation,
                 gnss_common=common,
+                gnss_bases=receivers,
             )
-            for i, (spec, seed) in enumerate(zip(scenario.vehicles, seeds, strict=False))
-            if only is None or spec.name == only
-        ]
+            built[i] = agent
+            if isinstance(getattr(agent, "gnss", None), GNSSReceiver):
+                receivers[agent.name] = agent.gnss
+        self.agents: list[VehicleAgent] = [built[i] for i in sorted(built)]
         self.by_name = {a.name: a for a in self.agents}
         self._chart(scenario)
         self.record_period = period(sim.physics_hz, sim.record_hz)

@@ -101,6 +101,21 @@ class GNSSConfig(Settings):
         description="share of the bias variance common to every receiver of the team (same "
         "satellites, same atmosphere) [-]; null: profile",
     )
+    moving_base: str | None = Field(
+        None,
+        min_length=1,
+        description="RTK with a moving base: the name of the team's vehicle whose receiver "
+        "sends this one its corrections; the fix then carries the base's error (common and own) "
+        "and moving_base_std_m instead of a bias of its own, so that this vehicle's position "
+        "agrees with the base's to centimetres; null: standalone",
+    )
+    moving_base_std_m: float = Field(
+        0.02,
+        ge=0,
+        description="std per axis of the RTK fix against the base's [m] (u-blox ZED-F9P data "
+        "sheet, UBX-17051259: RTK 0.01 m + 1 ppm CEP, i.e. 0.9 cm sigma; doubled for the "
+        "antennas' phase centres and a moving base's latency)",
+    )
 
 
 class DVLConfig(Settings):
@@ -205,7 +220,7 @@ class GNSSReceiver(Sensor):
     config: GNSSConfig
 
     def __init__(
-        self, config, rng, enabled=True, profile=IDEAL, slow_rng=None, common=None
+        self, config, rng, enabled=True, profile=IDEAL, slow_rng=None, common=None, bases=None
     ) -> None:
         super().__init__(config, rng, enabled, profile, slow_rng)
         c, on = config, enabled
@@ -222,16 +237,34 @@ class GNSSReceiver(Sensor):
         self._vertical = GaussMarkov(own * vertical, c.bias_correlation_s, 1, self.slow_rng)
         self._biased = horizontal > 0 or vertical > 0
         self._t = 0.0
+        #: the team's receivers by vehicle name (filled as the team is built), where this one's
+        #: moving base is found; and that base once found
+        self._bases = bases if bases is not None else {}
+        self._base: GNSSReceiver | None = None
+
+    def _moving_base(self) -> GNSSReceiver | None:
+        if self._base is None and self.config.moving_base is not None:
+            base = self._bases.get(self.config.moving_base)
+            if base is self or (base is not None and base.config.moving_base is not None):
+                raise ValueError("a moving base must be another vehicle's standalone receiver")
+            self._base = base
+        return self._base
 
     @property
     def vertical_variance(self) -> float:
         """Variance of a fix's height error from its white noise and the receiver's own slow
         bias [m^2] (the team's common part is left out, as the drone's fusion has used it)."""
+        base = self._moving_base()
+        if base is not None:
+            return self.config.moving_base_std_m**2 + base.vertical_variance
         return self.config.position_std_m**2 + self._vertical.std**2
 
     @property
     def bias(self) -> np.ndarray:
         """The current bias [east, north, up] [m] (for tests and metrics only)."""
+        base = self._moving_base()
+        if base is not None:
+            return base.bias
         own = np.concatenate((self._horizontal.value, self._vertical.value))
         if self._common is None or not self._common_std.any():
             return own
@@ -243,9 +276,26 @@ class GNSSReceiver(Sensor):
         self._t = self._t + dt if t is None else float(t)
         self._horizontal.step(dt)
         self._vertical.step(dt)
+        base = self._moving_base()
+        if base is not None:
+            return self._rtk_fix(truth, base)
         fix = noisy(truth, self.config.position_std_m, self.rng, self.enabled)
         if self._biased:
             bias = self.bias
+            fix[:2] += bias[:2]
+            if fix.shape[0] > 2:
+                fix[2] += bias[2]
+        return fix
+
+    def _rtk_fix(self, truth, base: GNSSReceiver) -> np.ndarray:
+        """A moving-base RTK fix: the truth moved by the base's current error (its latest
+        correction; the base steps it at its own fixes) plus the relative solution's noise.
+
+        Its own bias still steps (in ``position``), so that its random streams, and so every
+        other sensor's, draw as they would without the base."""
+        fix = noisy(truth, self.config.moving_base_std_m, self.rng, self.enabled)
+        if self.enabled:
+            bias = base.bias
             fix[:2] += bias[:2]
             if fix.shape[0] > 2:
                 fix[2] += bias[2]
