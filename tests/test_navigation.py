@@ -6,6 +6,7 @@ agrees with pixels computed by hand."""
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -182,3 +183,105 @@ def test_the_optical_axis_meets_the_sea_where_trigonometry_says():
     half_fov = math.atan((479.0 - 240.5) / 381.4)  # to the bottom row's centre
     bottom, _ = camera.pixel_to_plane([[320.5, 479.0]], pose)
     assert np.hypot(*bottom[0]) == pytest.approx(30.0 / math.tan(math.pi / 4 + half_fov), abs=1e-9)
+
+
+# -- an RTK moving base ----------------------------------------------------------------------
+
+
+def test_a_rover_on_a_moving_base_carries_the_bases_error_not_its_own():
+    """Two standalone receivers' slow errors differ by sqrt(2 x 0.25) x 0.7 = 0.49 m per axis
+    (their own shares); a rover on the other as its moving base differs from it by its RTK
+    noise alone (0.02 m), whatever its own bias would have been. 2 x 10^5 s at 0.1 Hz is 667
+    correlation times, so the sampled std is within about 4 % of the process's."""
+    cfg = GNSSConfig(rate_hz=0.1)
+    common = SharedGaussMarkov(300.0, 3, np.random.default_rng(11))
+    receivers: dict[str, GNSSReceiver] = {}
+    base = GNSSReceiver(cfg, np.random.default_rng(1), True, REALISTIC, None, common, receivers)
+    receivers["base"] = base
+    alone = GNSSReceiver(cfg, np.random.default_rng(2), True, REALISTIC, None, common, receivers)
+    rover_cfg = GNSSConfig(rate_hz=0.1, moving_base="base")
+    rover = GNSSReceiver(
+        rover_cfg, np.random.default_rng(3), True, REALISTIC, None, common, receivers
+    )
+    truth = np.zeros(2)
+    errors = {"base": [], "alone": [], "rover": []}
+    for k in range(20000):
+        t = 10.0 * (k + 1)
+        for name, rx in (("base", base), ("alone", alone), ("rover", rover)):
+            errors[name].append(rx.position(truth, t) - truth)
+    e = {k: np.array(v) for k, v in errors.items()}
+    white = cfg.position_std_m  # each standalone fix's own white noise, 0.17 m
+    standalone = math.sqrt(2 * (0.25 * 0.7**2 + white**2))
+    assert (e["alone"] - e["base"]).std(axis=0) == pytest.approx([standalone] * 2, rel=0.06)
+    rtk = math.hypot(white, 0.02)  # the base's fix carries its white noise; the rover's bias not
+    assert (e["rover"] - e["base"]).std(axis=0) == pytest.approx([rtk] * 2, rel=0.03)
+    assert np.allclose(rover.bias, base.bias)
+
+
+def test_a_moving_base_named_wrongly_is_refused_with_its_field():
+    from encircle.errors import ScenarioError
+
+    for value, says in (
+        ("nope", "'nope' is not another vehicle (others: iris)"),
+        ("medusa", "'medusa' is not another vehicle"),
+    ):
+        with pytest.raises(ScenarioError, match=r"vehicles\[1\]\.sensors\.gnss\.moving_base"):
+            load_scenario("paper-encircle", [f"vehicles[1].sensors.gnss.moving_base={value}"])
+        with pytest.raises(ScenarioError, match=re.escape(says)):
+            load_scenario("paper-encircle", [f"vehicles[1].sensors.gnss.moving_base={value}"])
+    with pytest.raises(ScenarioError, match="a moving base must be a standalone receiver"):
+        load_scenario(
+            "paper-encircle",
+            [
+                "vehicles[0].sensors.gnss.moving_base=medusa",
+                "vehicles[1].sensors.gnss.moving_base=iris",
+            ],
+        )
+
+
+def test_a_base_listed_after_its_rover_is_built_first_and_the_team_keeps_its_order():
+    sc = load_scenario("paper-encircle", ["vehicles[0].sensors.gnss.moving_base=medusa"])
+    sim = Simulation(sc)
+    assert [a.name for a in sim.agents] == ["iris", "medusa"]
+    assert [a.agent_id for a in sim.agents] == [0, 1]
+    drone, vessel = sim.by_name["iris"].gnss, sim.by_name["medusa"].gnss
+    assert np.any(vessel.bias != 0) and np.array_equal(drone.bias, vessel.bias)
+
+
+def test_a_vessel_on_the_drones_moving_base_follows_the_drones_biased_path_onto_the_boundary():
+    """The end-to-end counterpart of the biased-drone test above: the drone's receiver carries a
+    slow error of a few metres (drawn once, a correlation time of months), so the path it
+    shares sits that far off the truth. A standalone vessel follows the path there; a vessel
+    whose receiver has the drone as its moving base is off by the same error, and so lies where
+    the unbiased team puts it."""
+    base = [
+        "outputs.animation=false",
+        "simulation.navigation=ideal",
+        "vehicles[0].camera.render.mode=geometry",
+    ]
+    bias = [
+        "vehicles[0].sensors.gnss.bias_std_m=3.0",
+        "vehicles[0].sensors.gnss.bias_correlation_s=1e7",
+    ]
+    rtk = ["vehicles[1].sensors.gnss.moving_base=iris"]
+    signed, drone_bias = {}, None
+    for label, extra in (("plain", []), ("alone", bias), ("rtk", [*bias, *rtk])):
+        sc = load_scenario("paper-encircle", [*base, *extra], seed=0, duration_s=300.0)
+        sim = Simulation(sc)
+        result = sim.run()
+        rec = result.encircling
+        assert rec is not None and rec.detected_at_s is not None
+        late = result.series["medusa"]["t"] > rec.detected_at_s + 60.0
+        signed[label] = np.asarray(rec.signed_distance["medusa"])[late]
+        if label == "rtk":
+            drone_bias = sim.by_name["iris"].gnss.bias
+    assert drone_bias is not None
+    size = float(np.hypot(*drone_bias[:2]))
+    n = min(len(v) for v in signed.values())
+    moved = {k: np.median(np.abs(signed[k][:n] - signed["plain"][:n])) for k in ("alone", "rtk")}
+    # measured, median |shift| against the unbiased run / the bias's size: seed 0 (3.64 m)
+    # 2.39 m alone and 0.133 m on the base; seed 1 (0.58 m) 0.63 and 0.078 m; seed 2 (2.60 m)
+    # 2.47 and 0.078 m. Alone the vessel moves by |b| x |n . b/|b||, 0.66-1.08 |b| here
+    assert size == pytest.approx(3.64, abs=0.01)
+    assert moved["alone"] == pytest.approx(2.39, abs=0.3)
+    assert moved["rtk"] < 0.2

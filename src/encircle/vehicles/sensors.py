@@ -105,9 +105,9 @@ class GNSSConfig(Settings):
         None,
         min_length=1,
         description="RTK with a moving base: the name of the team's vehicle whose receiver "
-        "sends this one its corrections; the fix then carries the base's error (common and own) "
-        "and moving_base_std_m instead of a bias of its own, so that this vehicle's position "
-        "agrees with the base's to centimetres; null: standalone",
+        "sends this one its corrections; the fix then carries the base's slow error (common "
+        "and own) and moving_base_std_m instead of a bias of its own, so that this vehicle's "
+        "position agrees with the base's to centimetres; null: standalone",
     )
     moving_base_std_m: float = Field(
         0.02,
