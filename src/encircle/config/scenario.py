@@ -475,11 +475,12 @@ class Scenario(Section):
             if base not in names or base == v.name:
                 others = ", ".join(n for n in names if n != v.name) or "none"
                 raise ValueError(f"{where}: {base!r} is not another vehicle (others: {others})")
-            if gnss[base] is None:
+            base_gnss = gnss[base]
+            if base_gnss is None:
                 raise ValueError(f"{where}: {base!r} has no GNSS receiver")
-            if gnss[base].moving_base is not None:
+            if base_gnss.moving_base is not None:
                 raise ValueError(
-                    f"{where}: {base!r} takes its own fix from {gnss[base].moving_base!r}; "
+                    f"{where}: {base!r} takes its own fix from {base_gnss.moving_base!r}; "
                     "a moving base must be a standalone receiver"
                 )
 

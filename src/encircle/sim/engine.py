@@ -53,7 +53,7 @@ log = logging.getLogger(__name__)
 PHASES = ("metrics", "logging", "network", "mission", "coordination", "control", "physics")
 
 
-def moving_base(spec) -> str | None:
+def moving_base(spec: object) -> str | None:
     """The vehicle whose receiver is ``spec``'s RTK moving base (None: standalone)."""
     return getattr(getattr(getattr(spec, "sensors", None), "gnss", None), "moving_base", None)
 
@@ -116,8 +116,9 @@ class Simulation:
                 gnss_bases=receivers,
             )
             built[i] = agent
-            if isinstance(getattr(agent, "gnss", None), GNSSReceiver):
-                receivers[agent.name] = agent.gnss
+            receiver = getattr(agent, "gnss", None)
+            if isinstance(receiver, GNSSReceiver):
+                receivers[agent.name] = receiver
         self.agents: list[VehicleAgent] = [built[i] for i in sorted(built)]
         self.by_name = {a.name: a for a in self.agents}
         self._chart(scenario)
