@@ -98,6 +98,8 @@ SPECIAL: dict[tuple, list] = {
     ("simulation", "navigation"): ["ideal"],
     ("mission", "path"): [{"type": "circle", "center": [3.0, 4.0], "radius_m": 70.0}],
     ("mission", "spill_side"): ["left"],
+    ("vehicles", 0, "sensors", "gnss", "moving_base"): ["medusa"],
+    ("vehicles", 1, "sensors", "gnss", "moving_base"): ["iris"],
     ("world", "origin"): [{"lat": 38.7, "lon": -9.1}],
     ("coordination", "mode"): ["continuous"],
     ("coordination", "edges"): [[["iris", "medusa", 2.5]]],
@@ -282,8 +284,20 @@ for _leaf in (
     HOLDS[("spill", _leaf)] = lambda sim, f=_leaf: [getattr(sim.mission.spill.config, f)]
 
 #: leaves whose effect is not a value held as given: the observed effect must change
+def _base_of(agent):
+    """The name of the vehicle whose receiver ``agent``'s takes its fixes from (or None)."""
+
+    def name(sim):
+        base = agent(sim).gnss._moving_base()
+        return next((a.name for a in sim.agents if a.gnss is base), None)
+
+    return name
+
+
 DIRECT = {
     ("faults",): lambda sim: [f.kind for f in sim.faults.faults],
+    ("vehicles", 0, "sensors", "gnss", "moving_base"): _base_of(_quad),
+    ("vehicles", 1, "sensors", "gnss", "moving_base"): _base_of(_asv),
     ("simulation", "navigation"): lambda sim: _asv(sim).gnss.profile.gnss_bias_std_m,
     ("vehicles", 0, "camera", "misalignment_deg"): lambda sim: (
         sim.mission.camera_sensor.camera.mount.pitch_deg
