@@ -58,10 +58,22 @@ for (kind, _), (name, factory) in ALTERNATIVES.items():
     registry.register(kind, name, factory)
 
 
+#: fields whose test starts from a base of its own (``base_data(path)``)
+OWN_BASE = (("network", "default_link"), ("mission", "formation", "curvature_limit"))
+
+
+def _own_base(path: tuple) -> tuple:
+    return next((p for p in OWN_BASE if path[: len(p)] == p), ())
+
+
 def base_data(path: tuple = ()) -> dict:
     data = load_scenario("paper-encircle").model_dump(mode="json")
     if path[:2] != ("network", "default_link"):  # an override would hide the default link
         data["network"]["links"] = [{"between": ["iris", "medusa"], "latency_s": 0.1}]
+    if _own_base(path) != ("mission", "formation", "curvature_limit"):
+        # the smoothing rule, whatever the default: under constrain every build fits the
+        # vessel's search path with the curvature QP (0.3-2 s; 609 s for this test)
+        data["mission"]["formation"]["curvature_limit"] = "smooth"
     data["faults"] = [{"kind": "glare", "start_s": 5.0, "duration_s": 2.0}]
     # a charted buoy far off, so that the vessel's keep-out zone is built
     data["world"]["obstacles"] = [{"name": "buoy", "center": [300.0, 300.0], "radius_m": 1.0}]
@@ -283,6 +295,7 @@ for _leaf in (
 ):
     HOLDS[("spill", _leaf)] = lambda sim, f=_leaf: [getattr(sim.mission.spill.config, f)]
 
+
 #: leaves whose effect is not a value held as given: the observed effect must change
 def _base_of(agent):
     """The name of the vehicle whose receiver ``agent``'s takes its fixes from (or None)."""
@@ -412,14 +425,15 @@ def _build(data: dict):
 def test_every_field_reaches_its_component(outline_file):
     base = base_data()
     default_sim = _build(base)
-    link_sim = _build(base_data(("network", "default_link")))
+    own_sims = {p: _build(base_data(p)) for p in OWN_BASE}
     unwired, unchanged = [], []
     checked = 0
     for path in leaves(base):
         if path in ELSEWHERE:
             continue
-        default = _get(base, path)
-        reference = link_sim if path[:2] == ("network", "default_link") else default_sim
+        own = _own_base(path)
+        default = _get(base_data(own) if own else base, path)
+        reference = own_sims[own] if own else default_sim
         try:
             before = _normal(observe(reference, path))
         except (KeyError, AttributeError) as exc:
