@@ -510,3 +510,35 @@ def test_a_qp_fit_reported_within_the_bound_is_checked_for_cusps(monkeypatch):
     g = np.linspace(path.gamma_min, path.gamma_max, 2000)
     assert np.abs(path.curvature(g)).max() < 1e-6
     np.testing.assert_allclose(path.position(g[200:-200])[:, 1], 5.0, atol=1e-6)
+
+
+def test_a_constrained_search_path_is_fitted_once_per_process_and_handed_out_as_a_copy(
+    monkeypatch,
+):
+    """Two missions of one scenario and seed start from the same search pattern: the second
+    takes the first's constrained fit (no QP), the same points, in an array of its own."""
+    from encircle.config.loading import load_scenario
+    from encircle.planning import offset
+    from encircle.sim.engine import Simulation
+
+    calls = []
+
+    def counted(*args, **kwargs):
+        calls.append(len(args[0]))
+        return fit_bspline_limited(*args, **kwargs)
+
+    monkeypatch.setattr(offset, "fit_bspline_limited", counted)
+    sc = load_scenario("paper-encircle", seed=1)
+    first = Simulation(sc).by_name["medusa"].path
+    built = len(calls)
+    second = Simulation(sc).by_name["medusa"].path
+    assert built >= 1 and len(calls) == built
+    assert np.array_equal(first.control_points, second.control_points)
+    assert first.control_points is not second.control_points
+    first.control_points[:] = 0.0  # a caller's change does not reach the remembered fit
+    third = Simulation(sc).by_name["medusa"].path
+    assert np.array_equal(third.control_points, second.control_points)
+    other = Simulation(load_scenario("paper-encircle", seed=2)).by_name["medusa"].path
+    assert len(calls) > built and not np.array_equal(
+        other.control_points[:5], third.control_points[:5]
+    )

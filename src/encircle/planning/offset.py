@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import OrderedDict
 from typing import Literal
 
 import numpy as np
@@ -558,6 +559,33 @@ class OffsetPathBuilder:
     def _fit(
         self, target: np.ndarray, gamma: np.ndarray, n_control: int, held: np.ndarray | None
     ) -> np.ndarray:
+        """The offset path's control points through ``target``; under ``constrain``
+        remembered for the last ``FIT_MEMORY`` inputs (see ``_FITS``)."""
+        if self.config.curvature_limit != "constrain":
+            return self._fit_new(target, gamma, n_control, held)
+        key = (
+            fit_bspline_limited,  # the fitters are part of the key (a test may replace them)
+            fit_bspline,
+            target.shape,
+            target.tobytes(),
+            gamma.tobytes(),
+            n_control,
+            None if held is None else held.tobytes(),
+            self.config.smoothing,
+            self.min_radius_m,
+        )
+        known = _FITS.get(key)
+        if known is None:
+            known = _FITS[key] = self._fit_new(target, gamma, n_control, held)
+            if len(_FITS) > FIT_MEMORY:
+                _FITS.popitem(last=False)
+        else:
+            _FITS.move_to_end(key)
+        return known.copy()
+
+    def _fit_new(
+        self, target: np.ndarray, gamma: np.ndarray, n_control: int, held: np.ndarray | None
+    ) -> np.ndarray:
         cfg = self.config
         beta = cfg.smoothing
         limited, limited_worst = None, math.inf
@@ -598,6 +626,14 @@ class OffsetPathBuilder:
         if limited is not None and limited_worst < _max_curvature(control):
             return limited.fit.control_points
         return control
+
+
+#: the constrained fits of this process's last ``FIT_MEMORY`` distinct inputs: a pure function
+#: of them, and a drifting search pattern's (about 500 control points) takes 0.3-2 s; every
+#: mission of a scenario and seed starts with the same one (a sweep over gains, the tests:
+#: with constrain as the default the suite took 908 s against 560)
+FIT_MEMORY = 8
+_FITS: OrderedDict[tuple, np.ndarray] = OrderedDict()
 
 
 def _max_curvature(control: np.ndarray) -> float:

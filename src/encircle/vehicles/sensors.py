@@ -261,7 +261,8 @@ class GNSSReceiver(Sensor):
 
     @property
     def bias(self) -> np.ndarray:
-        """The current bias [east, north, up] [m] (for tests and metrics only)."""
+        """The current slow error [east, north, up] [m]: the fixes', and a moving base's
+        rovers' (tests and metrics read it too)."""
         base = self._moving_base()
         if base is not None:
             return base.bias
