@@ -279,8 +279,7 @@ def encircle_curvature_limited() -> Scenario:
         description="Issue 16: paper-encircle round the deep crescent of encircle-dynamic-"
         "altitude (at the fixed 30 m), its plans fitted with their curvature bounded by "
         "planner.max_curvature_per_m and the vessel's offset path by its turning limit "
-        "(convex QPs, planning/curvature.py) instead of refusing a fit that bends too tight "
-        "(the defaults since session 26; set here explicitly).",
+        "(convex QPs, planning/curvature.py) instead of refusing a fit that bends too tight.",
     )
     data["vehicles"][0]["altitude_control"]["mode"] = "fixed"
     data["planner"]["curvature_limit"] = "constrain"

@@ -58,12 +58,11 @@ class FormationConfig(Settings):
         "radius, limits.turning_radius_m, where that is wider)",
     )
     curvature_limit: Literal["smooth", "constrain"] = Field(
-        "constrain",
-        description="an offset path bending tighter than its limit: constrain (fitted with "
-        "its curvature bounded, a QP, issue 16, the better of the two kept when the QP cannot "
-        "meet the limit; over the 120-mission corpus 1 vessel path over its limit against 94, "
-        "docs/results.md) or smooth (beta raised, up to four times, until it is within; the "
-        "default before session 26)",
+        "smooth",
+        description="an offset path bending tighter than its limit: smooth (beta raised, up "
+        "to four times, until it is within) or constrain (fitted with its curvature bounded, "
+        "a QP, issue 16, the better of the two kept when the QP cannot meet the limit; "
+        "experimental)",
     )
     targets: Literal["auto", "normal", "closed"] = Field(
         "auto",

@@ -74,12 +74,11 @@ class PlannerConfig(Settings):
         1.0, gt=0, description="the tightest bend a plan may have [1/m] (see curvature_limit)"
     )
     curvature_limit: Literal["refuse", "constrain"] = Field(
-        "constrain",
-        description="a fit that bends tighter than max_curvature_per_m: constrain (fitted "
-        "again with the curvature bounded, a QP, issue 16; refused only when that fails: over "
-        "the 120-mission corpus the drone's boundary-distance p95 0.72 / 2.62 m, median / "
-        "p90, against 0.91 / 5.35 m, docs/results.md) or refuse (the paper's planner, with "
-        "kink_smoothing first; the default before session 26)",
+        "refuse",
+        description="a fit that bends tighter than max_curvature_per_m: refuse (the paper's "
+        "planner, with kink_smoothing first) or constrain (fitted again with the curvature "
+        "bounded, a QP, issue 16; refused only when that fails; experimental: on a crescent "
+        "it cut the refusals from 20 to 1 but doubled the drone's boundary-distance p95)",
     )
     kink_smoothing: float = Field(
         10.0,
