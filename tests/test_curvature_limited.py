@@ -528,7 +528,8 @@ def test_a_constrained_search_path_is_fitted_once_per_process_and_handed_out_as_
         return fit_bspline_limited(*args, **kwargs)
 
     monkeypatch.setattr(offset, "fit_bspline_limited", counted)
-    sc = load_scenario("paper-encircle", seed=1)
+    constrain = ["mission.formation.curvature_limit=constrain"]
+    sc = load_scenario("paper-encircle", constrain, seed=1)
     first = Simulation(sc).by_name["medusa"].path
     built = len(calls)
     second = Simulation(sc).by_name["medusa"].path
@@ -538,7 +539,7 @@ def test_a_constrained_search_path_is_fitted_once_per_process_and_handed_out_as_
     first.control_points[:] = 0.0  # a caller's change does not reach the remembered fit
     third = Simulation(sc).by_name["medusa"].path
     assert np.array_equal(third.control_points, second.control_points)
-    other = Simulation(load_scenario("paper-encircle", seed=2)).by_name["medusa"].path
+    other = Simulation(load_scenario("paper-encircle", constrain, seed=2)).by_name["medusa"].path
     assert len(calls) > built and not np.array_equal(
         other.control_points[:5], third.control_points[:5]
     )
