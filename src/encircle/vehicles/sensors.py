@@ -277,26 +277,14 @@ class GNSSReceiver(Sensor):
         self._t = self._t + dt if t is None else float(t)
         self._horizontal.step(dt)
         self._vertical.step(dt)
-        base = self._moving_base()
-        if base is not None:
-            return self._rtk_fix(truth, base)
-        fix = noisy(truth, self.config.position_std_m, self.rng, self.enabled)
-        if self._biased:
+        # on an RTK moving base: the relative solution's noise, and the base's current error
+        # (``bias``; the base steps it at its own fixes) in place of this one's, whose own
+        # processes still step above so that every sensor's random streams draw as without it
+        rtk = self._moving_base() is not None
+        std = self.config.moving_base_std_m if rtk else self.config.position_std_m
+        fix = noisy(truth, std, self.rng, self.enabled)
+        if self.enabled if rtk else self._biased:
             bias = self.bias
-            fix[:2] += bias[:2]
-            if fix.shape[0] > 2:
-                fix[2] += bias[2]
-        return fix
-
-    def _rtk_fix(self, truth, base: GNSSReceiver) -> np.ndarray:
-        """A moving-base RTK fix: the truth moved by the base's current error (its latest
-        correction; the base steps it at its own fixes) plus the relative solution's noise.
-
-        Its own bias still steps (in ``position``), so that its random streams, and so every
-        other sensor's, draw as they would without the base."""
-        fix = noisy(truth, self.config.moving_base_std_m, self.rng, self.enabled)
-        if self.enabled:
-            bias = base.bias
             fix[:2] += bias[:2]
             if fix.shape[0] > 2:
                 fix[2] += bias[2]
