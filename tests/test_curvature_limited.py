@@ -543,3 +543,68 @@ def test_a_constrained_search_path_is_fitted_once_per_process_and_handed_out_as_
     assert len(calls) > built and not np.array_equal(
         other.control_points[:5], third.control_points[:5]
     )
+
+
+def _drifting_edge_plan(angle_deg: float, leg_m: float, drift: np.ndarray, v: float):
+    """A still edge (a vee turning left by ``angle_deg``) drifting at ``drift``, and the
+    drone's plan along it at ground speed ``v``: each point where the edge will be when the
+    drone gets there. Solved along the still edge: the drone's rate along it, ``a``, meets
+    ``|a T + drift| = v`` (``T`` its unit tangent). ``(still points, plan, the plan's
+    gammas and arc lengths on a dense grid)``."""
+    edge0 = _vee(angle_deg, leg_m, int(leg_m) // 2 + 1, 0.0, 0)
+    n = number_of_control_points(chord_length(edge0), 4.0)
+    still = BSplinePath(fit_bspline(edge0, n, 0.05, 0.01).control_points)
+    p = still.position(np.linspace(0.0, still.gamma_max, 8000))[:, :2]
+    ds = np.hypot(*np.diff(p, axis=0).T)
+    along = (np.diff(p, axis=0) / ds[:, None]) @ drift
+    rate = -along + np.sqrt(along**2 - drift @ drift + v * v)
+    t = np.concatenate(([0.0], np.cumsum(ds / rate)))
+    planned = p + t[:, None] * drift[None, :]
+    m = number_of_control_points(chord_length(planned), 4.0)
+    reference = BSplinePath(fit_bspline(planned, m, 0.0, 0.01).control_points)
+    g = np.linspace(0.0, reference.gamma_max, 8000)
+    q = reference.position(g)[:, :2]
+    return p, reference, g, np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(q, axis=0).T))))
+
+
+@pytest.mark.parametrize(
+    "angle_deg, leg_m, drift, fixed_p95, trailing_p95",
+    [
+        (120.0, 50.0, (0.15, 0.0), 0.28, 1.67),
+        (150.0, 50.0, (0.0, 0.15), 0.72, 2.91),
+        (120.0, 30.0, (0.1, 0.1), 0.25, 1.33),
+    ],
+)
+def test_a_closed_target_ahead_of_its_foot_meets_the_edge_drifted_by_its_own_time(
+    angle_deg, leg_m, drift, fixed_p95, trailing_p95
+):
+    """The drone flies a plan (``_drifting_edge_plan``) that turns sharply towards the
+    vessel's side. The vessel, 5 m to the left and 5 m of arc behind, is at its gamma's
+    point when the drone is at the same gamma. Round the bend the closed targets run ahead
+    of (or behind) their foot, so the edge the vessel meets there has drifted less (or
+    more) than the 5 m of trailing allow. Checked against the still edge moved by the drift
+    to each gamma's time, by shapely (not the builder's own account of the lead): with each
+    target moved by the drift over its own lead, the vessel's distance to the edge stays
+    near 5 m; with the trailing shift alone it does not (the figures measured)."""
+    from encircle.planning.offset import FormationConfig, OffsetPathBuilder
+
+    v, drift = 0.5, np.asarray(drift)
+    still, reference, g, arc = _drifting_edge_plan(angle_deg, leg_m, drift, v)
+    assert shapely.LineString(reference.position(g)[:, :2]).is_simple
+    per_m = drift / v
+    config = FormationConfig(curvature_limit="constrain")
+
+    def p95(with_lead: bool) -> float:
+        builder = OffsetPathBuilder(5.0, -5.0, config)
+        shift = per_m * 5.0  # the vessel trails by 5 m of arc (agents: drift x lag_s)
+        path = builder.build(reference, shift, True, per_m if with_lead else (0.0, 0.0))
+        gv = np.linspace(3.0, reference.gamma_max - 3.0, 40)
+        errors = []
+        for gamma, point in zip(gv, path.position(gv)[:, :2], strict=True):
+            t = np.interp(gamma, g, arc) / v
+            edge = shapely.LineString(still + t * drift[None, :])
+            errors.append(shapely.Point(point).distance(edge) - 5.0)
+        return float(np.percentile(np.abs(errors), 95))
+
+    assert p95(True) <= fixed_p95 + 0.05
+    assert p95(False) >= trailing_p95 - 0.05  # the case shows what the move is for

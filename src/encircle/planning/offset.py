@@ -185,6 +185,7 @@ def level_set_targets(
     lo: float,
     radius_m: float,
     start: tuple[np.ndarray, float] | None = None,
+    drift_per_m=(0.0, 0.0),
 ) -> tuple[np.ndarray, np.ndarray]:
     """Offset targets at ``gamma`` on a curve that bends no tighter than ``radius_m`` (where
     ``|distance_m| >= radius_m``), advancing evenly in gamma: ``(points, their feet on the
@@ -211,7 +212,15 @@ def level_set_targets(
     fit through them must nearly stop, and it loops (a median of 525 x the vessel's limit on
     004-ragged-396m, issue 16). Spread, the vessel runs a little ahead of or behind its
     gamma's foot round a bend, and its distance to the edge, which the formation keeps, is
-    unchanged."""
+    unchanged on an edge that stays put. On a drifting one it is not: the drone, at the
+    same gamma on the reference, passed a target's foot ``lead`` metres of arc earlier, and
+    the vessel finds the edge there moved by the drift over that time, where its trailing
+    shift (the caller's) allows for ``-lag_m`` metres. ``drift_per_m`` (the drift over the
+    travel speed, metres per metre of arc) moves each target and its foot by ``drift_per_m
+    x (lead + lag_m)``. Round a sharp bend on the vessel's side the spread put the vessel
+    13 m ahead of the drone where it should trail by 5 m, and on an edge drifting at 0.17
+    m/s it ran on the edge itself, 5 m off its offset, for a minute (016-lobed-272m seed 1).
+    The held ``start`` is taken back by its own such move before it is located."""
     d = abs(float(distance_m))
 
     def plain() -> tuple[np.ndarray, np.ndarray]:  # the fallback: the normal offset
@@ -255,13 +264,43 @@ def level_set_targets(
         ring = _Ring(side[::-1])
         along = ring.length - along
     length = ring.length
+    drift = np.asarray(drift_per_m, dtype=float)
+    moves = bool(np.any(drift != 0.0))
+    if moves:
+        # a point at ``sigma`` along the ring stands where the normal offset of gamma*
+        # does (the first gamma whose raw point reaches it): its foot is lag_m of arc from
+        # gamma*'s point on the reference, so the drone, at gamma, passed it s(gamma) -
+        # s(gamma*) - lag_m of arc earlier, and the caller's shift allows -lag_m of it
+        reached = np.maximum.accumulate(along)
+        arc = np.concatenate(([0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))))
+
+        def s_of(g: np.ndarray) -> np.ndarray:
+            return np.asarray(np.interp(g, sampled[0], arc), dtype=float)
+
+        def late(g: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+            """The move of the points at ``sigma`` on the ring for gammas ``g``, where they
+            stand on the normal offset (at ``distance_m`` from the reference, to 10 %), and
+            interpolated in gamma between those elsewhere: on a closing's arc or across a
+            bay's mouth no normal offset point is near (the raw points of a whole closed
+            bay project onto its mouth), and gamma* is meaningless."""
+            ahead = s_of(g) - s_of(np.interp(sigma, reached, gamma))
+            near, _ = tree.query(ring.at(sigma))
+            on = np.abs(near - d) <= 0.1 * d
+            if not on.any():
+                return np.zeros((len(g), 2))
+            spread_ahead = np.asarray(np.interp(g, g[on], ahead[on]), dtype=float)
+            return spread_ahead[:, None] * drift[None, :]
+
     weights = np.ones(len(gamma))
     if start is not None:
         # the refit's held points fix the path's start, its speed and its turn: the first
         # gamma of targets runs from there at the held speed, so that the fit does not turn
         # back to meet them (a loop at the window's start, hundreds of x the limit)
         position, speed = start
-        held = float(ring.locate(np.asarray(position, dtype=float).reshape(1, 2))[0])
+        position = np.asarray(position, dtype=float).reshape(1, 2)
+        if moves:  # where its targets would have it before their move
+            position = position - late(gamma[:1], ring.locate(position))
+        held = float(ring.locate(position)[0])
         first = gamma - gamma[0] <= 1.0
         along[first] = held + speed * (gamma[first] - gamma[0])
         weights[first] = 1e6
@@ -276,7 +315,10 @@ def level_set_targets(
     spread = spread[0] + np.concatenate(([0.0], np.cumsum(smooth)))
     out = ring.at(np.clip(spread, 0.0, length))
     _, nearest = tree.query(out)
-    return out, p[nearest]
+    if not moves:
+        return out, p[nearest]
+    move = late(gamma, np.clip(spread, 0.0, length))
+    return out + move, p[nearest] + move
 
 
 #: the reference's polyline is simplified to this before the closing [m], and the closing's
@@ -392,19 +434,26 @@ class OffsetPathBuilder:
         self.fit_ms: list[float] = []
 
     def build(
-        self, reference: BSplinePath, shift_m=(0.0, 0.0), boundary: bool = True
+        self,
+        reference: BSplinePath,
+        shift_m=(0.0, 0.0),
+        boundary: bool = True,
+        drift_per_m=(0.0, 0.0),
     ) -> BSplinePath:
         """The offset path of ``reference``, moved by ``shift_m`` (e.g. the spill's drift over
         the time the vessel trails the drone). ``boundary``: the reference runs along the
-        spill's edge (not a search pattern), so the closed targets apply. Its wall time goes
-        to ``build_ms``."""
+        spill's edge (not a search pattern), so the closed targets apply. ``drift_per_m``:
+        the drift over the travel speed, for the closed targets that run ahead of or behind
+        their foot (``level_set_targets``). Its wall time goes to ``build_ms``."""
         t0 = time.perf_counter()
         try:
-            return self._build(reference, shift_m, boundary)
+            return self._build(reference, shift_m, boundary, drift_per_m)
         finally:
             self.build_ms.append(1e3 * (time.perf_counter() - t0))
 
-    def _build(self, reference: BSplinePath, shift_m, boundary: bool) -> BSplinePath:
+    def _build(
+        self, reference: BSplinePath, shift_m, boundary: bool, drift_per_m=(0.0, 0.0)
+    ) -> BSplinePath:
         ref = reference.control_points
         offset = reference.gamma_offset
         k_fit, held = self._refit_from(ref, offset)
@@ -418,7 +467,14 @@ class OffsetPathBuilder:
                 at = (held[0] + 4.0 * held[1] + held[2]) / 6.0 - shift
                 start = (at, float(np.hypot(*(held[2] - held[0]))) / 2.0)
             target, feet = level_set_targets(
-                reference, gamma, self.distance_m, self.lag_m, k_fit, self.min_radius_m, start
+                reference,
+                gamma,
+                self.distance_m,
+                self.lag_m,
+                k_fit,
+                self.min_radius_m,
+                start,
+                drift_per_m,
             )
         else:
             # a search pattern's later loops are no bay: only its own bends count there

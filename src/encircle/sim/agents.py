@@ -439,14 +439,18 @@ class ASVAgent(VehicleAgent):
         if isinstance(reference, BSplinePath) and self.formation.kind == "offset":
             # a vessel mu_x behind reaches each stretch -mu_x / V later than the drone did,
             # when the edge has drifted on
-            lag_s = -float(self.spec.mu[0]) / max(self.profile.speed_mps, 1e-6)
+            speed = max(self.profile.speed_mps, 1e-6)
+            lag_s = -float(self.spec.mu[0]) / speed
             shift = np.asarray(self.spill_drift) * lag_s
             # the boundary's offset only on the path the drone planned along it (a copy
             # shared to us), not on a drifting search pattern (a B-spline too, whose lanes
             # the closing of the closed targets would merge: first sight 112 -> 1117 s)
             sharing = self.path_sharing
             boundary = sharing is not None and sharing.copy is not None
-            return self.offset_builder.build(reference, shift, boundary=boundary)
+            # and a target that stands ahead of or behind its foot by more than mu_x (the
+            # closed targets round a bend) by the drift over its own lead
+            per_m = np.asarray(self.spill_drift) / speed
+            return self.offset_builder.build(reference, shift, boundary, per_m)
         return FormationPath(reference, self.spec.mu)
 
     # -- the vehicle's side (world): sensors from the true state, the inner loops -----------
