@@ -119,8 +119,12 @@ def _window(g: np.ndarray, n_control: int, held: int, window: int | None) -> np.
     return np.concatenate((cols, cols + n_free))
 
 
-def _jacobian(rows: np.ndarray, b: _Bases, d_a, d_c, held: int, n_free: int) -> sp.csc_matrix:
-    """The gradient of ``kappa`` at samples ``rows`` in the free control points (x then y)."""
+def _jacobian_entries(
+    rows: np.ndarray, b: _Bases, d_a, d_c, held: int, n_free: int, column: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The gradient of ``kappa`` at samples ``rows`` in the free control points (x then y),
+    as (row, column, value) entries in the QP's variables: ``column`` maps a free
+    coordinate to its variable (-1: not one; a duplicate entry is summed on assembly)."""
     r, c, v = [], [], []
     for idx, basis, grad in ((b.idx1, b.v1, d_a), (b.idx2, b.v2, d_c)):
         cols = idx[:, rows] - held  # (4, m)
@@ -128,12 +132,45 @@ def _jacobian(rows: np.ndarray, b: _Bases, d_a, d_c, held: int, n_free: int) -> 
         keep = cols >= 0
         m = np.broadcast_to(np.arange(len(rows)), cols.shape)
         for k in range(2):
-            r.append(m[keep])
-            c.append(cols[keep] + k * n_free)
-            v.append((vals * grad[rows, k][None, :])[keep])
-    return sp.csc_matrix(
-        (np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape=(len(rows), 2 * n_free)
-    )
+            mapped = column[cols[keep] + k * n_free]
+            inside = mapped >= 0
+            r.append(m[keep][inside])
+            c.append(mapped[inside])
+            v.append((vals * grad[rows, k][None, :])[keep][inside])
+    return np.concatenate(r), np.concatenate(c), np.concatenate(v)
+
+
+def _qp_matrices(
+    h_entries: tuple[np.ndarray, np.ndarray, np.ndarray],
+    kappa_entries: tuple[np.ndarray, np.ndarray, np.ndarray],
+    speed_entries: tuple[np.ndarray, np.ndarray, np.ndarray],
+    column: np.ndarray,
+    n_var: int,
+    m: int,
+    scale: float,
+) -> tuple[sp.csc_matrix, sp.csc_matrix]:
+    """The QP's cost and constraint matrices over the variables ``(D, s, u)`` (``n_var``
+    coordinates, ``m`` slacks each), built from their entries in one conversion each (the
+    block stacking of sparse matrices was half of a constrained offset build). Rows of the
+    constraints: ``+J D - s``, ``-J D - s``, ``-scale J' D - u``, ``-s, -u``, ``+D``,
+    ``-D``; ``h_entries``: the cost's, in the free coordinates."""
+    hr, hc, hv = h_entries
+    keep = (column[hr] >= 0) & (column[hc] >= 0)
+    size = n_var + 2 * m
+    quad = sp.csc_matrix((hv[keep], (column[hr[keep]], column[hc[keep]])), shape=(size, size))
+    kr, kc, kv = kappa_entries
+    sr, sc, sv = speed_entries
+    i_m, i_x = np.arange(m), np.arange(n_var)
+    slack_s, slack_u = n_var + i_m, n_var + m + i_m
+    r = [kr, i_m, m + kr, m + i_m, 2 * m + sr, 2 * m + i_m]
+    c = [kc, slack_s, kc, slack_s, sc, slack_u]
+    v = [kv, -np.ones(m), -kv, -np.ones(m), -scale * sv, -np.ones(m)]
+    r += [3 * m + np.arange(2 * m), 5 * m + i_x, 5 * m + n_var + i_x]
+    c += [n_var + np.arange(2 * m), i_x, i_x]
+    v += [-np.ones(2 * m), np.ones(n_var), -np.ones(n_var)]
+    shape = (5 * m + 2 * n_var, size)
+    cons = sp.csc_matrix((np.concatenate(v), (np.concatenate(r), np.concatenate(c))), shape)
+    return quad, cons
 
 
 def fit_bspline_limited(
@@ -179,6 +216,8 @@ def fit_bspline_limited(
     diagonals = [ab[3]] + [ab[3 - d, d:] for d in range(1, 4)] * 2
     a = sp.diags(diagonals, offsets, shape=(n_control, n_control), format="csc")
     h_free = sp.block_diag((a[held:, held:], a[held:, held:]), format="csc")
+    h_coo = h_free.tocoo()
+    h_entries = (h_coo.row, h_coo.col, h_coo.data)
     pinned = control[:held]
 
     def unpack(x):
@@ -212,30 +251,22 @@ def fit_bspline_limited(
         m = len(rows)
         var = _window(g[rows], n_control, held, window)
         n_var = len(var)
-        jac = _jacobian(rows, bases, d_a, d_c, held, n_free)[:, var]
-        jac_speed = _jacobian(rows, bases, tangent, np.zeros_like(tangent), held, n_free)[:, var]
-        h_var = h_free[var][:, var]
-        eye_m = sp.identity(m, format="csc")
-        eye_x = sp.identity(n_var, format="csc")
-        zeros_m = sp.csc_matrix((m, m))
-        zeros_xm = sp.csc_matrix((n_var, 2 * m))
+        column = np.full(2 * n_free, -1)
+        column[var] = np.arange(n_var)
         # variables (D, s, u): min 1/2 D'HD + (Hx - anchor)'D + penalty sum (s + u), subject
         # to +-(kappa + J D) - s <= kappa_max (a hair inside), floor - (|C'| + J' D) - u <= 0
         # (u priced per 1/m of curvature as a fraction of the floor), -s, -u <= 0, +-D <= r
-        quad = sp.block_diag((h_var, sp.csc_matrix((2 * m, 2 * m))), format="csc")
-        lin = np.concatenate(((h_free @ x - anchor)[var], np.full(2 * m, penalty)))
         scale = max_curvature / max(floor, 1e-12)
-        cons = sp.vstack(
-            (
-                sp.hstack((jac, -eye_m, zeros_m)),
-                sp.hstack((-jac, -eye_m, zeros_m)),
-                sp.hstack((-scale * jac_speed, zeros_m, -eye_m)),
-                sp.hstack((sp.csc_matrix((2 * m, n_var)), -sp.identity(2 * m))),
-                sp.hstack((eye_x, zeros_xm)),
-                sp.hstack((-eye_x, zeros_xm)),
-            ),
-            format="csc",
+        quad, cons = _qp_matrices(
+            h_entries,
+            _jacobian_entries(rows, bases, d_a, d_c, held, n_free, column),
+            _jacobian_entries(rows, bases, tangent, np.zeros_like(tangent), held, n_free, column),
+            column,
+            n_var,
+            m,
+            scale,
         )
+        lin = np.concatenate(((h_free @ x - anchor)[var], np.full(2 * m, penalty)))
         inside = max_curvature * (1 - MARGIN)
         rhs = np.concatenate(
             (
