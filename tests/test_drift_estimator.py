@@ -165,3 +165,35 @@ def test_a_lost_drone_searches_where_the_spills_drift_has_taken_it(with_drift):
     target = follower._search_target(np.array([-30.0, 0.0]), 12.0)
     expected = (16.0, 0.0) if with_drift else (10.8, 0.0)
     np.testing.assert_allclose(target, expected, atol=1e-12)
+
+
+def _fast_circle(drift, predicted: bool, seed: int) -> np.ndarray:
+    """A 40 m circle drifting at ``drift``, seen +-12 m round a drone flying along it at 0.5
+    m/s (a frame a second, 0.3 m of noise, no prior): the planner's estimates from 150 s on."""
+    rng = np.random.default_rng(seed)
+    estimator = DriftEstimator(predicted=predicted)
+    out = []
+    for k in range(400):
+        t = float(k)
+        a = t * 0.5 / 40.0 + np.linspace(-0.3, 0.3, 40)
+        pts = np.asarray(drift) * t + 40.0 * np.column_stack((np.cos(a), np.sin(a)))
+        estimator.update(t, pts + rng.normal(0.0, 0.3, pts.shape), UNKNOWN)
+        if k > 150:
+            out.append(estimator.estimate.copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("drift", [(0.18, 0.0), (0.0, -0.2), (0.1, 0.05)])
+def test_the_predicted_registration_reads_a_fast_drift_in_full(seed, drift):
+    """Matched against the old boundary moved on by the last estimate, the planner's
+    estimate is the drift to within 3 mm/s (measured 1.3-2.7 mm/s over these seeds and
+    drifts, with a 1.4-2.0 mm/s std); matched against where the old boundary was, it reads
+    19 % short at 0.18-0.2 m/s and 21-22 % at (0.1, 0.05) (measured 18.7-21.6 %)."""
+    truth = np.asarray(drift)
+    predicted = _fast_circle(drift, True, seed)
+    nearest = _fast_circle(drift, False, seed)
+    assert np.abs(predicted.mean(axis=0) - truth).max() < 0.003
+    assert predicted.std(axis=0).max() < 0.0025
+    short = 1.0 - np.hypot(*nearest.mean(axis=0)) / np.hypot(*truth)
+    assert 0.17 < short < 0.24

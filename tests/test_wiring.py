@@ -126,6 +126,7 @@ SPECIAL: dict[tuple, list] = {
     ("mission", "formation", "curvature_limit"): ["constrain", "smooth"],
     ("mission", "formation", "targets"): ["closed"],
     ("planner", "curvature_limit"): ["constrain", "refuse"],
+    ("planner", "drift_registration"): ["predicted", "nearest"],
     ("mission", "team", "deploy"): ["stations"],
     ("vehicles", 0, "altitude_control", "mode"): ["dynamic"],
     ("vehicles", 0, "camera", "gimbal", "mode"): ["tilt"],
@@ -326,6 +327,10 @@ DIRECT = {
         _asv(sim).offset_builder.min_radius_m
     ),
     ("world", "origin"): lambda sim: sim.mission.origin,
+    # the planner's config holds it; the drift estimator is what must use it
+    ("planner", "drift_registration"): lambda sim: (
+        "predicted" if sim.mission.follower.drift_estimator.predicted else "nearest"
+    ),
     ("mission", "kind"): lambda sim: type(sim.mission).__name__,
     ("mission", "path"): lambda sim: sim.reference.position(0.0).tolist(),
     ("vehicles", 0, "mu"): lambda sim: [*_quad(sim).path.planar.mu[:2], _quad(sim).path.altitude],

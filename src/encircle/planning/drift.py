@@ -74,8 +74,15 @@ class DriftEstimator:
         memory_s: float = 120.0,
         match_m: float = 3.0,
         heading_bias_std_deg: float = 2.0,
+        predicted: bool = False,
     ) -> None:
         self.lag_s = lag_s
+        #: match each new point against the old boundary moved on by the drift as last
+        #: estimated (the prior before any), not where it was: the nearest old point is
+        #: then picked among innovations, whose shrink the filter's iterations wear away,
+        #: not among whole displacements (a third short at any drift), and the 2 m gate
+        #: on the residual does not clip a fast drift (1.9 m in 10 s at 0.19 m/s)
+        self.predicted = predicted
         self.point_std_m = point_std_m
         self.prior_std_mps = prior_std_mps
         self.memory_s = memory_s
@@ -114,7 +121,11 @@ class DriftEstimator:
         old = self._reference(t)
         if old is not None and len(pts) >= 10:
             moved = None if old[2] is None or camera is None else camera - old[2]
-            self._observe(old[1], pts, t - old[0], moved)
+            guess = np.zeros(2)
+            if self.predicted:
+                guess = self.estimate if self.observations else prior
+                guess = guess if np.all(np.isfinite(guess)) else np.zeros(2)
+            self._observe(old[1], pts, t - old[0], moved, guess)
         self.history.append((t, pts, camera))
         while self.history and t - self.history[0][0] > 3.0 * self.lag_s:
             self.history.popleft()
@@ -152,10 +163,18 @@ class DriftEstimator:
         return best
 
     def _observe(
-        self, old: np.ndarray, new: np.ndarray, dt: float, moved: np.ndarray | None = None
+        self,
+        old: np.ndarray,
+        new: np.ndarray,
+        dt: float,
+        moved: np.ndarray | None = None,
+        guess: np.ndarray | None = None,
     ) -> None:
         """One pair of frames ``dt`` apart; ``moved``: the drone's displacement between them
-        (None: unknown, the heading bias is then not observed)."""
+        (None: unknown, the heading bias is then not observed); ``guess``: the drift [m/s]
+        the old boundary is moved on by before the match (``predicted``)."""
+        ahead = np.zeros(2) if guess is None else np.asarray(guess, dtype=float) * dt
+        old = old + ahead
         tree = cKDTree(old)
         dist, idx = tree.query(new)
         ok = dist < self.match_m
@@ -176,8 +195,10 @@ class DriftEstimator:
         # same on paper-encircle)
         residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
         line = np.einsum("ij,ij->i", normal, new[ok] - centre)
-        keep = np.abs(residual) < 2.0
+        keep = np.abs(residual) < 2.0  # on the innovation: ``ahead`` is added back below
         normal, residual, line = normal[keep], residual[keep], line[keep]
+        if np.any(ahead != 0.0):
+            residual, line = residual + normal @ ahead, line + normal @ ahead
         if len(residual) < 10:
             return
         # points along one frame's edge are not independent: weigh a frame by the length of
