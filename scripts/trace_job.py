@@ -1,6 +1,14 @@
 """One mission of the corpus evaluation, run alone, with its lost-boundary episodes and the
 refusals in its longest one: for tracing a row of an ``encircle evaluate`` table.
 
+It also prints each vehicle's lag behind the drifting edge: its signed boundary distance
+``d`` (offset removed) regressed on ``n . v`` (``v``: the slick's true drift, current plus
+``spill.wind_drift_factor`` x wind; ``n``: the outward normal, taken as the left of the
+vehicle's track, since the spill is on its right), ``d = -tau n . v + bias``. A vehicle
+that is where the edge was ``tau`` seconds ago has ``tau > 0``: the planner's drift
+prediction falls short by that much (negative: it overshoots). A diagnostic from the
+truth, for the analysis only.
+
     python scripts/trace_job.py JOB [--shapes 40] [--seeds 3] [--set KEY=VALUE ...]
 
 ``JOB`` is the table's ``job`` column; ``--shapes``, ``--seeds`` and the ``--set``s must be
@@ -14,6 +22,8 @@ import argparse
 import collections
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 from encircle.config.loading import load_scenario
 from encircle.evaluate import (
@@ -52,6 +62,14 @@ def main() -> None:
         result = Simulation(scenario).run()
     rec = result.encircling
     print(dict(job.params), "seed", job.seed)
+    drift = np.asarray(scenario.world.current, dtype=float)[:2] + (
+        scenario.spill.wind_drift_factor * np.asarray(scenario.world.wind, dtype=float)[:2]
+    )
+    for name, distances in rec.signed_distance.items():
+        since = (rec.detected_at_s or 0.0) + 60.0  # the metrics' window
+        offset = rec.desired_offset_m[name]
+        tau, bias = drift_lag(result.series[name], distances, offset, drift, since)
+        print(f"{name}: behind the drifting edge by {tau:+.1f} s, bias {bias:+.2f} m")
     print(f"laps {rec.laps:.3f}, first sight {rec.detected_at_s} s")
     print("lost episodes [s]:", [(round(a, 1), round(b, 1)) for a, b in rec.lost_episodes])
     refused = collections.Counter(r["refused"] for r in rec.replans if not r["updated"])
@@ -67,6 +85,23 @@ def main() -> None:
             if line != last:
                 print(f"  t={r['t']:.1f}", line)
                 last = line
+
+
+def drift_lag(
+    series, distances, offset_m: float, drift: np.ndarray, since: float
+) -> tuple[float, float]:
+    """``(tau, bias)`` of ``d = -tau n . v + bias`` over the samples from ``since`` where the
+    vehicle moves (see the module's docstring)."""
+    t = np.asarray(series["t"], dtype=float)
+    x, y = np.asarray(series["x"], dtype=float), np.asarray(series["y"], dtype=float)
+    vx, vy = np.gradient(x, t), np.gradient(y, t)
+    speed = np.hypot(vx, vy)
+    moving = (speed > 0.2) & (t >= since)
+    normal = np.column_stack((-vy, vx))[moving] / speed[moving, None]
+    d = np.asarray(distances, dtype=float)[moving] - offset_m
+    design = np.column_stack((normal @ drift, np.ones(moving.sum())))
+    (slope, bias), *_ = np.linalg.lstsq(design, d, rcond=None)
+    return -float(slope), float(bias)
 
 
 if __name__ == "__main__":
