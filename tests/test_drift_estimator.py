@@ -167,17 +167,17 @@ def test_a_lost_drone_searches_where_the_spills_drift_has_taken_it(with_drift):
     np.testing.assert_allclose(target, expected, atol=1e-12)
 
 
-def _fast_circle(drift, predicted: bool, seed: int) -> np.ndarray:
+def _fast_circle(drift, registration: str, seed: int, prior=UNKNOWN) -> np.ndarray:
     """A 40 m circle drifting at ``drift``, seen +-12 m round a drone flying along it at 0.5
-    m/s (a frame a second, 0.3 m of noise, no prior): the planner's estimates from 150 s on."""
+    m/s (a frame a second, 0.3 m of noise): the planner's estimates from 150 s on."""
     rng = np.random.default_rng(seed)
-    estimator = DriftEstimator(predicted=predicted)
+    estimator = DriftEstimator(registration=registration)
     out = []
     for k in range(400):
         t = float(k)
         a = t * 0.5 / 40.0 + np.linspace(-0.3, 0.3, 40)
         pts = np.asarray(drift) * t + 40.0 * np.column_stack((np.cos(a), np.sin(a)))
-        estimator.update(t, pts + rng.normal(0.0, 0.3, pts.shape), UNKNOWN)
+        estimator.update(t, pts + rng.normal(0.0, 0.3, pts.shape), prior)
         if k > 150:
             out.append(estimator.estimate.copy())
     return np.array(out)
@@ -191,9 +191,24 @@ def test_the_predicted_registration_reads_a_fast_drift_in_full(seed, drift):
     drifts, with a 1.4-2.0 mm/s std); matched against where the old boundary was, it reads
     19 % short at 0.18-0.2 m/s and 21-22 % at (0.1, 0.05) (measured 18.7-21.6 %)."""
     truth = np.asarray(drift)
-    predicted = _fast_circle(drift, True, seed)
-    nearest = _fast_circle(drift, False, seed)
+    predicted = _fast_circle(drift, "predicted", seed)
+    nearest = _fast_circle(drift, "nearest", seed)
     assert np.abs(predicted.mean(axis=0) - truth).max() < 0.003
     assert predicted.std(axis=0).max() < 0.0025
     short = 1.0 - np.hypot(*nearest.mean(axis=0)) / np.hypot(*truth)
     assert 0.17 < short < 0.24
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("off", [(0.04, -0.03), (-0.05, 0.0)])
+@pytest.mark.parametrize("drift", [(0.18, 0.0), (0.1, 0.05)])
+def test_the_prior_registration_is_short_by_a_share_of_the_priors_error(seed, off, drift):
+    """Matched against the old boundary moved on by a prior 0.05 m/s off, the planner's
+    estimate is off by 11-14 mm/s (measured), a fifth of the prior's error plus the filter's
+    pull; matched where the old boundary was, by 19-35 mm/s (the whole drift's fifth)."""
+    truth = np.asarray(drift)
+    prior = tuple(truth + np.asarray(off))
+    moved = _fast_circle(drift, "prior", seed, prior)
+    nearest = _fast_circle(drift, "nearest", seed, prior)
+    assert np.abs(moved.mean(axis=0) - truth).max() < 0.016
+    assert np.abs(nearest.mean(axis=0) - truth).max() > 0.018

@@ -329,7 +329,7 @@ DIRECT = {
     ("world", "origin"): lambda sim: sim.mission.origin,
     # the planner's config holds it; the drift estimator is what must use it
     ("planner", "drift_registration"): lambda sim: (
-        "predicted" if sim.mission.follower.drift_estimator.predicted else "nearest"
+        sim.mission.follower.drift_estimator.registration
     ),
     ("mission", "kind"): lambda sim: type(sim.mission).__name__,
     ("mission", "path"): lambda sim: sim.reference.position(0.0).tolist(),

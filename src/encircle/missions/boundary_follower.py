@@ -118,7 +118,7 @@ class BoundaryFollower:
             cfg.drift_lag_s,
             memory_s=cfg.drift_memory_s,
             heading_bias_std_deg=cfg.drift_heading_bias_std_deg,
-            predicted=cfg.drift_registration == "predicted",
+            registration=cfg.drift_registration,
         )
         spec = drone.spec
         camera = planner.camera  # the calibrated camera

@@ -74,15 +74,21 @@ class DriftEstimator:
         memory_s: float = 120.0,
         match_m: float = 3.0,
         heading_bias_std_deg: float = 2.0,
-        predicted: bool = False,
+        registration: str = "nearest",
     ) -> None:
         self.lag_s = lag_s
-        #: match each new point against the old boundary moved on by the drift as last
-        #: estimated (the prior before any), not where it was: the nearest old point is
-        #: then picked among innovations, whose shrink the filter's iterations wear away,
-        #: not among whole displacements (a third short at any drift), and the 2 m gate
-        #: on the residual does not clip a fast drift (1.9 m in 10 s at 0.19 m/s)
-        self.predicted = predicted
+        #: what each new point is matched against: ``nearest``, the old boundary where it
+        #: was (the nearest old point is picked for being near, so the whole displacement
+        #: reads a fifth short at 0.1-0.2 m/s, and the 2 m gate on the residual clips a
+        #: fast drift: 1.9 m in 10 s at 0.19 m/s); ``predicted``, the old boundary moved
+        #: on by the drift as last estimated (the prior before any: the shrink then acts
+        #: on the innovation only and the filter's iterations wear it away, but an
+        #: estimate more than the gate off never sees the residuals that would correct
+        #: it); ``prior``, moved on by the prior (the team's current and the wind's
+        #: share): no feedback, the shrink acts on the prior's error only
+        if registration not in ("nearest", "predicted", "prior"):
+            raise ValueError(f"registration: {registration!r} (nearest, predicted or prior)")
+        self.registration = registration
         self.point_std_m = point_std_m
         self.prior_std_mps = prior_std_mps
         self.memory_s = memory_s
@@ -122,9 +128,11 @@ class DriftEstimator:
         if old is not None and len(pts) >= 10:
             moved = None if old[2] is None or camera is None else camera - old[2]
             guess = np.zeros(2)
-            if self.predicted:
-                guess = self.estimate if self.observations else prior
-                guess = guess if np.all(np.isfinite(guess)) else np.zeros(2)
+            if self.registration == "predicted" and self.observations:
+                guess = self.estimate
+            elif self.registration != "nearest":
+                guess = prior
+            guess = guess if np.all(np.isfinite(guess)) else np.zeros(2)
             self._observe(old[1], pts, t - old[0], moved, guess)
         self.history.append((t, pts, camera))
         while self.history and t - self.history[0][0] > 3.0 * self.lag_s:
@@ -172,7 +180,7 @@ class DriftEstimator:
     ) -> None:
         """One pair of frames ``dt`` apart; ``moved``: the drone's displacement between them
         (None: unknown, the heading bias is then not observed); ``guess``: the drift [m/s]
-        the old boundary is moved on by before the match (``predicted``)."""
+        the old boundary is moved on by before the match (``registration``)."""
         ahead = np.zeros(2) if guess is None else np.asarray(guess, dtype=float) * dt
         old = old + ahead
         tree = cKDTree(old)

@@ -183,15 +183,16 @@ class PlannerConfig(Settings):
     drift_memory_s: float = Field(
         120.0, gt=0, description="old drift observations fade with this time constant [s]"
     )
-    drift_registration: Literal["nearest", "predicted"] = Field(
+    drift_registration: Literal["nearest", "predicted", "prior"] = Field(
         "nearest",
-        description="how the boundary is matched against the one seen drift_lag_s earlier: "
-        "nearest (each point against the nearest old point: the planner's estimate reads "
-        "about a third short at any drift) or predicted (against the old boundary moved on "
-        "by the drift as last estimated: unbiased, as steady; beyond the paper). predicted "
-        "measured worse over the corpus's 44 fastest-drifting missions: vessel median -0.08 "
-        "m paired but boundary lost 202 -> 1474 s, drone p95 p90 2.89 -> 4.62 m "
-        "(docs/results.md, session 27)",
+        description="how the boundary is matched against the one seen drift_lag_s earlier "
+        "(beyond the paper): nearest (each point against the nearest old point: the "
+        "planner's estimate reads a fifth short at 0.1-0.2 m/s), predicted (against the old "
+        "boundary moved on by the last estimate: unbiased, but an estimate off by more than "
+        "the 2 m gate never corrects) or prior (moved on by the prior, the team's current "
+        "and the wind's share: short by a fifth of the prior's error). Over the corpus's 44 "
+        "fastest-drifting missions predicted measured worse (boundary lost 202 -> 1474 s, "
+        "drone p95 p90 2.89 -> 4.62 m; docs/results.md, session 27)",
     )
     drift_heading_bias_std_deg: float = Field(
         2.0,
