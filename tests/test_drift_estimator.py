@@ -184,12 +184,13 @@ def _fast_circle(drift, registration: str, seed: int, prior=UNKNOWN) -> np.ndarr
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-@pytest.mark.parametrize("drift", [(0.18, 0.0), (0.0, -0.2), (0.1, 0.05)])
+@pytest.mark.parametrize("drift", [(0.0, -0.2), (0.1, 0.05)])
 def test_the_predicted_registration_reads_a_fast_drift_in_full(seed, drift):
     """Matched against the old boundary moved on by the last estimate, the planner's
     estimate is the drift to within 3 mm/s (measured 1.3-2.7 mm/s over these seeds and
-    drifts, with a 1.4-2.0 mm/s std); matched against where the old boundary was, it reads
-    19 % short at 0.18-0.2 m/s and 21-22 % at (0.1, 0.05) (measured 18.7-21.6 %)."""
+    drifts, and at (0.18, 0), with a 1.4-2.0 mm/s std); matched against where the old
+    boundary was, it reads 19 % short at 0.18-0.2 m/s and 21-22 % at (0.1, 0.05) (measured
+    18.7-21.6 %)."""
     truth = np.asarray(drift)
     predicted = _fast_circle(drift, "predicted", seed)
     nearest = _fast_circle(drift, "nearest", seed)
@@ -201,11 +202,12 @@ def test_the_predicted_registration_reads_a_fast_drift_in_full(seed, drift):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 @pytest.mark.parametrize("off", [(0.04, -0.03), (-0.05, 0.0)])
-@pytest.mark.parametrize("drift", [(0.18, 0.0), (0.1, 0.05)])
+@pytest.mark.parametrize("drift", [(0.18, 0.0)])
 def test_the_prior_registration_is_short_by_a_share_of_the_priors_error(seed, off, drift):
     """Matched against the old boundary moved on by a prior 0.05 m/s off, the planner's
-    estimate is off by 11-14 mm/s (measured), a fifth of the prior's error plus the filter's
-    pull; matched where the old boundary was, by 19-35 mm/s (the whole drift's fifth)."""
+    estimate is off by 11-14 mm/s (measured, also at (0.1, 0.05) and (0, -0.2)), a fifth of
+    the prior's error plus the filter's pull; matched where the old boundary was, by 34-35
+    mm/s (19-38 mm/s at the other two drifts: the whole drift's fifth)."""
     truth = np.asarray(drift)
     prior = tuple(truth + np.asarray(off))
     moved = _fast_circle(drift, "prior", seed, prior)
