@@ -191,8 +191,10 @@ class PlannerConfig(Settings):
         "boundary moved on by the last estimate: unbiased, but an estimate off by more than "
         "the 2 m gate never corrects) or prior (moved on by the prior, the team's current "
         "and the wind's share: short by a fifth of the prior's error). Over the corpus's 44 "
-        "fastest-drifting missions predicted measured worse (boundary lost 202 -> 1474 s, "
-        "drone p95 p90 2.89 -> 4.62 m; docs/results.md, session 27)",
+        "fastest-drifting missions, paired with nearest: predicted worse (boundary lost 202 "
+        "-> 1474 s, drone p95 p90 2.89 -> 4.62 m), prior vessel p95 median -0.19 [-0.28, "
+        "-0.09] m but lost 202 -> 537 s and the vessel's p90 3.38 -> 3.83 m (docs/results.md, "
+        "session 27)",
     )
     drift_heading_bias_std_deg: float = Field(
         2.0,
