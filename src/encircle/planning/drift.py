@@ -182,7 +182,9 @@ class DriftEstimator:
         (None: unknown, the heading bias is then not observed); ``guess``: the drift [m/s]
         the old boundary is moved on by before the match (``registration``)."""
         ahead = np.zeros(2) if guess is None else np.asarray(guess, dtype=float) * dt
-        old = old + ahead
+        moved_on = bool(np.any(ahead != 0.0))
+        if moved_on:
+            old = old + ahead
         tree = cKDTree(old)
         dist, idx = tree.query(new)
         ok = dist < self.match_m
@@ -205,7 +207,7 @@ class DriftEstimator:
         line = np.einsum("ij,ij->i", normal, new[ok] - centre)
         keep = np.abs(residual) < 2.0  # on the innovation: ``ahead`` is added back below
         normal, residual, line = normal[keep], residual[keep], line[keep]
-        if np.any(ahead != 0.0):
+        if moved_on:
             residual, line = residual + normal @ ahead, line + normal @ ahead
         if len(residual) < 10:
             return

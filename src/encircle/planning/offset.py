@@ -277,14 +277,14 @@ def level_set_targets(
         def s_of(g: np.ndarray) -> np.ndarray:
             return np.asarray(np.interp(g, sampled[0], arc), dtype=float)
 
-        def late(g: np.ndarray, sigma: np.ndarray) -> np.ndarray:
+        def late(g: np.ndarray, sigma: np.ndarray, near: np.ndarray) -> np.ndarray:
             """The move of the points at ``sigma`` on the ring for gammas ``g``, where they
             stand on the normal offset (at ``distance_m`` from the reference, to 10 %), and
             interpolated in gamma between those elsewhere: on a closing's arc or across a
             bay's mouth no normal offset point is near (the raw points of a whole closed
-            bay project onto its mouth), and gamma* is meaningless."""
+            bay project onto its mouth), and gamma* is meaningless. ``near``: their
+            distances to the reference."""
             ahead = s_of(g) - s_of(np.interp(sigma, reached, gamma))
-            near, _ = tree.query(ring.at(sigma))
             on = np.abs(near - d) <= 0.1 * d
             if not on.any():
                 return np.zeros((len(g), 2))
@@ -299,7 +299,8 @@ def level_set_targets(
         position, speed = start
         position = np.asarray(position, dtype=float).reshape(1, 2)
         if moves:  # where its targets would have it before their move
-            position = position - late(gamma[:1], ring.locate(position))
+            sigma = ring.locate(position)
+            position = position - late(gamma[:1], sigma, tree.query(ring.at(sigma))[0])
         held = float(ring.locate(position)[0])
         first = gamma - gamma[0] <= 1.0
         along[first] = held + speed * (gamma[first] - gamma[0])
@@ -313,11 +314,12 @@ def level_set_targets(
     width = SPREAD_SMOOTHING / float(np.median(np.diff(gamma)))
     smooth = gaussian_filter1d(step, width, mode="nearest")
     spread = spread[0] + np.concatenate(([0.0], np.cumsum(smooth)))
-    out = ring.at(np.clip(spread, 0.0, length))
-    _, nearest = tree.query(out)
+    sigma = np.clip(spread, 0.0, length)
+    out = ring.at(sigma)
+    near, nearest = tree.query(out)
     if not moves:
         return out, p[nearest]
-    move = late(gamma, np.clip(spread, 0.0, length))
+    move = late(gamma, sigma, near)
     return out + move, p[nearest] + move
 
 
