@@ -3,8 +3,8 @@ refusals in its longest one: for tracing a row of an ``encircle evaluate`` table
 
 It also prints each vehicle's lag behind the drifting edge: its signed boundary distance
 ``d`` (offset removed) regressed on ``n . v`` (``v``: the slick's true drift, current plus
-``spill.wind_drift_factor`` x wind; ``n``: the outward normal, taken as the left of the
-vehicle's track, since the spill is on its right), ``d = -tau n . v + bias``. A vehicle
+``spill.wind_drift_factor`` x wind turned by its deflection; ``n``: the outward normal, the
+left of the vehicle's track, since the spill is on its right), ``d = -tau n . v + bias``. A vehicle
 that is where the edge was ``tau`` seconds ago has ``tau > 0``: the planner's drift
 prediction falls short by that much (negative: it overshoots). A diagnostic from the
 truth, for the analysis only.
@@ -34,6 +34,7 @@ from encircle.evaluate import (
     make_jobs,
 )
 from encircle.sim.engine import Simulation
+from encircle.world.wind import wind_drift
 
 
 def main() -> None:
@@ -62,8 +63,9 @@ def main() -> None:
         result = Simulation(scenario).run()
     rec = result.encircling
     print(dict(job.params), "seed", job.seed)
-    drift = np.asarray(scenario.world.current, dtype=float)[:2] + (
-        scenario.spill.wind_drift_factor * np.asarray(scenario.world.wind, dtype=float)[:2]
+    spill = scenario.spill
+    drift = np.asarray(scenario.world.current, dtype=float)[:2] + wind_drift(
+        scenario.world.wind, spill.wind_drift_factor, spill.wind_drift_deflection_deg
     )
     for name, distances in rec.signed_distance.items():
         since = (rec.detected_at_s or 0.0) + 60.0  # the metrics' window

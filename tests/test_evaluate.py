@@ -140,3 +140,50 @@ def test_compare_tabulates_two_evaluations_and_refuses_a_mix(tmp_path):
     (tmp_path / "run").mkdir()
     res = runner.invoke(app, ["compare", str(tmp_path / "a"), str(tmp_path / "run")])
     assert res.exit_code == 2 and "two evaluation folders" in res.output
+
+
+def test_the_wind_drift_is_drawn_within_its_ranges_and_leaves_the_earlier_draws_alone():
+    """The slick's wind drift factor and deflection are drawn per mission (so the slick does not
+    drift exactly as the planner's prior assumes), after the wind, current and shear, which
+    stay those of the tables measured before: job 72 of the 40 x 3 corpus (seed 0) had the
+    wind (1.9177, 5.2742) m/s in docs/evaluations/corpus40x3-constrain-rtk-9967f8b.csv.gz."""
+    from encircle.evaluate import Conditions
+
+    assert Conditions().draw(72)["world.wind"] == [1.9177, 5.2742]
+    fixed = Conditions(wind_drift_factor=(0.03, 0.03), wind_drift_deflection_deg=(0.0, 0.0))
+    factors, angles = [], []
+    for seed in range(300):
+        drawn, old = Conditions().draw(seed), fixed.draw(seed)
+        for key in ("world.wind", "world.current", "world.current_gradient"):
+            assert drawn[key] == old[key]
+        assert old["spill.wind_drift_factor"] == 0.03
+        factors.append(drawn["spill.wind_drift_factor"])
+        angles.append(drawn["spill.wind_drift_deflection_deg"])
+    assert 0.025 <= min(factors) < 0.0255 and 0.0445 < max(factors) <= 0.045
+    assert 0.0 <= min(angles) < 0.5 and 19.5 < max(angles) <= 20.0
+    assert abs(np.mean(factors) - 0.035) < 0.0012  # uniform: sd of the mean 0.00033
+
+
+def test_a_users_wind_drift_wins_and_a_bad_range_is_refused(tmp_path):
+    from typer.testing import CliRunner
+
+    from encircle.cli import app
+    from encircle.errors import SweepError
+    from encircle.evaluate import Conditions, Evaluation, corpus_outlines, make_jobs
+
+    ev = Evaluation(
+        outlines=corpus_outlines(1), seeds=(0,), overrides=("spill.wind_drift_factor=0.05",)
+    )
+    sets = make_jobs(ev, tmp_path)[0].overrides
+    drawn = [s for s in sets if s.startswith("spill.wind_drift_factor=")]
+    assert len(drawn) == 2 and drawn[-1] == "spill.wind_drift_factor=0.05"
+    from encircle.config.loading import load_scenario
+
+    assert load_scenario("paper-encircle", list(sets)).spill.wind_drift_factor == 0.05
+    with pytest.raises(SweepError, match="wind_drift_factor: expected 0 <= low <= high"):
+        Conditions(wind_drift_factor=(0.05, 0.01))
+    with pytest.raises(SweepError, match="wind_drift_deflection_deg"):
+        Conditions(wind_drift_deflection_deg=(0.0, 90.0))
+    res = CliRunner().invoke(app, ["evaluate", "--wind-drift-factor", "0.05", "0.01"])
+    assert res.exit_code == 2
+    assert "wind_drift_factor: expected 0 <= low <= high <= 0.2, got 0.05, 0.01" in res.output

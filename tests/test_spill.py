@@ -29,6 +29,25 @@ def test_uniform_drift_moves_the_boundary_exactly():
     np.testing.assert_allclose(c1 - c0, 100 * np.array([0.05 + 0.03 * 5.0, -0.02]), atol=1e-6)
 
 
+def test_a_deflected_wind_drift_moves_both_spill_models_to_the_right_of_downwind():
+    """3 % of a 10 m/s north wind turned 20 degrees clockwise: 0.3 m/s towards bearing 020,
+    (0.3 sin 20, 0.3 cos 20) = (0.1026, 0.2819) m/s, by hand; both models' centroids move by
+    that over 100 s (shapely's centroid, not the models' drift property)."""
+    from encircle.world.boundary_spill import LagrangianSpill
+
+    expected = np.array([10.26, 28.19])  # 100 s of (0.1026, 0.2819) m/s
+    config = SpillFieldConfig(
+        diffusivity_m2ps=0.0, wind_drift_factor=0.03, wind_drift_deflection_deg=20.0
+    )
+    for model in (SpillField, LagrangianSpill):
+        spill = model(OUTLINE, config, current=(0.0, 0.0), wind=(0.0, 10.0))
+        c0 = np.array(shapely.Polygon(spill.boundary()[0]).centroid.coords[0])
+        for _ in range(100):
+            spill.step(1.0)
+        c1 = np.array(shapely.Polygon(spill.boundary()[0]).centroid.coords[0])
+        np.testing.assert_allclose(c1 - c0, expected, atol=0.01)
+
+
 def test_diffusion_conserves_mass_and_is_stable_at_huge_steps():
     field = SpillField(OUTLINE, SpillFieldConfig(diffusivity_m2ps=0.01))
     mass = field.c.sum()

@@ -291,6 +291,7 @@ for _leaf in (
     "threshold",
     "diffusivity_m2ps",
     "wind_drift_factor",
+    "wind_drift_deflection_deg",
     "edge_width_m",
     "spreading_mps",
 ):

@@ -470,6 +470,14 @@ def evaluate(
     calm: Annotated[bool, typer.Option(help="no wind, no current, no deformation")] = False,
     max_wind: Annotated[float, typer.Option(help="largest wind drawn [m/s]")] = 6.0,
     max_current: Annotated[float, typer.Option(help="largest current drawn [m/s]")] = 0.1,
+    wind_drift_factor: Annotated[
+        tuple[float, float],
+        typer.Option(help="range the slick's wind drift factor is drawn from (low high)"),
+    ] = (0.025, 0.045),
+    wind_drift_deflection: Annotated[
+        tuple[float, float],
+        typer.Option(help="range of its clockwise deflection from downwind [deg] (low high)"),
+    ] = (0.0, 20.0),
     laps: Annotated[float, typer.Option(help="laps a mission must complete")] = 1.0,
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="an override for every mission")
@@ -493,6 +501,16 @@ def evaluate(
     if seeds < 1 or shapes < 0:
         _fail("--seeds must be >= 1 and --shapes >= 0")
     try:
+        conditions = ev.Conditions(
+            max_wind_mps=0.0 if calm else max_wind,
+            max_current_mps=0.0 if calm else max_current,
+            deforming=not calm,
+            wind_drift_factor=wind_drift_factor,
+            wind_drift_deflection_deg=wind_drift_deflection,
+        )
+    except EncircleError as exc:
+        _fail(f"evaluate: {exc}")
+    try:
         base = load_scenario(scenario, set_ or [])
         camera_set = ev.camera_mode_override(base, camera)
         outlines = ev.corpus_outlines(shapes, corpus_seed, family) if shapes else []
@@ -503,11 +521,6 @@ def evaluate(
         _fail(f"{scenario}: an evaluation needs an encircling scenario with a quadrotor")
     except EncircleError as exc:
         _fail(str(exc))
-    conditions = ev.Conditions(
-        max_wind_mps=0.0 if calm else max_wind,
-        max_current_mps=0.0 if calm else max_current,
-        deforming=not calm,
-    )
     evaluation = ev.Evaluation(
         scenario,
         outlines,

@@ -3,7 +3,10 @@
 Each mission is the scenario on one outline (the seeded corpus of ``world/corpus.py``, the
 outlines in ``encircle/data/outlines``, or the user's files) with one seed, under conditions
 drawn from that seed: wind up to ``max_wind_mps`` and current up to ``max_current_mps`` from
-any direction, and (``deforming``) a random linear current field that shears the slick. Missions
+any direction, a wind drift factor and deflection (``wind_drift_factor``,
+``wind_drift_deflection_deg``) drawn within the field figures, so that the slick does not drift
+exactly as the planner's prior assumes (3 % of the wind, straight downwind), and
+(``deforming``) a random linear current field that shears the slick. Missions
 run in parallel on the sweep back-ends (a process pool, Dask or Ray); a mission that fails is a
 row, not a crash. Results: ``evaluation.csv`` (one row per mission), ``summary.json`` (success
 rate and the distributions over missions), a histogram figure and the worst missions' figures.
@@ -53,6 +56,26 @@ class Conditions:
     deforming: bool = True
     max_shear_per_s: float = 5e-4  # |current gradient| [1/s]: 0.05 m/s across 100 m
     spreading_mps: float = 0.001
+    #: the range the slick's wind drift factor is drawn from (world/wind.py's wind_drift:
+    #: 3-3.5 % is the usual figure, 2.5-4.5 % spans most field fits); the planner assumes
+    #: ``planner.assumed_wind_drift_factor`` (0.03) whatever is drawn
+    wind_drift_factor: tuple[float, float] = (0.025, 0.045)
+    #: the range of its clockwise deflection from downwind [deg] (0: Smith 1974's slicks;
+    #: 15-20: the rule of thumb and the USGS model's, northern hemisphere)
+    wind_drift_deflection_deg: tuple[float, float] = (0.0, 20.0)
+
+    def __post_init__(self) -> None:
+        lo, hi = self.wind_drift_factor
+        if not 0.0 <= lo <= hi <= 0.2:
+            raise SweepError(
+                f"wind_drift_factor: expected 0 <= low <= high <= 0.2, got {lo:g}, {hi:g}"
+            )
+        lo, hi = self.wind_drift_deflection_deg
+        if not -45.0 <= lo <= hi <= 45.0:
+            raise SweepError(
+                "wind_drift_deflection_deg: expected -45 <= low <= high <= 45 [deg], "
+                f"got {lo:g}, {hi:g}"
+            )
 
     def draw(self, seed: int) -> dict[str, object]:
         rng = np.random.default_rng(np.random.SeedSequence([seed, 0xE7A1]))
@@ -67,6 +90,12 @@ class Conditions:
             g = rng.uniform(-1.0, 1.0, (2, 2)) * self.max_shear_per_s / math.sqrt(2.0)
             out["world.current_gradient"] = np.round(g, 6).tolist()
             out["spill.spreading_mps"] = self.spreading_mps
+        # drawn last, so that the wind, the current and the shear of a seed are those drawn
+        # before these existed (tables from earlier sessions pair with new ones on them)
+        factor = rng.uniform(*self.wind_drift_factor)
+        deflection = rng.uniform(*self.wind_drift_deflection_deg)
+        out["spill.wind_drift_factor"] = round(float(factor), 4)
+        out["spill.wind_drift_deflection_deg"] = round(float(deflection), 2)
         return out
 
 

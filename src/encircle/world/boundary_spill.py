@@ -24,6 +24,7 @@ import shapely
 from shapely.geometry.polygon import orient
 
 from encircle.world.spill import SpillFieldConfig
+from encircle.world.wind import wind_drift
 
 Drift = Callable[[np.ndarray, np.ndarray, float], tuple]
 
@@ -81,7 +82,8 @@ class LagrangianSpill:
     def drift(self) -> np.ndarray:
         """The uniform part of the drift velocity [m/s]."""
         base = self.uniform_current if self.uniform_current is not None else np.zeros(2)
-        return base + self.config.wind_drift_factor * self.wind
+        cfg = self.config
+        return base + wind_drift(self.wind, cfg.wind_drift_factor, cfg.wind_drift_deflection_deg)
 
     def velocity(self, pts: np.ndarray, t: float | None = None) -> np.ndarray:
         """The water's (and the wind drift's) velocity at points (N, 2) [m/s], now or at

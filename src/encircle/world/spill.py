@@ -24,6 +24,7 @@ from pydantic import Field
 from scipy.ndimage import gaussian_filter, map_coordinates
 
 from encircle.schema import Settings
+from encircle.world.wind import wind_drift
 
 
 class SpillFieldConfig(Settings):
@@ -42,6 +43,13 @@ class SpillFieldConfig(Settings):
     diffusivity_m2ps: float = Field(0.002, ge=0, description="diffusivity K [m^2/s]")
     wind_drift_factor: float = Field(
         0.03, ge=0, le=0.2, description="share of the wind speed the slick drifts at"
+    )
+    wind_drift_deflection_deg: float = Field(
+        0.0,
+        ge=-45,
+        le=45,
+        description="angle the slick's wind drift is turned clockwise from downwind (to the "
+        "right: northern hemisphere; negative: southern) [deg]",
     )
     edge_width_m: float = Field(
         0.5, ge=0, description="initial smoothing of the outline's indicator (sub-cell edge) [m]"
@@ -86,7 +94,8 @@ class SpillField:
     def drift(self) -> np.ndarray:
         """The uniform part of the drift velocity [m/s]."""
         base = self.uniform_current if self.uniform_current is not None else np.zeros(2)
-        return base + self.config.wind_drift_factor * self.wind
+        cfg = self.config
+        return base + wind_drift(self.wind, cfg.wind_drift_factor, cfg.wind_drift_deflection_deg)
 
     def cell_centres(self) -> tuple[np.ndarray, np.ndarray]:
         r = self.config.resolution_m

@@ -1,7 +1,8 @@
 """Wind over the sea: a mean wind with gusts, and what it does to a multirotor.
 
 The mean wind is given at 10 m (``world.wind``, the meteorological reference height, what
-drives a slick's drift: about 3 % of it, ``spill.wind_drift_factor``). At the drone's altitude
+drives a slick's drift: about 3 % of it, ``spill.wind_drift_factor``, turned clockwise by
+``spill.wind_drift_deflection_deg``: :func:`wind_drift`). At the drone's altitude
 it is stronger by the neutral log profile over open sea, ``ln(z / z0) / ln(10 / z0)`` with the
 Charnock roughness ``z0 = 2e-4 m`` (1.10 at 30 m).
 
@@ -40,6 +41,20 @@ class GustConfig(Settings):
     length_scale_m: float = Field(
         150.0, gt=0, description="turbulence length scale L_u; correlation time L_u / U [m]"
     )
+
+
+def wind_drift(wind_10m, factor: float, deflection_deg: float = 0.0) -> np.ndarray:
+    """The slick's drift due to the 10 m wind [m/s]: ``factor`` of it, turned ``deflection_deg``
+    clockwise seen from above (to the right of downwind, as the Coriolis force turns a
+    surface drift in the northern hemisphere; negative: the southern). Field figures vary:
+    3-3.5 % and about 15 degrees to the right is the responders' rule of thumb, 3.5 % and
+    20 degrees the USGS trajectory model's, and Smith (1974, USCG/VIMS, aerial photography
+    of five oils at 5-25 knots) saw slicks move straight downwind; Samuels, Huang and
+    Amstutz (1982, Ocean Engineering 9(4)) review how variable the angle is."""
+    w = np.asarray(wind_10m, dtype=float)[:2]
+    a = math.radians(deflection_deg)
+    c, s = math.cos(a), math.sin(a)
+    return factor * np.array([c * w[0] + s * w[1], -s * w[0] + c * w[1]])
 
 
 def wind_at_height(wind_10m, height_m: float) -> np.ndarray:
