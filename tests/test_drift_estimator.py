@@ -213,4 +213,25 @@ def test_the_prior_registration_is_short_by_a_share_of_the_priors_error(seed, of
     moved = _fast_circle(drift, "prior", seed, prior)
     nearest = _fast_circle(drift, "nearest", seed, prior)
     assert np.abs(moved.mean(axis=0) - truth).max() < 0.016
-    assert np.abs(nearest.mean(axis=0) - truth).max() > 0.018
+    assert np.abs(nearest.mean(axis=0) - truth).max() > 0.03
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+@pytest.mark.parametrize("drift", [(0.18, 0.0), (0.0, -0.2)])
+def test_the_iterated_registration_reads_a_fast_drift_with_or_without_a_prior(seed, drift):
+    """Matched three times a pair of frames, each time against the old boundary moved on by
+    the pair's own shift so far (an ICP step), the planner's estimate is the drift to within
+    6 mm/s with no prior (measured 3.0-5.8 mm/s; `nearest` 33.8-38.3 mm/s short) and to
+    within 5 mm/s from a prior 0.05 m/s off (measured 2.1-4.4; `prior` 10.6-14.0). No
+    other frame's estimate enters a pair's match, so it cannot run away as `predicted`
+    can. At rest its std is 1.5-1.6 mm/s against `nearest`'s 1.1-1.2."""
+    truth = np.asarray(drift)
+    alone = _fast_circle(drift, "iterated", seed)
+    assert np.abs(alone.mean(axis=0) - truth).max() < 0.0065
+    nearest = _fast_circle(drift, "nearest", seed)
+    assert np.abs(nearest.mean(axis=0) - truth).max() > 0.03
+    prior = tuple(truth + np.array([-0.05, 0.0]))
+    led = _fast_circle(drift, "iterated", seed, prior)
+    assert np.abs(led.mean(axis=0) - truth).max() < 0.005
+    still = _fast_circle((0.0, 0.0), "iterated", seed)
+    assert np.abs(still.mean(axis=0)).max() < 0.003 and still.std(axis=0).max() < 0.002

@@ -63,6 +63,12 @@ def wind_from_disturbance(
     return v + air * d / size  # the air moves the drone the way the drag pushes it
 
 
+#: ``iterated`` registration: matches per pair of frames (each leaves a fifth of the error)
+ITERATED_PASSES = 3
+#: its ridge on the pair's shift, a share of the matches (holds an unseen direction)
+RIDGE_SHARE = 0.05
+
+
 class DriftEstimator:
     """The spill's drift [m/s] (east, north), from a prior and boundary observations."""
 
@@ -85,9 +91,13 @@ class DriftEstimator:
         #: on the innovation only and the filter's iterations wear it away, but an
         #: estimate more than the gate off never sees the residuals that would correct
         #: it); ``prior``, moved on by the prior (the team's current and the wind's
-        #: share): no feedback, the shrink acts on the prior's error only
-        if registration not in ("nearest", "predicted", "prior"):
-            raise ValueError(f"registration: {registration!r} (nearest, predicted or prior)")
+        #: share): no feedback, the shrink acts on the prior's error only; ``iterated``,
+        #: from the prior, then moved on by the pair's own shift and matched again
+        #: (``ITERATED_PASSES`` matches): the shrink acts on a fifth of a fifth
+        if registration not in ("nearest", "predicted", "prior", "iterated"):
+            raise ValueError(
+                f"registration: {registration!r} (nearest, predicted, prior or iterated)"
+            )
         self.registration = registration
         self.point_std_m = point_std_m
         self.prior_std_mps = prior_std_mps
@@ -182,38 +192,29 @@ class DriftEstimator:
         (None: unknown, the heading bias is then not observed); ``guess``: the drift [m/s]
         the old boundary is moved on by before the match (``registration``)."""
         ahead = np.zeros(2) if guess is None else np.asarray(guess, dtype=float) * dt
-        moved_on = bool(np.any(ahead != 0.0))
-        if moved_on:
-            old = old + ahead
-        tree = cKDTree(old)
-        dist, idx = tree.query(new)
-        ok = dist < self.match_m
-        if ok.sum() < 10:
-            return
-        # the old boundary's normal at each match: the minor axis of its 8 nearest points
-        _, near = tree.query(old[idx[ok]], k=min(8, len(old)))
-        centre = old[near].mean(axis=1)  # the local line's point (its direction: below)
-        local = old[near] - centre[:, None, :]
-        cov = np.einsum("nki,nkj->nij", local, local)
-        _, vectors = np.linalg.eigh(cov)
-        normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
-        # off the nearest old point (``residual``; the nearest is picked for being near, so
-        # the residuals shrink by about a third with 0.3 m of point noise) and off the old
-        # edge's local line through its 8 nearest points' mean (``line``: unbiased). The
-        # planner takes the first: with the second, the drone's boundary distance p95 on the
-        # CI's small evaluation went from 0.55 to 1.03 m (session 11; session 6 found the
-        # same on paper-encircle)
-        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
-        line = np.einsum("ij,ij->i", normal, new[ok] - centre)
-        keep = np.abs(residual) < 2.0  # on the innovation: ``ahead`` is added back below
-        normal, residual, line = normal[keep], residual[keep], line[keep]
-        if moved_on:
-            residual, line = residual + normal @ ahead, line + normal @ ahead
-        if len(residual) < 10:
-            return
+        passes = ITERATED_PASSES if self.registration == "iterated" else 1
+        for k in range(passes):
+            matched = self._match(old + ahead, new)
+            if matched is None:
+                return
+            ok, normal, residual, line = matched
+            if k == passes - 1:
+                break
+            # iterated: the pair's own shift by least squares on the normals (point to
+            # plane, as an ICP step), the old boundary moved on by it, matched again. Each
+            # pass leaves the nearest point's shrink (a fifth) of what was left, and no
+            # other frame's estimate enters: no feedback, unlike ``predicted``. The ridge
+            # holds a direction the normals do not see (a straight edge) at the guess
+            ridge = RIDGE_SHARE * len(residual) * np.eye(2)
+            step = np.linalg.solve(normal.T @ normal + ridge, normal.T @ residual)
+            size = float(np.hypot(*step))
+            if size > self.match_m:  # never more than a match's reach in one pass
+                step *= self.match_m / size
+            ahead = ahead + step
+        residual, line = residual + normal @ ahead, line + normal @ ahead
         # points along one frame's edge are not independent: weigh a frame by the length of
         # boundary it covers (one independent sample every 2 m), not by its point count
-        matched = new[ok][keep]
+        matched = new[ok]
         span = float(np.hypot(*np.ptp(matched, axis=0)))
         weight = max(1.0, span / 2.0) / len(residual)
         # the drift's block as it always was (the figures of the missions stay to the bit)
@@ -232,6 +233,36 @@ class DriftEstimator:
             self.info_vector[2] += w * float(across @ residual)
             self.info_vector_line[2] += w * float(across @ line)
         self.observations += 1
+
+    def _match(self, old: np.ndarray, new: np.ndarray):
+        """Each new point against the (moved) old boundary: which matched (a mask of ``new``),
+        the old edge's normals there and the residuals along them, off the nearest old point
+        and off its local line; None when fewer than 10 match."""
+        tree = cKDTree(old)
+        dist, idx = tree.query(new)
+        ok = dist < self.match_m
+        if ok.sum() < 10:
+            return None
+        # the old boundary's normal at each match: the minor axis of its 8 nearest points
+        _, near = tree.query(old[idx[ok]], k=min(8, len(old)))
+        centre = old[near].mean(axis=1)  # the local line's point (its direction: below)
+        local = old[near] - centre[:, None, :]
+        cov = np.einsum("nki,nkj->nij", local, local)
+        _, vectors = np.linalg.eigh(cov)
+        normal = vectors[:, :, 0]  # the smallest eigenvalue's eigenvector
+        # off the nearest old point (``residual``; the nearest is picked for being near, so
+        # the residuals shrink by about a third with 0.3 m of point noise) and off the old
+        # edge's local line through its 8 nearest points' mean (``line``: unbiased). The
+        # planner takes the first: with the second, the drone's boundary distance p95 on the
+        # CI's small evaluation went from 0.55 to 1.03 m (session 11; session 6 found the
+        # same on paper-encircle)
+        residual = np.einsum("ij,ij->i", normal, new[ok] - old[idx[ok]])
+        line = np.einsum("ij,ij->i", normal, new[ok] - centre)
+        keep = np.abs(residual) < 2.0  # on the innovation: the shift is added back after
+        if keep.sum() < 10:
+            return None
+        ok[np.flatnonzero(ok)[~keep]] = False
+        return ok, normal[keep], residual[keep], line[keep]
 
     def _forget(self, dt: float) -> None:
         """The drift wanders (a wind that changes): old observations fade with ``memory_s``."""

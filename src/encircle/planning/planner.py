@@ -183,7 +183,7 @@ class PlannerConfig(Settings):
     drift_memory_s: float = Field(
         120.0, gt=0, description="old drift observations fade with this time constant [s]"
     )
-    drift_registration: Literal["nearest", "predicted", "prior"] = Field(
+    drift_registration: Literal["nearest", "predicted", "prior", "iterated"] = Field(
         "nearest",
         description="how the boundary is matched against the one seen drift_lag_s earlier "
         "(beyond the paper): nearest (each point against the nearest old point: the "
@@ -194,7 +194,8 @@ class PlannerConfig(Settings):
         "fastest-drifting missions, paired with nearest: predicted worse (boundary lost 202 "
         "-> 1474 s, drone p95 p90 2.89 -> 4.62 m), prior vessel p95 median -0.19 [-0.28, "
         "-0.09] m but lost 202 -> 537 s and the vessel's p90 3.38 -> 3.83 m (docs/results.md, "
-        "session 27)",
+        "session 27); iterated (from the prior, moved on by the pair's own shift and matched "
+        "again, three matches a pair: no feedback, short by a fifth of a fifth)",
     )
     drift_heading_bias_std_deg: float = Field(
         2.0,
