@@ -39,7 +39,7 @@ from collections import deque
 import numpy as np
 from scipy.spatial import cKDTree
 
-from encircle.world.wind import wind_at_height
+from encircle.world.wind import wind_at_height, wind_drift
 
 
 def wind_from_disturbance(
@@ -194,7 +194,8 @@ class DriftEstimator:
         ahead = np.zeros(2) if guess is None else np.asarray(guess, dtype=float) * dt
         passes = ITERATED_PASSES if self.registration == "iterated" else 1
         for k in range(passes):
-            matched = self._match(old + ahead, new)
+            # (not moved: no copy of the old boundary on the default path)
+            matched = self._match(old + ahead if ahead.any() else old, new)
             if matched is None:
                 return
             ok, normal, residual, line = matched
@@ -274,10 +275,7 @@ class DriftEstimator:
 
 def drift_prior(current_mps, wind_10m_mps, wind_drift_factor: float) -> np.ndarray:
     """The drift a slick would have: the water current plus a share of the 10 m wind."""
-    return (
-        np.asarray(current_mps, dtype=float)[:2]
-        + wind_drift_factor * np.asarray(wind_10m_mps, dtype=float)[:2]
-    )
+    return np.asarray(current_mps, dtype=float)[:2] + wind_drift(wind_10m_mps, wind_drift_factor)
 
 
 def wind_at_10m(wind_at_altitude: np.ndarray, altitude_m: float) -> np.ndarray:

@@ -52,6 +52,8 @@ def wind_drift(wind_10m, factor: float, deflection_deg: float = 0.0) -> np.ndarr
     of five oils at 5-25 knots) saw slicks move straight downwind; Samuels, Huang and
     Amstutz (1982, Ocean Engineering 9(4)) review how variable the angle is."""
     w = np.asarray(wind_10m, dtype=float)[:2]
+    if deflection_deg == 0.0:  # straight downwind, as it always was (to the bit)
+        return factor * w
     a = math.radians(deflection_deg)
     c, s = math.cos(a), math.sin(a)
     return factor * np.array([c * w[0] + s * w[1], -s * w[0] + c * w[1]])
